@@ -1,0 +1,32 @@
+"""ACLM message contract: JSON payloads carried in ``std_msgs/String``.
+
+Every payload has a ``"schema"`` field ``"aclm/<name>/v<major>"`` naming a JSON Schema
+shipped in :mod:`aclm_msgs_json.schemas`. Units are SI with suffixes (``alt_msl_m``,
+``speed_mps``, ``course_deg`` true, clockwise from north); times are UNIX seconds
+(``stamp_s``). See ``aclm_msgs_json/README.md``.
+"""
+from aclm_msgs_json.codec import (
+    SCHEMA_NAMES,
+    MessageError,
+    decode,
+    decode_dict,
+    encode,
+    encode_dict,
+    make,
+    schema_id,
+)
+from aclm_msgs_json.error_codes import HandoffStep, PlanErrorCode, PlanPhase
+
+__all__ = [
+    "SCHEMA_NAMES",
+    "HandoffStep",
+    "MessageError",
+    "PlanErrorCode",
+    "PlanPhase",
+    "decode",
+    "decode_dict",
+    "encode",
+    "encode_dict",
+    "make",
+    "schema_id",
+]

@@ -1,0 +1,74 @@
+"""Enumerated codes shared by every ACLM node (modelled on Nav2's planner-server codes).
+
+Codes are grouped in blocks of 100 per package so that a code says who raised it:
+0 = success, 1xx = message/contract errors, 2xx = airspace, 3xx = planner, 4xx = MAVLink
+hand-off. Every status message carries both ``error_code`` and a human ``error_msg``.
+"""
+from __future__ import annotations
+
+from enum import Enum, IntEnum
+
+
+class PlanErrorCode(IntEnum):
+    """Why a plan request did not produce a valid final plan (0 = it did)."""
+
+    NONE = 0
+    # 1xx: contract
+    INVALID_MESSAGE = 101
+    # 2xx: airspace
+    SCENARIO_NOT_LOADED = 201
+    QUERY_TOO_LARGE = 202
+    # 3xx: planner
+    UNKNOWN = 300
+    NOT_READY = 301
+    NO_STATE = 302
+    STALE_STATE = 303
+    STATE_OUTSIDE_REGION = 304
+    WIND_OUT_OF_RANGE = 305
+    START_IN_PROHIBITED = 306  # reference exit flag -2
+    NO_REACHABLE_SITE = 307  # reference exit flag -1
+    OPEN_LIST_EXHAUSTED = 308  # reference exit flag -3
+    ITERATION_LIMIT = 309  # reference exit flag 2 before the Dubins fallback
+    TIMEOUT = 310
+    NO_VALID_PATH = 311
+    VALIDATION_FAILED = 312
+    SUPERSEDED = 313
+    CANCELED = 314
+    # 4xx: MAVLink hand-off
+    LINK_TIMEOUT = 401
+    MISSION_NACK = 402
+    PLAN_INVALID_NOT_UPLOADED = 403
+
+
+class PlanOutcome(IntEnum):
+    """Outcome of the multi-site driver; values equal the reference code's exit flags."""
+
+    BEST_SITE = 0
+    ALTERNATE_SITE = 1
+    DUBINS_FALLBACK = 2
+    UNREACHABLE = -1
+    NEAR_PROHIBITED = -2
+    OPEN_LIST_EXHAUSTED = -3
+
+
+class PlanPhase(str, Enum):
+    UNCONFIGURED = "unconfigured"
+    WARMING_UP = "warming_up"
+    READY = "ready"
+    PLANNING = "planning"
+    PROVISIONAL = "provisional"
+    FINAL = "final"
+    FAILED = "failed"
+    SUPERSEDED = "superseded"
+
+
+class HandoffStep(str, Enum):
+    REJECTED_PLAN = "rejected_plan"
+    CONNECTING = "connecting"
+    CLEARING = "clearing"
+    UPLOADING = "uploading"
+    ACCEPTED = "accepted"
+    SET_CURRENT = "set_current"
+    MODE_AUTO = "mode_auto"
+    DONE = "done"
+    FAILED = "failed"

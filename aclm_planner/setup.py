@@ -1,0 +1,32 @@
+"""ament_python package aclm_planner; also pip-installable (``pip install -e aclm_planner``)."""
+from glob import glob
+
+from setuptools import find_namespace_packages, setup
+
+PACKAGE = "aclm_planner"
+
+setup(
+    name=PACKAGE,
+    version="0.1.0",
+    packages=find_namespace_packages(include=[PACKAGE, PACKAGE + ".*"]),
+    include_package_data=True,
+    package_data={PACKAGE: ["data/**/*", "schemas/*.json"]},
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
+        ("share/" + PACKAGE, ["package.xml"]),
+        ("share/" + PACKAGE + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=False,
+    maintainer="ACLM developers",
+    maintainer_email="aclm-dev@example.org",
+    description="Contingency landing planner of ACLM: glide model, landing-site selection, gradient-guided search, Dubins baseline, validator, nodes and MAVLink bridge.",
+    license="Apache-2.0",
+    entry_points={
+        "console_scripts": [
+            'planner_node = aclm_planner.planner_node:main',
+            'site_selection_node = aclm_planner.site_selection_node:main',
+            'mavlink_bridge_node = aclm_planner.mavlink_bridge_node:main',
+        ],
+    },
+)

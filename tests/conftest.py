@@ -1,0 +1,28 @@
+"""Test-wide set-up: the ACLM ROS environment, reference-data location, "no tests" = failure."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from aclm_msgs_json.ros_env import apply_ros_env
+
+REPO = Path(__file__).resolve().parents[1]
+REFERENCE_DIR = Path(os.environ.get("ACLM_REFERENCE_DIR", REPO.parent / "shared" / "ggs_aclm"))
+
+apply_ros_env()  # before any rclpy import in a test module
+
+
+@pytest.fixture(scope="session")
+def reference_dir() -> Path:
+    """The authors' reference data; tests that need it skip with the reason when it is absent."""
+    if not (REFERENCE_DIR / "traffic_density.bin").is_file():
+        pytest.skip(f"reference data not found at {REFERENCE_DIR} (set ACLM_REFERENCE_DIR)")
+    return REFERENCE_DIR
+
+
+def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
+    # pytest exits 5 when nothing ran; CI must treat that as a failure, never a pass.
+    if exitstatus == pytest.ExitCode.NO_TESTS_COLLECTED:
+        session.exitstatus = pytest.ExitCode.TESTS_FAILED
