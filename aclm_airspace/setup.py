@@ -25,6 +25,7 @@ setup(
     entry_points={
         "console_scripts": [
             'airspace_node = aclm_airspace.airspace_node:main',
+            'aclm-airspace = aclm_airspace.cli:main',
         ],
     },
 )

@@ -27,6 +27,11 @@ setup(
             'planner_node = aclm_planner.planner_node:main',
             'site_selection_node = aclm_planner.site_selection_node:main',
             'mavlink_bridge_node = aclm_planner.mavlink_bridge_node:main',
+            'c182_sim_node = aclm_planner.sim.sim_node:main',
+            'aclm-sites = aclm_planner.sites_cli:main',
+            'aclm-plan = aclm_planner.plan_cli:main',
+            'aclm-bench = aclm_planner.bench.cli:main',
+            'aclm-fly = aclm_planner.sim.fly_cli:main',
         ],
     },
 )
