@@ -138,10 +138,6 @@ def encode(payload: dict):
     return String(data=encode_dict(payload))
 
 
-def _reject_constant(token: str):
-    raise MessageError("$", "json", f"non-standard JSON constant {token}")
-
-
 def decode_dict(text: str | bytes, expect: str | None = None) -> dict:
     """Parse JSON text and validate it (see :func:`decode`)."""
     if isinstance(text, bytes):
@@ -156,9 +152,8 @@ def decode_dict(text: str | bytes, expect: str | None = None) -> dict:
     if len(text) > MAX_PAYLOAD_BYTES:
         raise MessageError("$", "size", f"payload of {len(text)} characters exceeds {MAX_PAYLOAD_BYTES}")
     try:
-        payload = json.loads(text, parse_constant=_reject_constant)
-    except MessageError:
-        raise
+        # NaN/Infinity tokens parse to floats so that _check_finite can name the field.
+        payload = json.loads(text)
     except (ValueError, RecursionError) as exc:
         raise MessageError("$", "json", f"malformed JSON: {str(exc)[:200]}") from None
     return validate(payload, expect=expect)
