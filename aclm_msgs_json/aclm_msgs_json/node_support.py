@@ -1,0 +1,84 @@
+"""Shared plumbing of every ACLM node: run/shutdown, diagnostics, parameter declaration.
+
+Keeps each ``*_node.py`` a thin adapter (parse, call the library, publish).
+"""
+from __future__ import annotations
+
+import signal
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+
+DIAG_LEVEL = {"ok": DiagnosticStatus.OK, "warn": DiagnosticStatus.WARN, "error": DiagnosticStatus.ERROR,
+              "stale": DiagnosticStatus.STALE}
+
+
+def declare(node: Node, name: str, default: Any, description: str, *,
+            min_value: float | None = None, max_value: float | None = None, read_only: bool = False) -> Any:
+    """Declare one parameter with a descriptor (and range, for numbers); return its value.
+
+    Out-of-range values from a YAML file are refused by rclpy itself with a message naming
+    the parameter and the range.
+    """
+    desc = ParameterDescriptor(description=description, read_only=read_only)
+    if min_value is not None and max_value is not None:
+        if isinstance(default, bool):
+            pass
+        elif isinstance(default, int):
+            desc.integer_range = [IntegerRange(from_value=int(min_value), to_value=int(max_value), step=0)]
+        elif isinstance(default, float):
+            desc.floating_point_range = [FloatingPointRange(from_value=float(min_value), to_value=float(max_value),
+                                                            step=0.0)]
+    return node.declare_parameter(name, default, desc).value
+
+
+class Diagnostics:
+    """Publishes one ``diagnostic_msgs/DiagnosticStatus`` per node on ``/diagnostics``."""
+
+    def __init__(self, node: Node, hardware_id: str = "aclm", period_s: float = 1.0):
+        self._node = node
+        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        self._hardware_id = hardware_id
+        self.level = "ok"
+        self.message = "starting"
+        self.values: dict[str, Any] = {}
+        self._timer = node.create_timer(period_s, self.publish)
+
+    def set(self, level: str, message: str, **values: Any) -> None:
+        self.level, self.message = level, message
+        self.values.update(values)
+
+    def publish(self) -> None:
+        status = DiagnosticStatus(level=DIAG_LEVEL[self.level], name=self._node.get_fully_qualified_name(),
+                                  message=self.message[:500], hardware_id=self._hardware_id,
+                                  values=[KeyValue(key=k, value=str(v)) for k, v in self.values.items()])
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+
+
+def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads: int = 2,
+             on_shutdown: Callable[[Node], None] | None = None) -> None:
+    """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, then tear down cleanly."""
+    rclpy.init(args=args)
+    # SIGTERM (what launchers and systemd send) becomes the same clean path as Ctrl-C.
+    signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
+    node = None
+    try:
+        node = factory()
+        executor = MultiThreadedExecutor(num_threads=threads)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            if on_shutdown is not None:
+                on_shutdown(node)
+            node.destroy_node()
+        rclpy.try_shutdown()
