@@ -1,0 +1,241 @@
+"""``planner_node``: the contingency landing planner on the ROS graph (a managed lifecycle node).
+
+Thin adapter around :class:`aclm_planner.planner.Planner` (the algorithm knows nothing of ROS):
+
+- ``configure`` loads the scenario and the airframe and warms the planner up (JIT compile,
+  caches), so the first emergency does not pay for it; ``plan/status`` says ``warming_up``
+  then ``ready``. With ``autostart`` (default) the node configures and activates itself, as
+  Nav2's lifecycle manager would.
+- ``aircraft/state`` (best effort, with a deadline) keeps the latest state; out-of-order,
+  stale, malformed or out-of-region states are logged once and ignored.
+- ``emergency`` starts a plan in a worker thread (the executor keeps serving). The Dubins
+  baseline is published at once on the latched ``plan`` topic as provisional, the final plan
+  when the search finishes or the deadline passes. A second emergency supersedes the first.
+- Every outcome is on ``plan/status`` with an enumerated ``error_code`` and a message.
+"""
+from __future__ import annotations
+
+import threading
+import time
+from typing import Any
+
+from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
+from rclpy.qos_event import SubscriptionEventCallbacks
+from std_msgs.msg import String
+
+from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
+from aclm_msgs_json.node_support import Diagnostics, declare, run_node
+from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_planner.node_inputs import StateInputError, planning_inputs
+
+
+class PlannerNode(LifecycleNode):
+    def __init__(self) -> None:
+        super().__init__("planner")
+        self.scenario_name = declare(self, "scenario", "dc",
+                                     "Scenario: 'dc' (embedded), 'ggs-reference' or a manifest/compiled path")
+        self.airframe_name = declare(self, "airframe", "c182_jsbsim",
+                                     "Airframe file name (data/airframes) or path; the demo flies c182_jsbsim")
+        self.campaign = declare(self, "campaign", "airspace", "Risk weights: 'airspace' or 'joint'")
+        self.deadline_s = declare(self, "deadline_s", 3.0, "Planning deadline per emergency, seconds",
+                                  min_value=0.0, max_value=60.0)
+        self.stale_state_s = declare(self, "stale_state_s", 2.0,
+                                     "A state older than this (seconds) is stale: warn, and do not plan from it",
+                                     min_value=0.1, max_value=120.0)
+        self.default_wind_kt = declare(self, "default_wind_speed_kt", 0.0,
+                                       "Wind used when the state carries no wind estimate, knots",
+                                       min_value=0.0, max_value=60.0)
+        self.default_wind_from_deg = declare(self, "default_wind_from_deg", 0.0,
+                                             "Direction that wind blows FROM, degrees true", min_value=0.0,
+                                             max_value=360.0)
+        self.autostart = declare(self, "autostart", True, "Configure and activate at start-up")
+        if self.campaign not in ("airspace", "joint"):
+            raise ValueError(f"parameter campaign must be 'airspace' or 'joint', got {self.campaign!r}")
+
+        self.planner: Any = None
+        self.scenario: Any = None
+        self._active = False
+        self._latest_state: dict | None = None
+        self._latest_state_wall = 0.0
+        self._lock = threading.Lock()
+        self._job: tuple[str, threading.Event] | None = None
+        self._warned: set[str] = set()
+        self._plans_published = 0
+
+        self.diag = Diagnostics(self)
+        self.status_pub = self.create_publisher(String, "plan/status", RELIABLE_QOS)
+        self.plan_pub = self.create_lifecycle_publisher(String, "plan", LATCHED_QOS)
+        self.create_subscription(String, "aircraft/state", self._on_state, STATE_QOS,
+                                 event_callbacks=SubscriptionEventCallbacks(deadline=self._on_state_deadline))
+        self.create_subscription(String, "emergency", self._on_emergency, RELIABLE_QOS)
+        self._publish_status("unconfigured", PlanErrorCode.NOT_READY, "node created, not configured")
+        if self.autostart:
+            # One-shot timer so the executor is spinning (and status is visible) while we warm up.
+            self._autostart_timer = self.create_timer(0.05, self._autostart)
+
+    # ------------------------------------------------------------------ lifecycle
+    def _autostart(self) -> None:
+        self._autostart_timer.cancel()
+        if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
+            self.trigger_activate()
+
+    def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._publish_status("warming_up", PlanErrorCode.NOT_READY, "loading scenario and warming up the planner")
+        self.diag.set("warn", "warming up")
+        t0 = time.monotonic()
+        try:
+            from aclm_airspace.scenario import load_scenario
+            from aclm_planner.planner import Planner
+
+            self.scenario = load_scenario(self.scenario_name)
+            self.planner = Planner(self.scenario, airframe=self.airframe_name, campaign=self.campaign)
+        except Exception as exc:  # noqa: BLE001 - any load failure is reported, node stays unconfigured
+            self.get_logger().error(f"configure failed: {exc}")
+            self._publish_status("failed", PlanErrorCode.NOT_READY, f"configure failed: {exc}")
+            self.diag.set("error", f"configure failed: {exc}")
+            return TransitionCallbackReturn.FAILURE
+        dt = time.monotonic() - t0
+        self.get_logger().info(f"scenario {self.scenario_name!r}, airframe {self.airframe_name!r}, "
+                               f"campaign {self.campaign}: ready in {dt:.1f} s")
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._active = True
+        self._publish_status("ready", PlanErrorCode.NONE, "ready for emergencies")
+        self.diag.set("ok", "ready", scenario=self.scenario_name, airframe=self.airframe_name)
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._active = False
+        self._cancel_job("node deactivated")
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self.planner = None
+        self.scenario = None
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
+        self._cancel_job("node shutting down")
+        return TransitionCallbackReturn.SUCCESS
+
+    # ------------------------------------------------------------------ inputs
+    def _warn_once(self, key: str, text: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            self.get_logger().warning(text)
+
+    def _on_state(self, msg: String) -> None:
+        try:
+            payload = decode(msg, expect="aircraft_state")
+        except MessageError as exc:
+            self._warn_once("bad_state", f"ignoring malformed aircraft/state: {exc}")
+            return
+        with self._lock:
+            if self._latest_state is not None and payload["stamp_s"] < self._latest_state["stamp_s"]:
+                self._warn_once("ooo_state", "ignoring out-of-order aircraft/state (older stamp than the last)")
+                return
+            self._latest_state = payload
+            self._latest_state_wall = time.monotonic()
+
+    def _on_state_deadline(self, event: Any) -> None:
+        self.diag.set("warn", "aircraft/state deadline missed: state stream stale or absent",
+                      missed_deadlines=event.total_count)
+
+    def _on_emergency(self, msg: String) -> None:
+        try:
+            payload = decode(msg, expect="emergency")
+        except MessageError as exc:
+            self.get_logger().warning(f"rejecting malformed emergency: {exc}")
+            self._publish_status("failed", PlanErrorCode.INVALID_MESSAGE, f"malformed emergency: {exc}")
+            return
+        emergency_id = payload["emergency_id"]
+        if not self._active or self.planner is None:
+            self._publish_status("failed", PlanErrorCode.NOT_READY, "planner not active yet", emergency_id)
+            return
+        state = payload["state"]
+        with self._lock:
+            latest = self._latest_state
+        if latest is not None and latest["stamp_s"] > state["stamp_s"]:
+            state = {k: v for k, v in latest.items() if k not in ("schema", "source", "seq")}
+        try:
+            inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
+        except StateInputError as exc:
+            self._publish_status("failed", exc.code, str(exc), emergency_id)
+            return
+        event = threading.Event()
+        self._cancel_job(f"superseded by emergency {emergency_id}")
+        with self._lock:
+            self._job = (emergency_id, event)
+        threading.Thread(target=self._plan_job, args=(emergency_id, inputs, event), daemon=True,
+                         name=f"plan-{emergency_id}").start()
+
+    def _cancel_job(self, reason: str) -> None:
+        with self._lock:
+            job, self._job = self._job, None
+        if job is not None and not job[1].is_set():
+            job[1].set()
+            self._publish_status("superseded", PlanErrorCode.SUPERSEDED, reason, job[0])
+
+    # ------------------------------------------------------------------ planning
+    def _plan_job(self, emergency_id: str, inputs: Any, cancel: threading.Event) -> None:
+        t0 = time.monotonic()
+        self._publish_status("planning", PlanErrorCode.NONE, "ranking sites, Dubins baseline first", emergency_id,
+                             progress=0.0)
+
+        def on_provisional(result: Any) -> None:
+            if cancel.is_set():
+                return
+            self._publish_plan(result, emergency_id, provisional=True)
+            self._publish_status("provisional", PlanErrorCode.NONE, "Dubins baseline published; searching",
+                                 emergency_id, progress=0.3, plan_id=f"{emergency_id}.provisional",
+                                 elapsed_s=time.monotonic() - t0)
+
+        try:
+            result = self.planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
+                                       should_cancel=cancel.is_set, on_provisional=on_provisional)
+        except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
+            self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
+            self._publish_status("failed", PlanErrorCode.UNKNOWN, f"planner error: {exc!r}", emergency_id)
+            return
+        if cancel.is_set():
+            return
+        elapsed = time.monotonic() - t0
+        if result.chosen is None:
+            self._publish_status("failed", PlanErrorCode(int(result.error_code)), result.message, emergency_id,
+                                 elapsed_s=elapsed)
+            self.diag.set("warn", f"last emergency failed: {result.message}")
+        else:
+            self._publish_plan(result, emergency_id, provisional=False)
+            self._publish_status("final", PlanErrorCode.NONE, result.message, emergency_id, progress=1.0,
+                                 plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
+            self.diag.set("ok", "last emergency planned", last_plan=f"{emergency_id}.final",
+                          planning_time_s=f"{result.planning_time_s:.3f}")
+        with self._lock:
+            if self._job is not None and self._job[0] == emergency_id:
+                self._job = None
+
+    def _publish_plan(self, result: Any, emergency_id: str, provisional: bool) -> None:
+        plan_id = f"{emergency_id}.{'provisional' if provisional else 'final'}"
+        try:
+            payload = result.to_message(plan_id=plan_id, emergency_id=emergency_id, provisional=provisional)
+            self.plan_pub.publish(encode(payload))
+            self._plans_published += 1
+        except MessageError as exc:  # the contract is a safety net: report, never publish garbage
+            self.get_logger().error(f"plan {plan_id} broke the message contract: {exc}")
+            self._publish_status("failed", PlanErrorCode.VALIDATION_FAILED, f"plan message invalid: {exc}",
+                                 emergency_id)
+
+    def _publish_status(self, phase: str, code: PlanErrorCode, message: str, emergency_id: str = "",
+                        **extra: Any) -> None:
+        payload = make("plan_status", stamp_s=time.time(), emergency_id=emergency_id, phase=phase,
+                       error_code=int(code), error_name=code.name, error_msg=message[:2000], **extra)
+        self.status_pub.publish(encode(payload))
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(PlannerNode, args, threads=3)
+
+
+if __name__ == "__main__":
+    main()

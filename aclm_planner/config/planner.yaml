@@ -1,0 +1,19 @@
+# Parameters of planner_node (aclm_planner). Load with --ros-args --params-file.
+/**:
+  ros__parameters:
+    # Scenario: 'dc' (embedded default), 'ggs-reference' (../shared/ggs_aclm) or a path.
+    scenario: "dc"
+    # Airframe the plans are made for. The JSBSim simulator flies c182_jsbsim; plans made
+    # with the paper's optimistic polar (c182_paper) would undershoot in it.
+    airframe: "c182_jsbsim"
+    # Risk weights of the paper's campaigns: 'airspace' or 'joint'.
+    campaign: "airspace"
+    # Planning deadline per emergency, seconds (the Dubins baseline is published first).
+    deadline_s: 3.0
+    # A state older than this (seconds) is stale.
+    stale_state_s: 2.0
+    # Wind used when the aircraft state carries no wind estimate.
+    default_wind_speed_kt: 0.0
+    default_wind_from_deg: 0.0
+    # Configure and activate at start-up (as Nav2's lifecycle manager autostart does).
+    autostart: true
