@@ -20,7 +20,10 @@ setup(
     zip_safe=False,
     maintainer="ACLM developers",
     maintainer_email="aclm-dev@example.org",
-    description="Airspace risk model of ACLM: ADS-B traffic density, polyhedral corridors and no-fly zones, population, compiled scenarios; airspace_node.",
+    description=(
+        "Airspace risk model of ACLM: ADS-B traffic density, polyhedral corridors and no-fly zones, "
+        "population, compiled scenarios; airspace_node."
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

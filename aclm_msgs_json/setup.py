@@ -20,7 +20,10 @@ setup(
     zip_safe=False,
     maintainer="ACLM developers",
     maintainer_email="aclm-dev@example.org",
-    description="JSON message contract of the ACLM suite: schemas, encode/decode with validation, error codes.",
+    description=(
+        "JSON message contract of the ACLM suite: schemas, encode/decode with validation, error "
+        "codes."
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [

@@ -20,7 +20,10 @@ setup(
     zip_safe=False,
     maintainer="ACLM developers",
     maintainer_email="aclm-dev@example.org",
-    description="Contingency landing planner of ACLM: glide model, landing-site selection, gradient-guided search, Dubins baseline, validator, nodes and MAVLink bridge.",
+    description=(
+        "Contingency landing planner of ACLM: glide model, landing-site selection, gradient-guided "
+        "search, Dubins baseline, validator, nodes and MAVLink bridge."
+    ),
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
