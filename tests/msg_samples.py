@@ -54,6 +54,10 @@ SAMPLES = {
                                     "lon_max_deg": -76.40, "alt_max_msl_m": 3048.0},
                          "layers": [{"name": "traffic", "provenance": "modelled", "detail": "generated tracks"}],
                          "counts": {"nofly_zones": 3}},
+    "sim_event": {"schema": "aclm/sim_event/v1", "stamp_s": 1765650100.0, "sim_time_s": 412.5,
+                  "event": "threshold_reached", "detail": "KDCA 33 threshold crossed at 48 ft AGL",
+                  "position": POS, "metrics": {"airspeed_min_kt": 84.2, "reached_threshold": True},
+                  "track_file": "out/demo/flown.csv"},
 }
 
 
