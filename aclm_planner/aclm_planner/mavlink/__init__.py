@@ -1,0 +1,8 @@
+"""MAVLink hand-off of a landing plan: mission conversion, upload, vehicle side, QGC WPL.
+
+Modules (one concern each, pure state machines apart from ``link``):
+``mission`` (plan -> MISSION_ITEM_INT), ``upload`` (GCS upload/clear), ``mode`` (set current,
+AUTO), ``heartbeat``, ``handoff`` (the whole sequence), ``vehicle`` (vehicle side, for the
+simulator and test vehicles), ``faults`` (fault injection), ``wpl`` (QGC WPL 110),
+``link`` (drivers over pymavlink connections). No rclpy anywhere here.
+"""

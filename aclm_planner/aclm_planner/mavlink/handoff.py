@@ -1,0 +1,222 @@
+"""The whole hand-off as one pure state machine: heartbeat, upload, (clear), current, AUTO.
+
+Steps (:class:`aclm_msgs_json.HandoffStep`)::
+
+    CONNECTING ─▶ UPLOADING ─▶ ACCEPTED ─▶ SET_CURRENT ─▶ MODE_AUTO ─▶ DONE
+                     │ failure after the vehicle started storing items
+                     └──▶ CLEARING (MISSION_CLEAR_ALL, best effort) ─▶ FAILED
+
+``on_progress`` is called with a :class:`HandoffProgress` at every step and every newly
+sent item. The final :class:`HandoffResult` says which step failed (``failed_at``), the
+``MAV_MISSION_RESULT`` / ``MAV_RESULT`` name or ``TIMEOUT`` (``result``), the item
+(``failed_seq``) and what the vehicle is left holding (``vehicle_mission``):
+``"accepted"`` (the whole mission, ACK ACCEPTED after every item), ``"cleared"``,
+``"unchanged"`` (the transfer never started) or ``"possibly_partial"``.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from aclm_msgs_json.error_codes import HandoffStep
+from aclm_planner.mavlink.heartbeat import WaitHeartbeat
+from aclm_planner.mavlink.mission import FIRST_FLOWN_SEQ, MissionItem
+from aclm_planner.mavlink.mode import ARDUPLANE_MODE_AUTO, SetMissionCurrent, SetModeAuto
+from aclm_planner.mavlink.protocol import (
+    COMMAND_RETRIES,
+    COMMAND_TIMEOUT_S,
+    STEP_RETRIES,
+    STEP_TIMEOUT_S,
+    Exchange,
+    Message,
+)
+from aclm_planner.mavlink.upload import MissionClear, MissionUpload
+
+__all__ = ["Handoff", "HandoffConfig", "HandoffProgress", "HandoffResult"]
+
+
+@dataclass(frozen=True)
+class HandoffConfig:
+    """Addresses, timeouts (seconds) and retries of one hand-off."""
+
+    target_system: int = 1
+    target_component: int = 1
+    step_timeout_s: float = STEP_TIMEOUT_S
+    retries: int = STEP_RETRIES
+    command_timeout_s: float = COMMAND_TIMEOUT_S
+    command_retries: int = COMMAND_RETRIES
+    current_seq: int = FIRST_FLOWN_SEQ
+    custom_mode: int = ARDUPLANE_MODE_AUTO
+    wait_heartbeat: bool = True
+    clear_on_failure: bool = True
+    set_current: bool = True
+    set_mode: bool = True
+
+
+@dataclass(frozen=True)
+class HandoffProgress:
+    step: HandoffStep
+    ok: bool
+    result: str
+    detail: str
+    items_sent: int
+    items_total: int
+
+
+@dataclass(frozen=True)
+class HandoffResult(HandoffProgress):
+    failed_at: HandoffStep | None = None
+    failed_seq: int = -1
+    vehicle_mission: str = "unchanged"
+    warnings: list[str] = field(default_factory=list)
+
+
+class Handoff(Exchange):
+    """Hand ``items`` to the vehicle; see the module docstring."""
+
+    def __init__(self, items: list[MissionItem], config: HandoffConfig | None = None, *,
+                 on_progress: Callable[[HandoffProgress], None] | None = None):
+        super().__init__()
+        self.config = c = config or HandoffConfig()
+        self.upload = MissionUpload(items, c.target_system, c.target_component,
+                                    step_timeout_s=c.step_timeout_s, retries=c.retries)
+        self.on_progress = on_progress
+        self.step = HandoffStep.CONNECTING
+        self.active: Exchange | None = None
+        self.outcome: HandoffResult | None = None
+        self._failure: tuple[HandoffStep, str, str, int] | None = None
+        self._reported_items = -1
+        self.vehicle_mission = "unchanged"
+
+    # -- exchange --------------------------------------------------------------------------
+    def start(self, now_s: float) -> list[Message]:
+        c = self.config
+        if c.wait_heartbeat:
+            return self._enter(HandoffStep.CONNECTING, WaitHeartbeat(timeout_s=c.step_timeout_s,
+                                                                     retries=c.retries), now_s, "")
+        return self._enter(HandoffStep.UPLOADING, self.upload, now_s, "")
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        if self.finished or self.active is None:
+            return []
+        return self._advance(self.active.on_message(msg, now_s), now_s)
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        if self.finished or self.active is None:
+            return []
+        return self._advance(self.active.on_tick(now_s), now_s)
+
+    def cancel(self, reason: str) -> list[Message]:
+        """Stop now (a newer plan supersedes this one); the result is FAILED/``CANCELLED``."""
+        if self.finished:
+            return []
+        out = self.upload.cancel(reason) if self.active is self.upload else []
+        if self.upload.transfer_started and self.vehicle_mission != "accepted":
+            self.vehicle_mission = "possibly_partial"
+        self._failure = (self.step, "CANCELLED", f"{self.step.value} cancelled: {reason}",
+                         self.upload.failed_seq)
+        self._conclude()
+        return out
+
+    # -- internals -------------------------------------------------------------------------
+    def _emit(self, step: HandoffStep, ok: bool, result: str, detail: str) -> None:
+        self.step = step
+        if self.on_progress is not None:
+            self.on_progress(HandoffProgress(step, ok, result, detail, self.upload.items_sent,
+                                             self.upload.items_total))
+
+    def _enter(self, step: HandoffStep, ex: Exchange, now_s: float, detail: str) -> list[Message]:
+        self.active = ex
+        self._emit(step, True, "", detail or f"{step.value} started")
+        return ex.start(now_s)
+
+    def _advance(self, out: list[Message], now_s: float) -> list[Message]:
+        ex, c = self.active, self.config
+        if ex is self.upload and not ex.finished and ex.items_sent != self._reported_items:
+            self._reported_items = ex.items_sent
+            self._emit(HandoffStep.UPLOADING, True, "", f"item {ex.last_sent} sent "
+                       f"({ex.items_sent}/{ex.items_total})")
+        if ex is None or not ex.finished:
+            return out
+        if isinstance(ex, WaitHeartbeat):
+            if not ex.ok:
+                return self._fail(HandoffStep.CONNECTING, ex.result, ex.detail, -1, out)
+            return out + self._enter(HandoffStep.UPLOADING, self.upload, now_s, ex.detail)
+        if ex is self.upload:
+            if ex.ok:
+                self.vehicle_mission = "accepted"
+                self._emit(HandoffStep.ACCEPTED, True, ex.result, ex.detail)
+                return out + self._after_accept(now_s)
+            self._failure = (HandoffStep.UPLOADING, ex.result,
+                             f"upload failed at {ex.failed_step}: {ex.detail}", ex.failed_seq)
+            if ex.transfer_started:
+                self.vehicle_mission = "possibly_partial"
+                if c.clear_on_failure:
+                    return out + self._enter(HandoffStep.CLEARING, MissionClear(
+                        c.target_system, c.target_component, step_timeout_s=c.step_timeout_s),
+                        now_s, "clearing the partial mission (MISSION_CLEAR_ALL)")
+            self._conclude()
+            return out
+        if isinstance(ex, MissionClear):
+            self.vehicle_mission = "cleared" if ex.ok else "possibly_partial"
+            self._conclude()
+            return out
+        if isinstance(ex, SetMissionCurrent):
+            if not ex.ok:
+                return self._fail(HandoffStep.SET_CURRENT, ex.result, ex.detail, ex.seq, out)
+            self._emit(HandoffStep.SET_CURRENT, True, ex.result, ex.detail)
+            return out + self._mode_step(now_s)
+        if isinstance(ex, SetModeAuto):
+            if not ex.ok:
+                return self._fail(HandoffStep.MODE_AUTO, ex.result, ex.detail, -1, out)
+            self._emit(HandoffStep.MODE_AUTO, True, ex.result, ex.detail)
+            return out + self._done()
+        return out
+
+    def _after_accept(self, now_s: float) -> list[Message]:
+        c = self.config
+        if c.set_current:
+            return self._enter(HandoffStep.SET_CURRENT, SetMissionCurrent(
+                c.target_system, c.target_component, c.current_seq, timeout_s=c.command_timeout_s,
+                retries=c.command_retries), now_s, f"making item {c.current_seq} current")
+        return self._mode_step(now_s)
+
+    def _mode_step(self, now_s: float) -> list[Message]:
+        c = self.config
+        if c.set_mode:
+            return self._enter(HandoffStep.MODE_AUTO, SetModeAuto(
+                c.target_system, c.target_component, custom_mode=c.custom_mode,
+                timeout_s=c.command_timeout_s, retries=c.command_retries), now_s,
+                f"switching to AUTO (custom mode {c.custom_mode})")
+        return self._done()
+
+    def _done(self) -> list[Message]:
+        up = self.upload
+        self.outcome = HandoffResult(HandoffStep.DONE, True, "MAV_MISSION_ACCEPTED",
+                                     f"{up.items_total} items accepted, current and AUTO",
+                                     up.items_sent, up.items_total, None, -1, "accepted",
+                                     list(up.warnings))
+        self.active = None
+        self._finish(True, self.outcome.result, self.outcome.detail)
+        self._emit(HandoffStep.DONE, True, self.outcome.result, self.outcome.detail)
+        return []
+
+    def _fail(self, step: HandoffStep, result: str, detail: str, seq: int,
+              out: list[Message]) -> list[Message]:
+        self._failure = (step, result, f"{step.value} failed: {detail}", seq)
+        self._conclude()
+        return out
+
+    def _conclude(self) -> None:
+        step, result, detail, seq = self._failure  # type: ignore[misc]
+        held = {"accepted": "the vehicle holds the complete mission (accepted)",
+                "cleared": "partial mission cleared (MISSION_CLEAR_ALL acknowledged)",
+                "unchanged": "vehicle mission unchanged (transfer never started)",
+                "possibly_partial": "the vehicle MAY STILL HOLD A PARTIAL MISSION"}[self.vehicle_mission]
+        up = self.upload
+        self.outcome = HandoffResult(HandoffStep.FAILED, False, result, f"{detail}; {held}",
+                                     up.items_sent, up.items_total, step, seq, self.vehicle_mission,
+                                     list(up.warnings))
+        self.active = None
+        self._finish(False, result, self.outcome.detail)
+        self._emit(HandoffStep.FAILED, False, result, self.outcome.detail)

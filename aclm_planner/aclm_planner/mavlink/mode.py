@@ -1,0 +1,175 @@
+"""Make the uploaded mission current and switch the vehicle to AUTO (pure state machines).
+
+- :class:`CommandLong`: one ``COMMAND_LONG`` until its ``COMMAND_ACK``; re-sent on timeout
+  with ``confirmation`` incremented; ``MAV_RESULT_IN_PROGRESS`` extends the wait; the result
+  is reported by ``MAV_RESULT`` name.
+- :class:`SetMissionCurrent`: ``MAV_CMD_DO_SET_MISSION_CURRENT`` (224, param1 = seq); if the
+  vehicle refuses or ignores the command, falls back to the ``MISSION_SET_CURRENT`` message,
+  confirmed by a ``MISSION_CURRENT`` with that seq.
+- :class:`SetModeAuto`: ``MAV_CMD_DO_SET_MODE`` (176, param1 = ``MAV_MODE_FLAG_CUSTOM_MODE_ENABLED``,
+  param2 = custom mode). ArduPlane's AUTO is custom mode :data:`ARDUPLANE_MODE_AUTO` = 10
+  (``PLANE_MODE_AUTO``). Fallback: the ``SET_MODE`` message, confirmed by a ``HEARTBEAT``
+  whose ``custom_mode`` is 10.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from aclm_planner.mavlink.protocol import (
+    COMMAND_RETRIES,
+    COMMAND_TIMEOUT_S,
+    MAVLINK,
+    Exchange,
+    Message,
+    command_result_name,
+    enum_name,
+)
+
+#: ArduPlane custom mode number of AUTO (``PLANE_MODE_AUTO`` in ardupilotmega.xml).
+ARDUPLANE_MODE_AUTO = 10
+
+__all__ = ["ARDUPLANE_MODE_AUTO", "CommandLong", "SetMissionCurrent", "SetModeAuto"]
+
+
+class CommandLong(Exchange):
+    """Send ``COMMAND_LONG(command, params)`` until a matching ``COMMAND_ACK`` arrives."""
+
+    def __init__(self, target_system: int, target_component: int, command: int,
+                 params: tuple[float, ...], *, timeout_s: float = COMMAND_TIMEOUT_S,
+                 retries: int = COMMAND_RETRIES):
+        super().__init__()
+        self.target_system, self.target_component = target_system, target_component
+        self.command = command
+        self.params = tuple(float(p) for p in params) + (0.0,) * (7 - len(params))
+        self.timeout_s, self.retries = timeout_s, retries
+        self.confirmation = 0
+        self._deadline = 0.0
+
+    def _msg(self) -> Message:
+        return MAVLINK.MAVLink_command_long_message(
+            self.target_system, self.target_component, self.command, self.confirmation, *self.params)
+
+    def start(self, now_s: float) -> list[Message]:
+        self._deadline = now_s + self.timeout_s
+        return [self._msg()]
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        if self.finished or msg.get_type() != "COMMAND_ACK" or int(msg.command) != self.command:
+            return []
+        name = command_result_name(msg.result)
+        if int(msg.result) == MAVLINK.MAV_RESULT_IN_PROGRESS:
+            self._deadline = now_s + self.timeout_s
+            return []
+        self._finish(int(msg.result) == MAVLINK.MAV_RESULT_ACCEPTED, name,
+                     f"{enum_name('MAV_CMD', self.command)}: {name}")
+        return []
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        if self.finished or now_s < self._deadline:
+            return []
+        if self.confirmation >= self.retries:
+            self._finish(False, "TIMEOUT", f"no COMMAND_ACK for {enum_name('MAV_CMD', self.command)}"
+                         f" after {self.retries + 1} tries")
+            return []
+        self.confirmation += 1
+        self._deadline = now_s + self.timeout_s
+        return [self._msg()]
+
+
+class _SendUntil(Exchange):
+    """Send ``build()`` every ``timeout_s`` until ``confirmed(msg)`` is true for a received message."""
+
+    def __init__(self, label: str, build: Callable[[], Message], confirmed: Callable[[Message], bool],
+                 *, timeout_s: float, retries: int):
+        super().__init__()
+        self.label, self.build, self.confirmed = label, build, confirmed
+        self.timeout_s, self.retries, self.tries = timeout_s, retries, 0
+        self._deadline = 0.0
+
+    def start(self, now_s: float) -> list[Message]:
+        self._deadline = now_s + self.timeout_s
+        return [self.build()]
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        if not self.finished and self.confirmed(msg):
+            self._finish(True, "CONFIRMED", f"{self.label} confirmed")
+        return []
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        if self.finished or now_s < self._deadline:
+            return []
+        if self.tries >= self.retries:
+            self._finish(False, "TIMEOUT", f"{self.label} not confirmed after {self.retries + 1} tries")
+            return []
+        self.tries += 1
+        self._deadline = now_s + self.timeout_s
+        return [self.build()]
+
+
+class _WithFallback(Exchange):
+    """Run ``primary``; if it fails, run ``fallback``. ``result`` names both outcomes."""
+
+    def __init__(self, primary: Exchange, fallback: Exchange):
+        super().__init__()
+        self.primary, self.fallback = primary, fallback
+        self.active = primary
+
+    def start(self, now_s: float) -> list[Message]:
+        return self.active.start(now_s)
+
+    def _advance(self, out: list[Message], now_s: float) -> list[Message]:
+        if self.active is self.primary and self.primary.finished:
+            if self.primary.ok:
+                self._finish(True, self.primary.result, self.primary.detail)
+            else:
+                self.active = self.fallback
+                out = out + self.fallback.start(now_s)
+        elif self.active is self.fallback and self.fallback.finished:
+            detail = f"{self.primary.detail}; fallback: {self.fallback.detail}"
+            result = self.fallback.result if self.fallback.ok else self.primary.result
+            self._finish(self.fallback.ok, result, detail)
+        return out
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        if self.finished:
+            return []
+        return self._advance(self.active.on_message(msg, now_s), now_s)
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        if self.finished:
+            return []
+        return self._advance(self.active.on_tick(now_s), now_s)
+
+
+class SetMissionCurrent(_WithFallback):
+    """Make item ``seq`` current: DO_SET_MISSION_CURRENT, else MISSION_SET_CURRENT."""
+
+    def __init__(self, target_system: int, target_component: int, seq: int, *,
+                 timeout_s: float = COMMAND_TIMEOUT_S, retries: int = COMMAND_RETRIES):
+        self.seq = seq
+        primary = CommandLong(target_system, target_component, MAVLINK.MAV_CMD_DO_SET_MISSION_CURRENT,
+                              (seq,), timeout_s=timeout_s, retries=retries)
+        fallback = _SendUntil(
+            f"MISSION_SET_CURRENT({seq})",
+            lambda: MAVLINK.MAVLink_mission_set_current_message(target_system, target_component, seq),
+            lambda m: m.get_type() == "MISSION_CURRENT" and int(m.seq) == seq,
+            timeout_s=timeout_s, retries=retries)
+        super().__init__(primary, fallback)
+
+
+class SetModeAuto(_WithFallback):
+    """Switch to AUTO: DO_SET_MODE(custom mode), else SET_MODE confirmed by HEARTBEAT."""
+
+    def __init__(self, target_system: int, target_component: int, *,
+                 custom_mode: int = ARDUPLANE_MODE_AUTO, timeout_s: float = COMMAND_TIMEOUT_S,
+                 retries: int = COMMAND_RETRIES):
+        self.custom_mode = custom_mode
+        flag = MAVLINK.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        primary = CommandLong(target_system, target_component, MAVLINK.MAV_CMD_DO_SET_MODE,
+                              (flag, custom_mode), timeout_s=timeout_s, retries=retries)
+        fallback = _SendUntil(
+            f"SET_MODE(custom_mode={custom_mode})",
+            lambda: MAVLINK.MAVLink_set_mode_message(target_system, flag, custom_mode),
+            lambda m: m.get_type() == "HEARTBEAT" and int(m.custom_mode) == custom_mode,
+            timeout_s=timeout_s, retries=retries)
+        super().__init__(primary, fallback)

@@ -1,0 +1,69 @@
+"""Shared pieces of the MAVLink state machines: dialect, the exchange interface, names.
+
+Every state machine here is *pure*: it never touches a socket. A driver (``link.py``, a test
+or a simulator) feeds it received pymavlink messages and clock ticks and sends what it
+returns::
+
+    out = ex.start(now_s)                 # messages to send
+    out = ex.on_message(msg, now_s)       # a received message
+    out = ex.on_tick(now_s)               # time passed; re-sends on timeout
+    ex.finished, ex.ok
+
+Times are seconds of any monotonic clock. Messages are built with :data:`MAVLINK`, the
+MAVLink 2 ``ardupilotmega`` dialect of pymavlink (so ``mission_type`` is carried).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as MAVLINK  # noqa: N812
+
+#: MAVLink message object (pymavlink ``MAVLink_message``).
+Message = Any
+
+#: Seconds to wait for each answer of the mission protocol (MAVLink guide: ~1.5 s).
+STEP_TIMEOUT_S = 1.5
+#: Re-sends of one step before giving up.
+STEP_RETRIES = 5
+#: Seconds to wait for a COMMAND_ACK.
+COMMAND_TIMEOUT_S = 1.5
+#: Re-sends of a COMMAND_LONG (confirmation field incremented).
+COMMAND_RETRIES = 3
+
+
+def enum_name(enum: str, value: int) -> str:
+    """Name of ``value`` in MAVLink enum ``enum`` (``"MAV_MISSION_RESULT"``), or ``"<enum>_<v>"``."""
+    entry = MAVLINK.enums.get(enum, {}).get(int(value))
+    return entry.name if entry is not None else f"{enum}_{int(value)}"
+
+
+def mission_result_name(value: int) -> str:
+    """``MAV_MISSION_RESULT`` name, e.g. 0 -> ``"MAV_MISSION_ACCEPTED"``."""
+    return enum_name("MAV_MISSION_RESULT", value)
+
+
+def command_result_name(value: int) -> str:
+    """``MAV_RESULT`` name, e.g. 3 -> ``"MAV_RESULT_UNSUPPORTED"``."""
+    return enum_name("MAV_RESULT", value)
+
+
+class Exchange:
+    """Base of the pure state machines. Subclasses set ``finished``/``ok``/``result``/``detail``."""
+
+    def __init__(self) -> None:
+        self.finished = False
+        self.ok = False
+        self.result = ""
+        self.detail = ""
+
+    def start(self, now_s: float) -> list[Message]:
+        raise NotImplementedError
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        return []
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        return []
+
+    def _finish(self, ok: bool, result: str, detail: str) -> None:
+        self.finished, self.ok, self.result, self.detail = True, ok, result, detail
