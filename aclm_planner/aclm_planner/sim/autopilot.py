@@ -61,11 +61,16 @@ class BankHold:
     k_phi: float = 1.6
     k_p: float = 0.35
     k_beta: float = 2.0
-    k_r: float = 0.0
+    k_i: float = 0.5
+    integ: float = 0.0
 
-    def aileron(self, phi_cmd_rad: float, phi_rad: float, p_rad_s: float) -> float:
-        """Aileron command (normalised, +roll right)."""
-        return self.k_phi * (phi_cmd_rad - phi_rad) - self.k_p * p_rad_s
+    def aileron(self, phi_cmd_rad: float, phi_rad: float, p_rad_s: float,
+                dt_s: float = 0.0) -> float:
+        """Aileron command (normalised, +roll right); the integrator trims out
+        the model's residual rolling moment so a commanded 0 deg bank is 0 deg."""
+        e = phi_cmd_rad - phi_rad
+        self.integ = _clip(self.integ + e * dt_s, -0.1 / self.k_i, 0.1 / self.k_i)
+        return self.k_phi * e + self.k_i * self.integ - self.k_p * p_rad_s
 
     def rudder(self, beta_rad: float) -> float:
         """Rudder command (normalised, +nose left for this model) nulling beta."""
@@ -95,6 +100,6 @@ class Autopilot:
         q_turn = G_FPS2 * math.tan(phi) / v_fps * math.sin(phi) * math.cos(theta)
         el = self.pitch.elevator(v, airspeed_cmd_kt, theta,
                                  fdm["velocities/q-rad_sec"], fdm.dt_s, q_turn)
-        ail = self.roll.aileron(bank_cmd_rad, phi, fdm["velocities/p-rad_sec"])
+        ail = self.roll.aileron(bank_cmd_rad, phi, fdm["velocities/p-rad_sec"], fdm.dt_s)
         rud = self.roll.rudder(fdm["aero/beta-rad"])
         return el, ail, rud

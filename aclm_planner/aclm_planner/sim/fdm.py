@@ -102,9 +102,21 @@ class C182Fdm:
         f["ic/psi-true-deg"] = heading_deg
         f["ic/vc-kts"] = cas_kt
         f["ic/gamma-deg"] = -gamma_deg
-        self.set_wind(wind_speed_kt, wind_from_deg)
         if not f.run_ic():
             raise RuntimeError("jsbsim run_ic failed")
+        if wind_speed_kt > 0.0:
+            # start already moving with the air mass: ground velocity = air + wind
+            n, e = wind_ned_fps(wind_speed_kt, wind_from_deg)
+            vt = f["velocities/vt-fps"]
+            hdg, gam = math.radians(heading_deg), math.radians(gamma_deg)
+            f["ic/vn-fps"] = vt * math.cos(gam) * math.cos(hdg) + n
+            f["ic/ve-fps"] = vt * math.cos(gam) * math.sin(hdg) + e
+            f["ic/vd-fps"] = vt * math.sin(gam)
+            f["ic/psi-true-deg"] = heading_deg
+            self.set_wind(wind_speed_kt, wind_from_deg)
+            if not f.run_ic():
+                raise RuntimeError("jsbsim run_ic failed")
+        self.set_wind(wind_speed_kt, wind_from_deg)
         f["propulsion/set-running"] = -1
         f["fcs/mixture-cmd-norm"] = 1.0
         f["fcs/throttle-cmd-norm"] = 0.6

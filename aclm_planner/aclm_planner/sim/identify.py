@@ -80,7 +80,6 @@ def glide_point(cas_kt: float, bank_deg: float = 0.0, alt_ft: float = 9000.0,
     fdm.fail_engine()
     ap = Autopilot.default()
     phi_cmd = math.radians(bank_deg)
-    dt = fdm.dt_s
     rows = []
     while fdm.fdm.get_sim_time() < settle_s + measure_s:
         # roll in gently over the first 10 s
@@ -100,7 +99,6 @@ def glide_point(cas_kt: float, bank_deg: float = 0.0, alt_ft: float = 9000.0,
     q = float(np.mean(qbar))
     lift = w_lb * math.cos(gam) / math.cos(math.radians(bank_deg))
     drag = w_lb * math.sin(gam) - w_lb / G_FPS2 * dvdt
-    del dt
     return GlidePoint(cas_cmd_kt=float(cas_kt), bank_deg=float(bank_deg),
                       cas_kt=float(np.mean(cas)), tas_kt=float(np.mean(vt)) / KT_TO_FPS,
                       alt_ft=float(np.mean(h)), sink_fpm=float(np.mean(sink)) * 60.0,

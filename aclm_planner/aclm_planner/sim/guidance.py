@@ -1,0 +1,208 @@
+"""Waypoint guidance for the engine-out glide: fly-by switching, cross-track law
+via bank, final alignment onto the runway heading, altitude-profile tracking by
+airspeed modulation. Pure Python; no JSBSim.
+
+Frames: a local tangent plane (east, north metres) about the first waypoint,
+built from the WGS84 radii of curvature there. Over the 20-30 km of a glide the
+flat-earth error is below 1e-4 of the distance (a few metres), well inside the
+tolerances the simulator reports. Cross-track error is positive right of the leg.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["Waypoint", "LocalTangentPlane", "GuidanceCommand", "WaypointGuidance"]
+
+G_MS2 = 9.80665
+KT_TO_MS = 1852.0 / 3600.0
+FT_TO_M = 0.3048
+WGS84_A = 6378137.0
+WGS84_E2 = 6.69437999014e-3
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """One mission point: WGS84 degrees, feet MSL, planned course (deg true, or
+    None), commanded airspeed (kt, KCAS; None = keep the previous one)."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_ft: float
+    course_deg: float | None = None
+    airspeed_kt: float | None = None
+
+
+class LocalTangentPlane:
+    """Equirectangular east/north metres about (lat0_deg, lon0_deg), WGS84 radii."""
+
+    def __init__(self, lat0_deg: float, lon0_deg: float) -> None:
+        self.lat0, self.lon0 = lat0_deg, lon0_deg
+        s = math.sin(math.radians(lat0_deg))
+        w = math.sqrt(1.0 - WGS84_E2 * s * s)
+        self.r_n = WGS84_A * (1.0 - WGS84_E2) / w ** 3   # meridian radius, m
+        self.r_e = WGS84_A / w * math.cos(math.radians(lat0_deg))
+
+    def to_local(self, lat_deg: float, lon_deg: float) -> tuple[float, float]:
+        """(east_m, north_m) of a WGS84 point."""
+        return (math.radians(lon_deg - self.lon0) * self.r_e,
+                math.radians(lat_deg - self.lat0) * self.r_n)
+
+
+@dataclass(frozen=True)
+class GuidanceCommand:
+    """Output of one guidance step."""
+
+    bank_rad: float
+    airspeed_kt: float
+    leg: int
+    cross_track_m: float
+    along_to_go_m: float
+    alt_planned_ft: float
+    passed_threshold: bool
+
+
+class WaypointGuidance:
+    """Fly a list of :class:`Waypoint` down to the last one (the threshold).
+
+    Parameters
+    ----------
+    waypoints : list of Waypoint
+        At least two. The last is the runway threshold; if it carries
+        ``course_deg`` (runway heading), the final leg is the extended runway
+        centreline through it, so the fly-by onto it is the final alignment turn.
+    turn_radius_m : float
+        Planned ground turn radius R; fly-by switching at R tan(|dchi|/2) and the
+        turn rate is limited to ~1.2 V_g/R so the aircraft flies the planned arc.
+    bank_limit_deg : float
+        Bank limit.
+    v_bg_kt, v_fe_kt : float
+        Airspeed limits of the altitude-tracking modulation (KCAS).
+    k_alt_kt_per_ft : float
+        Airspeed increment per foot above the planned profile (0 disables).
+    """
+
+    def __init__(self, waypoints: list[Waypoint], turn_radius_m: float = 914.4,
+                 bank_limit_deg: float = 30.0, v_bg_kt: float = 80.0, v_fe_kt: float = 100.0,
+                 k_alt_kt_per_ft: float = 0.08, xtk_gain_per_m: float = 1.0 / 150.0,
+                 chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0) -> None:
+        if len(waypoints) < 2:
+            raise ValueError("guidance needs at least two waypoints")
+        self.wps = list(waypoints)
+        self.ltp = LocalTangentPlane(waypoints[0].lat_deg, waypoints[0].lon_deg)
+        self.pts = [self.ltp.to_local(w.lat_deg, w.lon_deg) for w in self.wps]
+        self.R = turn_radius_m
+        self.bank_limit = math.radians(bank_limit_deg)
+        self.v_bg, self.v_fe = v_bg_kt, v_fe_kt
+        self.k_alt = k_alt_kt_per_ft
+        self.k_xt = xtk_gain_per_m
+        self.chi_inf = math.radians(chi_intercept_deg)
+        self.tau = tau_chi_s
+        self.leg = 0
+        self.legs = [self._leg_geometry(i) for i in range(len(self.wps) - 1)]
+        speeds, v = [], None
+        for w in self.wps:
+            v = w.airspeed_kt if w.airspeed_kt is not None else v
+            speeds.append(v)
+        first = next((s for s in speeds if s is not None), 0.5 * (v_bg_kt + v_fe_kt))
+        self.speeds = [s if s is not None else first for s in speeds]
+
+    def _leg_geometry(self, i: int) -> tuple[tuple[float, float], tuple[float, float], float]:
+        """(start point, unit vector, length) of leg i (metres, local frame)."""
+        (x0, y0), (x1, y1) = self.pts[i], self.pts[i + 1]
+        last = i == len(self.wps) - 2
+        crs = self.wps[-1].course_deg
+        if last and crs is not None:
+            u = (math.sin(math.radians(crs)), math.cos(math.radians(crs)))
+            length = (x1 - x0) * u[0] + (y1 - y0) * u[1]
+            return (x1 - u[0] * length, y1 - u[1] * length), u, length
+        d = math.hypot(x1 - x0, y1 - y0)
+        if d < 1e-6:
+            raise ValueError(f"waypoints {i} and {i + 1} coincide")
+        return (x0, y0), ((x1 - x0) / d, (y1 - y0) / d), d
+
+    @staticmethod
+    def _course(u: tuple[float, float]) -> float:
+        return math.atan2(u[0], u[1])
+
+    def _switch_distance(self, i: int) -> float:
+        if i + 1 >= len(self.legs):
+            return 0.0
+        d = _wrap(self._course(self.legs[i + 1][1]) - self._course(self.legs[i][1]))
+        return self.R * math.tan(min(abs(d), math.radians(170.0)) / 2.0)
+
+    def leg_position(self, i: int, e: float, n: float) -> tuple[float, float]:
+        """(along_to_go_m, cross_track_m) on leg ``i`` (cross-track + right)."""
+        (x0, y0), u, length = self.legs[i]
+        along = (e - x0) * u[0] + (n - y0) * u[1]
+        xt = (e - x0) * u[1] - (n - y0) * u[0]
+        return length - along, xt
+
+    def update(self, lat_deg: float, lon_deg: float, alt_ft: float, course_deg: float,
+               ground_speed_kt: float) -> GuidanceCommand:
+        """One guidance step from the current ground state."""
+        e, n = self.ltp.to_local(lat_deg, lon_deg)
+        to_go, xt = self.leg_position(self.leg, e, n)
+        while self.leg + 1 < len(self.legs) and to_go <= self._switch_distance(self.leg):
+            self.leg += 1
+            to_go, xt = self.leg_position(self.leg, e, n)
+        i = self.leg
+        _, u, length = self.legs[i]
+        chi_leg = self._course(u)
+        chi_cmd = chi_leg - self.chi_inf * (2.0 / math.pi) * math.atan(self.k_xt * xt)
+        vg = max(ground_speed_kt * KT_TO_MS, 20.0)
+        chi_err = _wrap(chi_cmd - math.radians(course_deg))
+        rate_lim = 1.2 * vg / self.R
+        chidot = max(-rate_lim, min(rate_lim, chi_err / self.tau))
+        bank = math.atan(vg * chidot / G_MS2)
+        bank = max(-self.bank_limit, min(self.bank_limit, bank))
+        frac = min(1.0, max(0.0, 1.0 - to_go / length)) if length > 0 else 1.0
+        h_plan = self.wps[i].alt_ft + frac * (self.wps[i + 1].alt_ft - self.wps[i].alt_ft)
+        v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_plan)
+        v_cmd = max(self.v_bg, min(self.v_fe, v_cmd))
+        passed = i == len(self.legs) - 1 and to_go <= 0.0
+        return GuidanceCommand(bank, v_cmd, i, xt, to_go, h_plan, passed)
+
+
+    def reference_path(self, spacing_m: float = 10.0) -> tuple[list[float], list[float]]:
+        """The planned ground path the aircraft should fly: legs joined by fly-by
+        arcs of radius R tangent to both legs, densified every ``spacing_m``.
+        Returns (east_m, north_m) lists in this guidance's local frame."""
+        ee, nn = [], []
+
+        def line(p, q):
+            d = math.hypot(q[0] - p[0], q[1] - p[1])
+            k = max(1, int(d / spacing_m))
+            for j in range(k + 1):
+                ee.append(p[0] + (q[0] - p[0]) * j / k)
+                nn.append(p[1] + (q[1] - p[1]) * j / k)
+
+        (x0, y0), u0, _ = self.legs[0]
+        start = (x0, y0)
+        for i in range(len(self.legs)):
+            (xs, ys), u, length = self.legs[i]
+            end = (xs + u[0] * length, ys + u[1] * length)
+            if i + 1 < len(self.legs):
+                u2 = self.legs[i + 1][1]
+                dchi = _wrap(self._course(u2) - self._course(u))
+                d = self._switch_distance(i)
+                t1 = (end[0] - u[0] * d, end[1] - u[1] * d)
+                line(start, t1)
+                sgn = 1.0 if dchi > 0 else -1.0  # + = right turn (course increases)
+                c = (t1[0] + sgn * self.R * u[1], t1[1] - sgn * self.R * u[0])
+                a0 = math.atan2(t1[1] - c[1], t1[0] - c[0])
+                k = max(2, int(self.R * abs(dchi) / spacing_m))
+                for j in range(k + 1):
+                    a = a0 - sgn * abs(dchi) * j / k
+                    ee.append(c[0] + self.R * math.cos(a))
+                    nn.append(c[1] + self.R * math.sin(a))
+                start = (ee[-1], nn[-1])
+            else:
+                line(start, end)
+        return ee, nn
+
+
+def _wrap(a_rad: float) -> float:
+    """Wrap an angle to (-pi, pi]."""
+    return (a_rad + math.pi) % (2.0 * math.pi) - math.pi
