@@ -104,7 +104,8 @@ class FlightLog:
         counts samples within [v_bg - margin, v_FE + margin]. The approach fix is
         the last-but-one waypoint: the errors there are taken at the logged point
         closest to it (``cross_track_at_fix_m`` is that horizontal distance; a
-        fly-by passes inside the corner by R (1/cos(dchi/2) - 1)). ``reached_threshold``: crossed the threshold line with
+        fly-by passes inside the corner by R (1/cos(dchi/2) - 1)).
+        ``reached_threshold``: crossed the threshold line with
         |xte| <= ``threshold_xte_m`` above the ground.
         """
         a = self.as_arrays()
