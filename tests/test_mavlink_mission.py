@@ -17,7 +17,7 @@ from aclm_planner.mavlink.mission import (
     PlanNotUploadable,
     plan_to_mission,
 )
-from aclm_planner.mavlink.wpl import read_wpl, write_wpl, wpl_text
+from aclm_planner.mavlink.wpl import read_wpl, wpl_text, write_wpl
 
 THRESHOLD = (38.8498, -77.0322, 4.0)  # DCA runway 33 threshold, metres MSL
 HEADING_DEG = 323.0

@@ -4,6 +4,7 @@
 in and out::
 
     FaultyVehicle(vp, drop=[FaultRule("MISSION_REQUEST_INT", seq=2)])        # one lost request
+    FaultyVehicle(vp, drop_in=[FaultRule("MISSION_ITEM_INT", seq=2)])        # one lost item
     FaultyVehicle(vp, duplicate=[FaultRule("MISSION_REQUEST_INT", seq=1, after=2)])  # stale copy
     FaultyVehicle(vp, delay=[FaultRule("MISSION_ACK", after=1)])             # reordered
     FaultyVehicle(vp, nack=NackRule(seq=3, result=MAV_MISSION_NO_SPACE))     # reject item 3
@@ -55,11 +56,13 @@ class FaultyVehicle:
     """A vehicle protocol whose link misbehaves; see the module docstring."""
 
     def __init__(self, protocol: VehicleMissionProtocol, *, drop: list[FaultRule] | None = None,
+                 drop_in: list[FaultRule] | None = None,
                  duplicate: list[FaultRule] | None = None, delay: list[FaultRule] | None = None,
                  nack: NackRule | None = None, silent: bool = False,
                  cut_after_items: int | None = None):
         self.protocol = protocol
         self.drop, self.duplicate, self.delay = drop or [], duplicate or [], delay or []
+        self.drop_in = drop_in or []
         self.silent = silent
         self.cut_after_items = cut_after_items
         self.items_seen = 0
@@ -87,6 +90,9 @@ class FaultyVehicle:
 
     def on_message(self, msg: Message, now_s: float) -> list[Message]:
         if self.link_down:
+            return []
+        if any(r.matches(msg) for r in self.drop_in):
+            self.dropped_log.append("in:" + _label(msg))
             return []
         if msg.get_type() == "MISSION_ITEM_INT":
             self.items_seen += 1
