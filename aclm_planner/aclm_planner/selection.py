@@ -1,0 +1,240 @@
+"""Landing-site selection: reachability, headwind and the utility ranking ([P] Sec. IV-A, ALGORITHM 6).
+
+For each runway end (site) seen from the state s_0 = (lat, lon, h_0):
+
+* approach fix s_N 1 NM out on the extended centreline at h_N (:mod:`aclm_planner.approach`);
+* slope gamma_{0->N} = atan((h_0 - h_N) / d_gc(s_0, s_N)), deg;
+* reachable iff h_0 - h_N >= d_gc tan(gamma_req) + margin_ft, with gamma_req the best-glide
+  angle gamma_bg at the bearing s_0 -> threshold (the shallowest glide the wind allows).
+  Default margin pi R tan(gamma_T) (about 750 ft for the C182): the altitude of a
+  180-deg alignment turn that a straight-line slope does not include;
+* headwind v_hw = W cos(chi_t - psi_w), kt (negative = tailwind).
+
+Utility (terms normalised by their maxima over all sites, reachable or not):
+
+    U = w_gamma gamma/gamma_max + w_w v_hw/v_hw,max + w_d U_d + w_c (1 - delta_com) + w_m (1 - delta_mil)
+
+with U_d = (l/l_max + w/w_max)/2 in the paper ([P] Eq. util, ``PAPER_WEIGHTS``) and
+U_d = l/l_max + w/w_max in the reference code (``CODE_WEIGHTS``, weights sum to 1.05;
+ALGORITHM 6.4). v_hw,max <= 0 (no headwind anywhere, e.g. calm) gives U_w = 0.
+``CODE_COMPATIBLE`` also reproduces the code's ranking-time choices: h_N from gamma_opt at
+course 0 and reachability gamma_{0->N} >= gamma_bg(0 deg) with no margin.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+from aclm_msgs_json.error_codes import PlanErrorCode
+from aclm_planner.approach import WGS84, ApproachFix, approach_fix
+from aclm_planner.sites import RunwayEnd
+from aclm_planner.units import FT_TO_M
+
+__all__ = ["UtilityWeights", "SelectionOptions", "RankedSite", "SiteRanking", "rank_sites",
+           "PAPER_WEIGHTS", "CODE_WEIGHTS", "PAPER_OPTIONS", "CODE_COMPATIBLE", "SiteSelectionError",
+           "InvalidState", "StateOutsideRegion", "NoReachableSite", "MAX_ALTITUDE_FT"]
+
+MAX_ALTITUDE_FT = 45000.0  #: highest state altitude accepted (ft MSL); a C182 glide starts far lower
+
+
+class SiteSelectionError(ValueError):
+    """Base of the selection errors; ``error_code`` is the PlanErrorCode to report."""
+
+    error_code = PlanErrorCode.UNKNOWN
+
+
+class InvalidState(SiteSelectionError):
+    error_code = PlanErrorCode.INVALID_MESSAGE
+
+
+class StateOutsideRegion(SiteSelectionError):
+    error_code = PlanErrorCode.STATE_OUTSIDE_REGION
+
+
+class NoReachableSite(SiteSelectionError):
+    error_code = PlanErrorCode.NO_REACHABLE_SITE
+
+
+@dataclass(frozen=True)
+class UtilityWeights:
+    """Weights of the utility terms; ``dimension_mode`` "mean" (paper) or "each" (code)."""
+
+    slope: float = 0.5  # w_gamma
+    headwind: float = 0.1  # w_w
+    dimensions: float = 0.05  # w_d
+    commercial: float = 0.15  # w_c, on 1 - delta_com
+    military: float = 0.15  # w_m, on 1 - delta_mil
+    dimension_mode: str = "mean"
+
+    def __post_init__(self) -> None:
+        if self.dimension_mode not in ("mean", "each"):
+            raise ValueError(f"dimension_mode must be 'mean' or 'each', got {self.dimension_mode!r}")
+
+
+PAPER_WEIGHTS = UtilityWeights()
+CODE_WEIGHTS = UtilityWeights(dimension_mode="each")
+
+
+@dataclass(frozen=True)
+class SelectionOptions:
+    """How sites are screened and scored.
+
+    ranking_fix_gamma : "bg_bearing" (h_N from gamma_bg at the bearing s_0 -> threshold, as
+        planned) or "ref_course0" (the code's gamma_opt at course 0)
+    reach_gamma : "bg_bearing" (gamma_bg at that bearing) or "bg_course0" (the code)
+    margin_ft : altitude margin of the reachability test, ft; None = pi R tan(gamma_T)
+    """
+
+    weights: UtilityWeights = PAPER_WEIGHTS
+    ranking_fix_gamma: str = "bg_bearing"
+    reach_gamma: str = "bg_bearing"
+    margin_ft: float | None = None
+
+
+PAPER_OPTIONS = SelectionOptions()
+CODE_COMPATIBLE = SelectionOptions(weights=CODE_WEIGHTS, ranking_fix_gamma="ref_course0",
+                                   reach_gamma="bg_course0", margin_ft=0.0)
+
+
+@dataclass(frozen=True)
+class RankedSite:
+    """One scored runway end. ``terms`` are the normalised U_* values, ``contributions`` weighted."""
+
+    runway: RunwayEnd
+    fix: ApproachFix  # planning-time s_N: h_N from gamma_bg at the bearing s_0 -> threshold
+    ranking_fix_alt_ft: float  # h_N used for the slope (differs from fix.alt_ft if code-compatible)
+    bearing_deg: float  # s_0 -> threshold, deg true
+    distance_ft: float  # d_gc(s_0, s_N), ft
+    slope_deg: float  # gamma_{0->N}
+    gamma_bg_deg: float  # at the bearing
+    gamma_fe_deg: float  # at the bearing: above it the plan must lose height (loiter/S-turns)
+    required_gamma_deg: float
+    margin_ft: float
+    altitude_excess_ft: float  # h_0 - h_N - d tan(gamma_req) - margin: < 0 means short
+    reachable: bool
+    headwind_kt: float
+    crosswind_kt: float
+    terms: dict[str, float] = field(default_factory=dict)
+    contributions: dict[str, float] = field(default_factory=dict)
+    utility: float = float("nan")
+    rank: int | None = None
+
+    @property
+    def label(self) -> str:
+        return self.runway.label
+
+    @property
+    def reason(self) -> str:
+        """Empty if reachable, else e.g. "needs 2300 ft more"."""
+        if self.reachable:
+            return ""
+        return f"needs {_round_ft(-self.altitude_excess_ft):.0f} ft more"
+
+
+def _round_ft(x: float) -> float:
+    return max(10.0, 10.0 * math.ceil(x / 10.0))
+
+
+@dataclass(frozen=True)
+class SiteRanking:
+    """Result of :func:`rank_sites`: reachable sites best first, unreachable ones with reasons."""
+
+    ranked: list[RankedSite]
+    unreachable: list[RankedSite]
+
+    def best(self) -> RankedSite:
+        """The best reachable site; raises :class:`NoReachableSite` naming the nearest miss."""
+        if self.ranked:
+            return self.ranked[0]
+        raise NoReachableSite(self.message)
+
+    @property
+    def message(self) -> str:
+        if self.ranked:
+            return f"best site {self.ranked[0].label} (U = {self.ranked[0].utility:.4f})"
+        if not self.unreachable:
+            return "no reachable site: no runway in the site list"
+        near = min(self.unreachable, key=lambda s: -s.altitude_excess_ft)
+        return f"no reachable site: nearest {near.label} {near.reason}"
+
+
+def _validate_state(lat_deg: float, lon_deg: float, alt_ft: float, region: Any) -> None:
+    if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in (lat_deg, lon_deg, alt_ft)):
+        raise InvalidState(f"state must be finite numbers, got lat {lat_deg}, lon {lon_deg}, alt {alt_ft} ft")
+    if not (-90 <= lat_deg <= 90 and -180 <= lon_deg <= 180):
+        raise InvalidState(f"state position ({lat_deg}, {lon_deg}) is not a WGS84 position")
+    if not 0 <= alt_ft <= MAX_ALTITUDE_FT:
+        raise InvalidState(f"state altitude {alt_ft} ft MSL outside 0..{MAX_ALTITUDE_FT:.0f} ft")
+    if region is not None and not (region.lat_min_deg <= lat_deg <= region.lat_max_deg
+                                   and region.lon_min_deg <= lon_deg <= region.lon_max_deg):
+        raise StateOutsideRegion(
+            f"state ({lat_deg:.5f}, {lon_deg:.5f}) outside the region {region.lat_min_deg}..{region.lat_max_deg} N, "
+            f"{region.lon_min_deg}..{region.lon_max_deg} E")
+
+
+def rank_sites(lat_deg: float, lon_deg: float, alt_ft: float, glide: Any, runways: Sequence[RunwayEnd], *,
+               options: SelectionOptions = PAPER_OPTIONS, region: Any = None) -> SiteRanking:
+    """Score and rank runway ends from the state s_0.
+
+    Parameters
+    ----------
+    lat_deg, lon_deg, alt_ft : state s_0, WGS84 deg and ft MSL
+    glide : GlideModel or ReferenceGlideTables (with the wind)
+    runways : candidate runway ends
+    options : SelectionOptions (PAPER_OPTIONS by default; CODE_COMPATIBLE reproduces the code)
+    region : optional lat/lon box the state must be in (raises StateOutsideRegion)
+
+    Raises InvalidState for NaN/absurd input. Never raises for "nothing reachable": check
+    ``ranking.ranked`` or call ``ranking.best()``.
+    """
+    _validate_state(lat_deg, lon_deg, alt_ft, region)
+    margin = options.margin_ft
+    if margin is None:
+        margin = math.pi * glide.turn_radius_ft * math.tan(math.radians(glide.gamma_turn_nominal_deg))
+    wind = glide.wind
+    sites = []
+    for rw in runways:
+        az, _, _ = WGS84.inv(lon_deg, lat_deg, rw.lon_deg, rw.lat_deg)
+        bearing = az % 360.0
+        g_bg = glide.gamma_bg_deg(bearing)
+        fix = approach_fix(rw.lat_deg, rw.lon_deg, rw.elevation_ft, rw.heading_deg, g_bg)
+        if options.ranking_fix_gamma == "ref_course0":
+            rank_alt = approach_fix(rw.lat_deg, rw.lon_deg, rw.elevation_ft, rw.heading_deg,
+                                    glide.gamma_ref_deg(0.0)).alt_ft
+        else:
+            rank_alt = fix.alt_ft
+        distance_ft = max(WGS84.inv(lon_deg, lat_deg, fix.lon_deg, fix.lat_deg)[2] / FT_TO_M, 1.0)
+        drop = alt_ft - rank_alt
+        required = glide.gamma_bg_deg(0.0) if options.reach_gamma == "bg_course0" else g_bg
+        excess = drop - distance_ft * math.tan(math.radians(required)) - margin
+        beta = math.radians(rw.heading_deg - wind.from_deg)
+        sites.append(RankedSite(
+            runway=rw, fix=fix, ranking_fix_alt_ft=rank_alt, bearing_deg=bearing, distance_ft=distance_ft,
+            slope_deg=math.degrees(math.atan2(drop, distance_ft)), gamma_bg_deg=g_bg,
+            gamma_fe_deg=glide.gamma_fe_deg(bearing), required_gamma_deg=required, margin_ft=margin,
+            altitude_excess_ft=excess, reachable=excess >= 0.0,
+            headwind_kt=wind.speed_kt * math.cos(beta), crosswind_kt=-wind.speed_kt * math.sin(beta)))
+    if not sites:
+        return SiteRanking([], [])
+    w = options.weights
+    g_max = max(s.slope_deg for s in sites)
+    l_max = max(0.0, *(s.runway.length_ft for s in sites))
+    wd_max = max(0.0, *(s.runway.width_ft for s in sites))
+    hw_max = max(0.0, *(s.headwind_kt for s in sites))
+    scored = []
+    for s in sites:
+        u_d = (s.runway.length_ft / l_max + s.runway.width_ft / wd_max)
+        terms = {"U_gamma": s.slope_deg / g_max if g_max > 0 else 0.0,
+                 "U_w": s.headwind_kt / hw_max if hw_max > 0 else 0.0,
+                 "U_d": 0.5 * u_d if w.dimension_mode == "mean" else u_d,
+                 "U_c": 1.0 - float(s.runway.commercial), "U_m": 1.0 - float(s.runway.military)}
+        contributions = {"U_gamma": w.slope * terms["U_gamma"], "U_w": w.headwind * terms["U_w"],
+                         "U_d": w.dimensions * terms["U_d"], "U_c": w.commercial * terms["U_c"],
+                         "U_m": w.military * terms["U_m"]}
+        scored.append(replace(s, terms=terms, contributions=contributions, utility=sum(contributions.values())))
+    reachable = sorted((s for s in scored if s.reachable), key=lambda s: -s.utility)
+    ranked = [replace(s, rank=i + 1) for i, s in enumerate(reachable)]
+    unreachable = sorted((s for s in scored if not s.reachable), key=lambda s: -s.altitude_excess_ft)
+    return SiteRanking(ranked, unreachable)
