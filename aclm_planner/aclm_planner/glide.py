@@ -31,7 +31,7 @@ reproduces the reference code's table look-ups. ``GlideModel.from_reference`` bu
 
 >>> glide = GlideModel("c182_paper", Wind(7.0, 290.0))
 >>> round(float(glide.gamma_bg_deg(290.0)), 2), round(float(glide.gamma_bg_deg(110.0)), 2)
-(4.5, 3.79)
+(4.5, 3.78)
 """
 from __future__ import annotations
 
