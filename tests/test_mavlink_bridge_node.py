@@ -1,0 +1,137 @@
+"""mavlink_bridge_node in a fresh rclpy Context against the pymavlink test vehicle on loopback."""
+from __future__ import annotations
+
+import time
+import uuid
+
+import pytest
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+from test_mavlink_mission import make_plan
+
+from aclm_msgs_json import decode, encode
+from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
+from aclm_planner.mavlink.faults import FaultyVehicle
+from aclm_planner.mavlink.link import local_port, open_link
+from aclm_planner.mavlink.mission import plan_to_mission
+from aclm_planner.mavlink.vehicle import VehicleLink, VehicleMissionProtocol
+from aclm_planner.mavlink.wpl import read_wpl
+from aclm_planner.mavlink_bridge_node import MavlinkBridgeNode
+
+pytestmark = pytest.mark.ros
+
+
+@pytest.fixture
+def graph(tmp_path):
+    ctx = Context()
+    rclpy.init(context=ctx)
+    ns = "/t" + uuid.uuid4().hex[:8]  # private namespace: other test runs may share the domain
+    made = {"nodes": [], "links": []}
+
+    def build(protocol, **params):
+        conn = open_link("udpin:127.0.0.1:0", source_system=1, source_component=1)
+        made["links"].append(VehicleLink(protocol, conn).start())
+        overrides = dict(connection_url=f"udpout:127.0.0.1:{local_port(conn)}", step_timeout_s=0.3,
+                         retries=3, command_timeout_s=0.3, command_retries=2,
+                         wpl_export_path=str(tmp_path / "plan.waypoints"))
+        overrides.update(params)
+        bridge = MavlinkBridgeNode(context=ctx, namespace=ns, parameter_overrides=[
+            Parameter(k, value=v) for k, v in overrides.items()])
+        peer = rclpy.create_node("bridge_peer", namespace=ns, context=ctx)
+        statuses = []
+        peer.create_subscription(String, "handoff/status",
+                                 lambda m: statuses.append(decode(m, expect="handoff_status")), RELIABLE_QOS)
+        pub = peer.create_publisher(String, "plan", LATCHED_QOS)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(bridge)
+        ex.add_node(peer)
+        made["nodes"] += [bridge, peer]
+        made["executor"] = ex
+        return bridge, peer, pub, statuses, ex
+
+    yield build
+    made["executor"].shutdown()
+    for n in made["nodes"]:
+        n.destroy_node()
+    for link in made["links"]:
+        link.stop()
+    rclpy.shutdown(context=ctx)
+
+
+def spin_until(ex, cond, timeout_s=15.0):
+    deadline = time.monotonic() + timeout_s
+    while not cond() and time.monotonic() < deadline:
+        ex.spin_once(timeout_sec=0.05)
+    return cond()
+
+
+def test_bridge_node__final_plan_reaches_done(graph):
+    vp = VehicleMissionProtocol()
+    bridge, peer, pub, statuses, ex = graph(vp)
+    pub.publish(String(data="{not json"))  # one log line, the node keeps running
+    pub.publish(encode(make_plan("prov", provisional=True)))
+    time.sleep(0.2)
+    pub.publish(encode(make_plan("final-1")))
+    assert spin_until(ex, lambda: any(s["step"] in ("done", "failed") for s in statuses))
+    steps = [s["step"] for s in statuses]
+    assert steps[-1] == "done", statuses[-1]
+    assert all(s["plan_id"] == "final-1" for s in statuses)  # provisional plan ignored
+    for step in ("connecting", "uploading", "accepted", "set_current", "mode_auto"):
+        assert step in steps
+    assert vp.mission == plan_to_mission(make_plan("final-1")) and vp.custom_mode == 10
+    # QGC WPL export on request
+    client = peer.create_client(Trigger, "handoff/export_wpl")
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    assert spin_until(ex, future.done, 5.0) and future.result().success
+    assert read_wpl(future.result().message) == vp.mission
+
+
+def test_bridge_node__invalid_plan_rejected_not_uploaded(graph):
+    vp = VehicleMissionProtocol()
+    _, _, pub, statuses, ex = graph(vp)
+    pub.publish(encode(make_plan("bad", valid=False)))
+    assert spin_until(ex, lambda: bool(statuses), 10.0)
+    assert statuses[0]["step"] == "rejected_plan" and not statuses[0]["ok"]
+    assert statuses[0]["result"] == "PLAN_INVALID_NOT_UPLOADED"
+    time.sleep(0.3)
+    assert vp.mission == [] and vp.uploads_accepted == 0
+
+
+def test_bridge_node__newer_plan_supersedes_upload(graph):
+    vp = VehicleMissionProtocol()
+    faulty = FaultyVehicle(vp, silent=True)
+    _, _, pub, statuses, ex = graph(faulty, step_timeout_s=1.0, retries=10)
+    pub.publish(encode(make_plan("old")))
+    assert spin_until(ex, lambda: any(s["plan_id"] == "old" and s["step"] == "connecting" for s in statuses))
+    faulty.silent = False  # the vehicle comes back; the newer plan must win
+    pub.publish(encode(make_plan("new", n_vertices=2)))
+    assert spin_until(ex, lambda: any(s["plan_id"] == "new" and s["step"] in ("done", "failed")
+                                      for s in statuses))
+    old_final = [s for s in statuses if s["plan_id"] == "old"][-1]
+    assert old_final["step"] == "failed" and old_final["result"] == "CANCELLED"
+    assert [s for s in statuses if s["plan_id"] == "new"][-1]["step"] == "done"
+    assert vp.mission == plan_to_mission(make_plan("new", n_vertices=2))
+
+
+def test_bridge_node__sigterm_shuts_down_cleanly():
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "aclm_planner.mavlink_bridge_node", "--ros-args",
+                             "-r", f"__ns:=/t{uuid.uuid4().hex[:8]}", "-p", "connection_url:=udpout:127.0.0.1:9"],
+                            env=dict(os.environ), stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        time.sleep(2.5)
+        assert proc.poll() is None, proc.stdout.read().decode()
+        proc.send_signal(signal.SIGTERM)
+        assert proc.wait(timeout=10) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
