@@ -1,8 +1,8 @@
-"""Drivers: run the pure state machines over a pymavlink connection.
+"""Drivers: run the pure state machines over a pymavlink connection::
 
->>> conn = open_link("udpout:127.0.0.1:14550", source_system=255, source_component=190)
->>> result = handoff_plan(conn, plan, HandoffConfig(target_system=1, target_component=1))
->>> result.step, result.ok, result.result, result.detail
+    conn = open_link("udpout:127.0.0.1:14550", source_system=255, source_component=190)
+    result = handoff_plan(conn, plan, HandoffConfig(target_system=1, target_component=1))
+    result.step, result.ok, result.result, result.detail, result.vehicle_mission
 
 Connections are forced to MAVLink 2 with the ``ardupilotmega`` dialect on this connection
 only (pymavlink's module-wide dialect is left alone).

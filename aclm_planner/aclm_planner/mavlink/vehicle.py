@@ -134,7 +134,8 @@ class VehicleMissionProtocol:
 
     # -- internals -------------------------------------------------------------------------
     def _run_callbacks(self) -> None:
-        pending, self._pending = self._pending, []
+        with self._lock:
+            pending, self._pending = self._pending, []
         for cb in pending:
             cb()
 
