@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 from geometry_msgs.msg import Point
+from rclpy.node import Node
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
@@ -27,7 +28,6 @@ from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.convert import FT_PER_M, ft_to_m
 from aclm_msgs_json.node_support import Diagnostics, declare, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
-from rclpy.node import Node
 
 
 def _prism_lines(frame: Any, prism: Any) -> list[Point]:
@@ -44,8 +44,9 @@ def _prism_lines(frame: Any, prism: Any) -> list[Point]:
 
 
 class AirspaceNode(Node):
-    def __init__(self) -> None:
-        super().__init__("airspace")
+    def __init__(self, **node_kwargs: Any) -> None:
+        """``node_kwargs`` go to rclpy's Node (``context``, ``namespace``, ``parameter_overrides``)."""
+        super().__init__("airspace", **node_kwargs)
         self.scenario_name = declare(self, "scenario", "dc",
                                      "Scenario: 'dc' (embedded), 'ggs-reference' or a manifest/compiled path")
         self.traffic_threshold = declare(self, "traffic_marker_threshold", 0.05,

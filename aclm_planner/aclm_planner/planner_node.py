@@ -30,8 +30,9 @@ from aclm_planner.node_inputs import StateInputError, planning_inputs
 
 
 class PlannerNode(LifecycleNode):
-    def __init__(self) -> None:
-        super().__init__("planner")
+    def __init__(self, **node_kwargs: Any) -> None:
+        """``node_kwargs`` go to rclpy's Node (``context``, ``namespace``, ``parameter_overrides``)."""
+        super().__init__("planner", **node_kwargs)
         self.scenario_name = declare(self, "scenario", "dc",
                                      "Scenario: 'dc' (embedded), 'ggs-reference' or a manifest/compiled path")
         self.airframe_name = declare(self, "airframe", "c182_jsbsim",

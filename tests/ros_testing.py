@@ -1,0 +1,66 @@
+"""Helpers for rclpy tests: a fresh Context per test, spinning until a condition holds."""
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import MultiThreadedExecutor
+from std_msgs.msg import String
+
+from aclm_msgs_json import MessageError, decode
+
+
+class RosHarness:
+    """One rclpy Context, an executor, and a probe node that records JSON topics."""
+
+    def __init__(self) -> None:
+        self.context = Context()
+        rclpy.init(context=self.context)
+        self.executor = MultiThreadedExecutor(num_threads=3, context=self.context)
+        self.probe = rclpy.create_node("test_probe", context=self.context)
+        self.executor.add_node(self.probe)
+        self.received: dict[str, list] = {}
+        self.raw: dict[str, list] = {}
+        self._pubs: dict[str, object] = {}
+
+    def add(self, node) -> None:
+        self.executor.add_node(node)
+
+    def record(self, topic: str, qos, expect: str | None = None) -> list:
+        out = self.received.setdefault(topic, [])
+        raw = self.raw.setdefault(topic, [])
+
+        def cb(msg: String) -> None:
+            raw.append(msg.data)
+            try:
+                out.append(decode(msg, expect=expect))
+            except MessageError:
+                pass
+
+        self.probe.create_subscription(String, topic, cb, qos)
+        return out
+
+    def publisher(self, topic: str, qos, msg_type=String):
+        key = f"{topic}:{msg_type.__name__}"
+        if key not in self._pubs:
+            self._pubs[key] = self.probe.create_publisher(msg_type, topic, qos)
+        return self._pubs[key]
+
+    def spin_until(self, predicate: Callable[[], bool], timeout_s: float = 10.0) -> bool:
+        deadline = time.monotonic() + timeout_s
+        while time.monotonic() < deadline:
+            if predicate():
+                return True
+            self.executor.spin_once(timeout_sec=0.05)
+        return predicate()
+
+    def spin_for(self, seconds: float) -> None:
+        self.spin_until(lambda: False, seconds)
+
+    def close(self) -> None:
+        self.executor.shutdown(timeout_sec=2.0)
+        for node in list(self.executor.get_nodes()):
+            node.destroy_node()
+        rclpy.shutdown(context=self.context)
