@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike
 
 from aclm_airspace.frames import FT_TO_M, LocalFrame
 
-__all__ = ["Prism", "PolyhedronSet", "PolyhedronError", "prism_from_hexahedron", "D_MAX_FT",
+__all__ = ["Prism", "PolyhedronSet", "PolyhedronError", "prism_from_hexahedron", "prisms_from_geojson", "D_MAX_FT",
            "convex_ring_local", "polygon_distance_2d"]
 
 D_MAX_FT = 500.0
@@ -276,3 +276,79 @@ def prism_from_hexahedron(faces: dict[str, tuple[Iterable[float], Iterable[float
     # (the convexity check in PolyhedronSet still rejects a non-convex outline).
     order = np.argsort(np.arctan2(lo[0] - lo[0].mean(), (lo[1] - lo[1].mean()) * np.cos(np.radians(lo[0].mean()))))
     return Prism(name, lo[0][order].copy(), lo[1][order].copy(), fl, ce, group)
+
+
+def prisms_from_geojson(path, default_role: str = "nofly") -> list[tuple[str, Prism]]:
+    """Read prisms from a GeoJSON FeatureCollection -> [(role, Prism)].
+
+    Features: ``Polygon`` (one closed convex ring, [lon, lat] order; holes are rejected) or
+    ``LineString`` (a corridor centreline, expanded into one rectangle per leg, ``width_ft``
+    wide and extended by half the width at both ends so legs overlap at turns). Properties:
+    ``name`` (required), ``floor_ft``, ``ceiling_ft`` (required), ``width_ft`` (LineString),
+    ``role`` ('nofly' | 'corridor', default ``default_role``). Errors name file and feature.
+    """
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError) as exc:
+        raise PolyhedronError(f"{path}: cannot read GeoJSON ({exc})") from None
+    feats = doc.get("features") if isinstance(doc, dict) else None
+    if not isinstance(feats, list):
+        raise PolyhedronError(f"{path}: not a GeoJSON FeatureCollection")
+    out: list[tuple[str, Prism]] = []
+    for n, f in enumerate(feats):
+        props = (f or {}).get("properties") or {}
+        name = str(props.get("name", f"feature {n}"))
+        where = f"{path} feature {n} ({name})"
+        geom = (f or {}).get("geometry") or {}
+        role = props.get("role", default_role)
+        if role not in ("nofly", "corridor"):
+            raise PolyhedronError(f"{where}: role must be 'nofly' or 'corridor', got {role!r}")
+        try:
+            floor, ceil = float(props["floor_ft"]), float(props["ceiling_ft"])
+        except (KeyError, TypeError, ValueError):
+            raise PolyhedronError(f"{where}: needs numeric floor_ft and ceiling_ft") from None
+        if floor > ceil:
+            raise PolyhedronError(f"{where}: floor {floor} ft is above ceiling {ceil} ft")
+        if geom.get("type") == "Polygon":
+            rings = geom.get("coordinates") or []
+            if len(rings) != 1:
+                raise PolyhedronError(f"{where}: a Polygon must have exactly one ring (no holes), got {len(rings)}")
+            ring = np.asarray(rings[0], dtype=float)
+            if ring.ndim != 2 or ring.shape[0] < 4 or ring.shape[1] < 2:
+                raise PolyhedronError(f"{where}: ring needs >= 4 [lon, lat] positions")
+            if not np.allclose(ring[0, :2], ring[-1, :2], atol=1e-12, rtol=0):
+                raise PolyhedronError(f"{where}: ring is not closed (first != last position)")
+            out.append((role, Prism(name, ring[:-1, 1].copy(), ring[:-1, 0].copy(), floor, ceil, name)))
+        elif geom.get("type") == "LineString":
+            line = np.asarray(geom.get("coordinates") or [], dtype=float)
+            width = float(props.get("width_ft", 0.0))
+            if line.ndim != 2 or line.shape[0] < 2 or not width > 0:
+                raise PolyhedronError(f"{where}: a LineString corridor needs >= 2 positions and width_ft > 0")
+            for k in range(len(line) - 1):
+                out.append((role, _leg_rectangle(line[k], line[k + 1], width, floor, ceil, f"{name} leg {k + 1}",
+                                                 name, where)))
+        else:
+            raise PolyhedronError(f"{where}: geometry type {geom.get('type')!r} not supported (Polygon, LineString)")
+    return out
+
+
+def _leg_rectangle(a, b, width_ft: float, floor: float, ceil: float, name: str, group: str, where: str) -> Prism:
+    if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
+        raise PolyhedronError(f"{where}: NaN coordinate in {name}")
+    frame = LocalFrame(0.5 * (a[1] + b[1]), 0.5 * (a[0] + b[0]))
+    (xa, xb), (ya, yb) = frame.to_local(np.array([a[1], b[1]]), np.array([a[0], b[0]]))
+    d = np.array([xb - xa, yb - ya])
+    L = float(np.hypot(*d))
+    if L < 1.0:
+        raise PolyhedronError(f"{where}: {name} has zero length")
+    u = d / L
+    v = np.array([-u[1], u[0]])
+    h = 0.5 * width_ft * FT_TO_M
+    pa, pb = np.array([xa, ya]) - h * u, np.array([xb, yb]) + h * u
+    pts = np.array([pa - h * v, pb - h * v, pb + h * v, pa + h * v])
+    lat, lon = frame.to_geodetic(pts[:, 0], pts[:, 1])
+    return Prism(name, lat, lon, floor, ceil, group)
