@@ -21,7 +21,8 @@ def _rec(i: int, search: float | None, dubins: float | None, rank: int = 0, runt
     """Synthetic record: ``search`` / ``dubins`` sigma_a (None = that method failed)."""
     s_ok, d_ok = search is not None, dubins is not None
     method = "search" if s_ok else ("dubins" if d_ok else "")
-    outcome = ("BEST_SITE" if rank == 0 else "ALTERNATE_SITE") if s_ok else ("DUBINS_FALLBACK" if d_ok else "UNREACHABLE")
+    best = "BEST_SITE" if rank == 0 else "ALTERNATE_SITE"
+    outcome = best if s_ok else ("DUBINS_FALLBACK" if d_ok else "UNREACHABLE")
     chosen = search if s_ok else dubins
     nan = float("nan")
     return CaseRecord(index=i, halton_index=i + 1, lat_deg=38.8 + 0.001 * i, lon_deg=-77.0, alt_ft=5000.0 + i,
