@@ -1,0 +1,267 @@
+"""Minimum-risk 3-D Dubins baseline (ALGORITHM.md 7; [C] ``minRiskDubins``).
+
+Horizontal geometry: planar CSC words (RSR, RSL, LSR, LSL) at radius R in the local
+frame (:mod:`aclm_planner.dubins_geom`) from the start pose s_0 to the approach fix s_N on
+the runway heading. Altitude: per-segment angles from callables - arcs at
+gamma_turn(chi_start, dchi) of the turn table (long turns split, :func:`turn_gamma_deg`),
+straights at gamma_opt of **their own course** (or gamma_bg if limited reachability).
+
+Per word, the altitude error ``err = dh - dh*`` (dh* = h_0 - h_N) decides:
+
+* ``|err| <= 3 ft``: the word as built.
+* too high (``err < -3 ft``): candidates that burn the excess -
+  **S-turn** left and right (an intermediate waypoint m* offset by x from the middle of
+  the straight, two shortest CSC legs; x found by bracketing + bisection instead of the
+  reference's fixed-gain iteration on the apex angle, accepted within 5 ft),
+  **steepen** (the straight alone at up to gamma_FE of its course), and **loiter** (k full
+  orbits added to the first arc, the residual absorbed by the straight within
+  [gamma_bg, gamma_FE]). The steepen and loiter variants are this port's additions
+  (documented extension; the reference only has S-turns).
+* too low (``err > 3 ft``): **slope reduction** of the straight, accepted only within
+  [gamma_bg, gamma_FE] of its course, with altitudes re-propagated (fixes [BUG] 7.2).
+
+Goal extension (ALGORITHM.md 7.2 step 2): while the start is closer than 2R to the end,
+the end moves 0.1 R back along chi_t + 180 and its altitude rises by 0.1 R tan gamma_opt(chi_t).
+The end altitude is then clipped into the final-glide window [gamma_bg, gamma_FE](chi_t) to
+the threshold (the search's goal-test window), because h_N = z + d_f tan gamma_bg^site
+uses the bearing s_0 -> threshold and can give a final shallower than best glide.
+The chosen candidate has the lowest risk objective (sigma_a, or sigma_t in the joint
+campaign), evaluated with a caller-supplied function (coarse dt for selection). A final
+straight approach to the threshold is appended.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from aclm_planner.dubins_geom import WORDS, csc_word, shortest_csc
+from aclm_planner.paths import FlightPath, PathBuilder, Segment
+from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_deg
+
+__all__ = ["DubinsResult", "min_risk_dubins", "csc_segments", "append_final_approach", "ALT_MATCH_FT"]
+
+ALT_MATCH_FT = 3.0  #: |err| band of "as built"
+STURN_ACCEPT_FT = 5.0  #: S-turn acceptance band
+X_MAX_FT = 40.0 * 6076.1155  #: largest S-turn offset tried
+
+
+@dataclass
+class DubinsResult:
+    """``path`` (None if no Dubins solution), ``reason`` (why / what), ``candidates`` [(label, objective)]."""
+
+    path: FlightPath | None
+    reason: str
+    candidates: list[tuple[str, float]] = field(default_factory=list)
+
+
+def _tan(deg: float) -> float:
+    return math.tan(math.radians(deg))
+
+
+def csc_segments(p: SiteProblem, b: PathBuilder, d1: float, ls: float, d2: float, psi: float,
+                 straight_gamma: float | None = None, extra_orbits: int = 0) -> PathBuilder:
+    """Append arc (d1 + 360 k), straight (ls on psi) and arc (d2) to builder ``b``."""
+    glide, r = p.glide, p.turn_radius_ft
+    v_turn = glide.v_ref_kt
+    turn1 = d1 + math.copysign(360.0 * extra_orbits, d1 if d1 != 0 else 1.0)
+    if abs(turn1) > 1e-9:
+        b.arc(r, turn1, turn_gamma_deg(glide, b.c, turn1), v_turn, "turn")
+    g = p.straight_gamma_deg(psi) if straight_gamma is None else straight_gamma
+    if ls > 1e-9:
+        b.straight(ls, g, airspeed_for_gamma_kt(glide, psi, g), "leg")
+    if abs(d2) > 1e-9:
+        b.arc(r, d2, turn_gamma_deg(glide, b.c, d2), v_turn, "turn")
+    return b
+
+
+def append_final_approach(p: SiteProblem, b: PathBuilder) -> PathBuilder:
+    """Mark E (current point) and append the straight final approach to the threshold."""
+    b.mark_approach()
+    d = p.final_distance_ft(b.x, b.y)
+    if d > 1.0:
+        gamma = math.degrees(math.atan2(b.h - p.zt_ft, d))
+        b.straight(d, gamma, airspeed_for_gamma_kt(p.glide, b.c, gamma), "final")
+    return b
+
+
+def _loss(segs: list[Segment]) -> float:
+    return segs[0].h0_ft - segs[-1].h1_ft if segs else 0.0
+
+
+class _Builder:
+    """Builds candidate manoeuvres from s_0 to the (possibly extended) end pose."""
+
+    def __init__(self, p: SiteProblem):
+        self.p = p
+        ex, ey, eh = p.xN_ft, p.yN_ft, p.hN_ft
+        back = math.radians(p.chiN_deg + 180.0)
+        step = 0.1 * p.turn_radius_ft
+        g_t = p.straight_gamma_deg(p.chiN_deg)
+        moved = 0.0
+        while math.hypot(ex - p.x0_ft, ey - p.y0_ft) < 2.0 * p.turn_radius_ft and moved < 40 * step:
+            ex += step * math.sin(back)
+            ey += step * math.cos(back)
+            eh += step * _tan(g_t)
+            moved += step
+        # the final glide from the end to the threshold must lie in [gamma_bg, gamma_FE](chi_t), the
+        # window of the search's goal test: h_N from gamma_bg at the bearing s_0 -> threshold can fall
+        # outside it (a tailwind bearing, a headwind runway), so the end altitude is clipped into it
+        d = max(p.final_distance_ft(ex, ey), 1.0)
+        lo = p.zt_ft + d * _tan(float(p.glide.gamma_bg_deg(p.chiN_deg))) + 1.0
+        hi = p.zt_ft + d * _tan(float(p.glide.gamma_fe_deg(p.chiN_deg))) - 1.0
+        eh = min(max(eh, lo), max(hi, lo))
+        self.end = (ex, ey, p.chiN_deg, eh)
+        self.moved_ft = moved
+        self.target_loss = p.h0_ft - eh
+
+    def start(self) -> PathBuilder:
+        p = self.p
+        return PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
+
+    def word(self, w: int, **kw) -> list[Segment] | None:
+        p, (ex, ey, ec, _) = self.p, self.end
+        ok, d1, ls, d2, psi = csc_word(p.x0_ft, p.y0_ft, p.chi0_deg, ex, ey, ec, p.turn_radius_ft, w)
+        if not ok:
+            return None
+        return csc_segments(p, self.start(), d1, ls, d2, psi, **kw).segments
+
+    def two_leg(self, mx: float, my: float, mc: float) -> list[Segment] | None:
+        p, (ex, ey, ec, _) = self.p, self.end
+        r = p.turn_radius_ft
+        w1, _, d1, l1, e1, psi1 = shortest_csc(p.x0_ft, p.y0_ft, p.chi0_deg, mx, my, mc, r)
+        if w1 < 0:
+            return None
+        b = csc_segments(p, self.start(), d1, l1, e1, psi1)
+        w2, _, d2, l2, e2, psi2 = shortest_csc(b.x, b.y, b.c, ex, ey, ec, r)
+        if w2 < 0:
+            return None
+        return csc_segments(p, b, d2, l2, e2, psi2).segments
+
+
+def _straight_index(segs: list[Segment]) -> int:
+    for i, s in enumerate(segs):
+        if s.kind == "straight":
+            return i
+    return -1
+
+
+def _restraighten(p: SiteProblem, segs: list[Segment], err_ft: float, orbits: int = 0,
+                  bld: _Builder | None = None, w: int = 0) -> list[Segment] | None:
+    """Change the straight's angle to absorb ``err_ft`` (>0: lose less) within [gamma_bg, gamma_FE]."""
+    i = _straight_index(segs)
+    if i < 0 or segs[i].length_ft < 1.0:
+        return None
+    s = segs[i]
+    g_new = math.degrees(math.atan((s.length_ft * _tan(s.gamma_deg) - err_ft) / s.length_ft))
+    lo, hi = float(p.glide.gamma_bg_deg(s.course0_deg)), float(p.glide.gamma_fe_deg(s.course0_deg))
+    if not lo - 1e-9 <= g_new <= hi + 1e-9:
+        return None
+    g_new = min(max(g_new, lo), hi)
+    assert bld is not None
+    return bld.word(w, straight_gamma=g_new, extra_orbits=orbits)
+
+
+def _sturn(p: SiteProblem, bld: _Builder, base: list[Segment], side: float) -> list[Segment] | None:
+    i = _straight_index(base)
+    if i < 0:
+        return None
+    st = base[i]
+    c = math.radians(st.course0_deg)
+    mx = st.x0_ft + 0.5 * st.length_ft * math.sin(c)
+    my = st.y0_ft + 0.5 * st.length_ft * math.cos(c)
+    n = c + side * math.pi / 2.0
+    target = bld.target_loss
+
+    def err(x: float) -> tuple[float, list[Segment] | None]:
+        segs = bld.two_leg(mx + x * math.sin(n), my + x * math.cos(n), st.course0_deg)
+        return (math.inf, None) if segs is None else (_loss(segs) - target, segs)
+
+    lo, hi = 0.0, max(1000.0, 0.5 * st.length_ft)
+    e_hi, s_hi = err(hi)
+    while e_hi < 0 and hi < X_MAX_FT:
+        lo, hi = hi, hi * 2.0
+        e_hi, s_hi = err(hi)
+    if e_hi < 0 or s_hi is None:
+        return None
+    best = s_hi if abs(e_hi) <= STURN_ACCEPT_FT else None
+    for _ in range(60):
+        if abs(e_hi) <= ALT_MATCH_FT:
+            break
+        mid = 0.5 * (lo + hi)
+        e_mid, s_mid = err(mid)
+        if s_mid is not None and abs(e_mid) <= STURN_ACCEPT_FT:
+            best = s_mid
+            if abs(e_mid) <= ALT_MATCH_FT:
+                break
+        if e_mid < 0:
+            lo = mid
+        else:
+            hi, e_hi = mid, e_mid
+    return best
+
+
+def _loiter(p: SiteProblem, bld: _Builder, w: int, base: list[Segment], excess_ft: float) -> list[Segment] | None:
+    glide, r = p.glide, p.turn_radius_ft
+    d1 = base[0].turn_deg if base and base[0].kind == "arc" else 1.0
+    side = 1.0 if d1 >= 0 else -1.0
+    orbit_loss = 2 * math.pi * r * _tan(turn_gamma_deg(glide, p.chi0_deg, side * 360.0))
+    k0 = int(excess_ft // orbit_loss)
+    for k in (k0, k0 + 1):
+        if k < 1:
+            continue
+        segs = bld.word(w, extra_orbits=k)
+        if segs is None:
+            continue
+        err = _loss(segs) - bld.target_loss
+        if abs(err) <= ALT_MATCH_FT:
+            return segs
+        out = _restraighten(p, segs, err, orbits=k, bld=bld, w=w)
+        if out is not None:
+            return out
+    return None
+
+
+def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], float]) -> DubinsResult:
+    """The minimum-risk Dubins path from s_0 to s_N (with final approach), or why there is none.
+
+    ``risk_fn(segments) -> float`` scores a manoeuvre (lower is better; inf = prohibited).
+    """
+    bld = _Builder(p)
+    cands: list[tuple[str, float, list[Segment]]] = []
+    notes: list[str] = []
+    for w in range(4):
+        base = bld.word(w)
+        if base is None:
+            notes.append(f"{WORDS[w]}: circles too close")
+            continue
+        err = _loss(base) - bld.target_loss
+        variants: list[tuple[str, list[Segment] | None]] = []
+        if abs(err) <= ALT_MATCH_FT:
+            variants.append((WORDS[w], base))
+        elif err < 0:
+            variants.append((f"{WORDS[w]}+steepen", _restraighten(p, base, err, bld=bld, w=w)))
+            variants.append((f"{WORDS[w]}+S-left", _sturn(p, bld, base, -1.0)))
+            variants.append((f"{WORDS[w]}+S-right", _sturn(p, bld, base, 1.0)))
+            variants.append((f"{WORDS[w]}+loiter", _loiter(p, bld, w, base, -err)))
+        else:
+            variants.append((f"{WORDS[w]}+reduce-slope", _restraighten(p, base, err, bld=bld, w=w)))
+        ok = [(lab, s) for lab, s in variants if s is not None]
+        if not ok:
+            notes.append(f"{WORDS[w]}: altitude error {err:+.0f} ft not recoverable")
+        for lab, segs in ok:
+            cands.append((lab, float(risk_fn(tuple(segs))), segs))
+    if not cands:
+        return DubinsResult(None, "no Dubins solution: " + "; ".join(notes))
+    finite = [c for c in cands if math.isfinite(c[1])]
+    if not finite:
+        return DubinsResult(None, "every Dubins candidate crosses prohibited airspace",
+                            [(lab, r) for lab, r, _ in cands])
+    lab, risk, segs = min(finite, key=lambda c: c[1])
+    b = PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
+    for s in segs:
+        b.segments.append(s)
+    b.x, b.y, b.c, b.h = segs[-1].end()
+    append_final_approach(p, b)
+    path = b.build("dubins", {"candidate": lab, "goal_extension_ft": bld.moved_ft})
+    return DubinsResult(path, f"{lab} (lowest risk of {len(cands)} candidates)", [(la, r) for la, r, _ in cands])

@@ -1,0 +1,263 @@
+"""Deadline and multi-site driver: site ranking, Dubins baseline first, then the search.
+
+``Planner(scenario, airframe, campaign).plan(state, wind, deadline_s=3.0, should_cancel=None,
+on_provisional=None)``:
+
+1. Input checks (never an exception): NaN / non-finite state, state outside the scenario
+   region, wind beyond the glide model, deadline <= 0 -> no plan, the matching
+   ``PlanErrorCode``; a start with Xi_n(s_0) > 0 or inside a prohibited polyhedron ->
+   ``NEAR_PROHIBITED`` (-2); no reachable site -> ``UNREACHABLE`` (-1).
+2. Sites ranked by utility (:func:`aclm_planner.selection.rank_sites`).
+3. The minimum-risk Dubins baseline to the best site (milliseconds); if valid it is
+   handed to ``on_provisional(result)`` at once, so a plan exists within the deadline.
+4. The search, best site first, alternates in descending utility while it fails
+   (iteration limit or empty open list), polled in chunks for the deadline and
+   ``should_cancel()``.
+5. Choice: the lower-risk **valid** candidate of {search path, Dubins path to the same
+   site} on the campaign's objective (sigma_a; sigma_t in the joint campaign); ties go to
+   the search. The other valid candidate is the ``alternative``.
+
+Outcomes (values = reference exit flags): 0 best site, 1 alternate site (the search
+succeeded at a later site), 2 Dubins fallback (the search failed everywhere or ran out of
+time; the fallback goes to the **best** site, ALGORITHM.md 3.10 [REC]), -1 no reachable
+site / no Dubins path, -2 near prohibited airspace (start or every Dubins candidate),
+-3 open list exhausted and no Dubins path. A plan is returned only if the validator
+passed it (``error_code == NONE``).
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+
+from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
+from aclm_planner.aircraft import load_airframe
+from aclm_planner.glide import GlideModel, GlideModelError, Wind
+from aclm_planner.plan_result import CandidatePath, PlanResult, path_waypoints
+from aclm_planner.planner_setup import build_problem, runway_geometry, to_local
+from aclm_planner.risk import RiskEvaluator
+from aclm_planner.search import GradientSearch, SearchOptions
+from aclm_planner.selection import SiteSelectionError, rank_sites
+from aclm_planner.validate import validate_plan
+
+__all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState"]
+
+SELECT_DT_S = 0.5  #: time step of the risk used to choose among Dubins candidates (final figures use 0.05 s)
+
+
+class AircraftState(tuple):
+    """(lat_deg, lon_deg, alt_ft, course_deg); any 4-sequence or object with those attributes works."""
+
+
+def _state_tuple(state) -> tuple[float, float, float, float]:
+    if all(hasattr(state, k) for k in ("lat_deg", "lon_deg", "alt_ft", "course_deg")):
+        return float(state.lat_deg), float(state.lon_deg), float(state.alt_ft), float(state.course_deg)
+    lat, lon, alt, crs = state
+    return float(lat), float(lon), float(alt), float(crs)
+
+
+class Planner:
+    """Contingency landing planner for one scenario, airframe and campaign.
+
+    Parameters
+    ----------
+    scenario : aclm_airspace Scenario (frame, grids, nofly, region, sites).
+    airframe : name or Airframe for the polar-based GlideModel.
+    campaign : "airspace" or "joint" (weights of ALGORITHM.md 9.1).
+    runways : runway ends to choose from (default: the scenario's site source).
+    glide_factory : callable(Wind) -> glide model (default GlideModel(airframe, wind));
+        e.g. ``lambda w: ReferenceGlideTables(ref_dir, w)`` for the paper's exact tables.
+    search_options, selection_options : tunables.
+    """
+
+    def __init__(self, scenario, airframe="c182_paper", campaign: str = "airspace", *, runways=None,
+                 glide_factory: Callable | None = None, search_options: SearchOptions | None = None,
+                 selection_options=None, warm: bool = True):
+        self.scenario = scenario
+        self.airframe = load_airframe(airframe) if isinstance(airframe, str) else airframe
+        self.campaign = campaign
+        self.search = GradientSearch(scenario, campaign, search_options)
+        self.glide_factory = glide_factory or (lambda wind: GlideModel(self.airframe, wind))
+        self.selection_options = selection_options
+        self.runways = list(runways) if runways is not None else _default_runways(scenario)
+        self._glides: dict[tuple[float, float], object] = {}
+        self.ready = False
+        if warm:
+            self.warm_up()
+
+    # -- set-up --------------------------------------------------------------------------------
+    def glide(self, wind: Wind):
+        key = (round(float(wind.speed_kt), 6), round(float(wind.from_deg), 6))
+        if key not in self._glides:
+            self._glides[key] = self.glide_factory(wind)
+        return self._glides[key]
+
+    def warm_up(self) -> None:
+        """Compile the numba kernels (cached on disk) and exercise every code path once."""
+        from aclm_planner.planner_setup import warm_up_kernels
+
+        warm_up_kernels(self)
+        self.ready = True
+
+    # -- planning ------------------------------------------------------------------------------
+    def plan(self, state, wind: Wind, deadline_s: float = 3.0, should_cancel: Callable[[], bool] | None = None,
+             on_provisional: Callable[[PlanResult], None] | None = None) -> PlanResult:
+        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises."""
+        t0 = time.perf_counter()
+        try:
+            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0)
+        except Exception as exc:  # the last line of defence: a status, never an exception
+            res = PlanResult(None, PlanErrorCode.UNKNOWN, f"internal planner error: {type(exc).__name__}: {exc}")
+        res.planning_time_s = time.perf_counter() - t0
+        res.wind = wind if isinstance(wind, Wind) else None
+        return res
+
+    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0) -> PlanResult:
+        try:
+            lat, lon, alt, crs = _state_tuple(state)
+        except (TypeError, ValueError) as exc:
+            return PlanResult(None, PlanErrorCode.INVALID_MESSAGE, f"state is not (lat, lon, alt_ft, course): {exc}")
+        if not all(math.isfinite(v) for v in (lat, lon, alt, crs)):
+            return PlanResult(None, PlanErrorCode.INVALID_MESSAGE, f"state has non-finite values {lat, lon, alt, crs}")
+        if not (isinstance(deadline_s, (int, float)) and math.isfinite(deadline_s) and deadline_s > 0):
+            return PlanResult(None, PlanErrorCode.TIMEOUT, f"deadline {deadline_s!r} s leaves no time to plan")
+        reg = getattr(self.scenario, "region", None)
+        if reg is not None and not (reg.lat_min_deg <= lat <= reg.lat_max_deg
+                                    and reg.lon_min_deg <= lon <= reg.lon_max_deg):
+            return PlanResult(None, PlanErrorCode.STATE_OUTSIDE_REGION,
+                              f"state ({lat:.5f}, {lon:.5f}) outside the scenario region")
+        if not isinstance(wind, Wind):
+            return PlanResult(None, PlanErrorCode.INVALID_MESSAGE, f"wind must be a Wind, got {type(wind).__name__}")
+        try:
+            glide = self.glide(wind)
+        except (GlideModelError, ValueError) as exc:
+            return PlanResult(None, PlanErrorCode.WIND_OUT_OF_RANGE, str(exc))
+        deadline = t0 + float(deadline_s)
+        x0, y0 = to_local(self.scenario.frame, lat, lon)
+        _, xi0 = self.search.packed.cost(x0, y0, alt)
+        inside = bool(self.scenario.nofly.contains(lat, lon, alt)) if self.scenario.nofly is not None else False
+        if xi0 > 0.0 or inside:
+            return PlanResult(PlanOutcome.NEAR_PROHIBITED, PlanErrorCode.START_IN_PROHIBITED,
+                              f"start {'inside' if inside else 'within the buffer of'} prohibited airspace "
+                              f"(Xi_n = {xi0:.2f}); no plan")
+        try:
+            kwargs = {"options": self.selection_options} if self.selection_options is not None else {}
+            ranking = rank_sites(lat, lon, alt, glide, self.runways, region=reg, **kwargs)
+        except SiteSelectionError as exc:
+            return PlanResult(None, exc.error_code, str(exc))
+        if not ranking.ranked:
+            return PlanResult(PlanOutcome.UNREACHABLE, PlanErrorCode.NO_REACHABLE_SITE, ranking.message)
+        ev = RiskEvaluator(self.scenario, glide.ground_speed_kt)
+        start = (lat, lon, alt, crs)
+        best = ranking.ranked[0]
+        baseline = self._dubins(best, start, glide, ev)
+        if baseline is not None and baseline.valid and on_provisional is not None:
+            on_provisional(PlanResult(PlanOutcome.BEST_SITE, PlanErrorCode.NONE, "provisional Dubins baseline",
+                                      chosen=baseline, baseline=baseline, site=best,
+                                      method_reason="provisional: the Dubins baseline while the search runs",
+                                      planning_time_s=time.perf_counter() - t0, wind=wind))
+        statuses, expansions, found, found_k = [], 0, None, -1
+        stop_reason = ""
+        for k, site in enumerate(ranking.ranked):
+            problem = build_problem(self.scenario.frame, start, site, glide)
+            run = self.search.start(problem)
+            while run.advance(self.search.options.chunk_pops) == 0:
+                if should_cancel is not None and should_cancel():
+                    stop_reason = "cancelled"
+                    break
+                if time.perf_counter() >= deadline:
+                    stop_reason = "deadline"
+                    break
+            expansions += run.expansions
+            name = {1: "goal", 2: "iteration_limit", 3: "open_list_exhausted"}.get(run.status, stop_reason)
+            statuses.append((site.label, name, run.expansions))
+            if run.status == 1:
+                found, found_k = self._candidate("search", run.path(), site, problem, start, glide, ev,
+                                                 f"gradient-guided search, {run.expansions} expansions"), k
+                break
+            if stop_reason:
+                break
+        if stop_reason == "cancelled":
+            return PlanResult(None, PlanErrorCode.CANCELED, "planning cancelled", baseline=baseline, site=best,
+                              expansions=expansions, search_status=statuses)
+        return self._decide(ranking, best, baseline, found, found_k, statuses, expansions, stop_reason, start,
+                            glide, ev)
+
+    def _decide(self, ranking, best, baseline, found, found_k, statuses, expansions, stop_reason, start, glide, ev):
+        obj = self.campaign
+        site = ranking.ranked[found_k] if found is not None else best
+        dub = baseline if found_k <= 0 else self._dubins(site, start, glide, ev)
+        cands = [c for c in (found, dub) if c is not None and c.valid and math.isfinite(c.risk.objective(obj))]
+        trail = "; ".join(f"{lab}: {st} after {n} expansions" for lab, st, n in statuses)
+        if found is not None and cands:
+            chosen = min(cands, key=lambda c: (c.risk.objective(obj), c.method != "search"))
+            other = next((c for c in cands if c is not chosen), None)
+            outcome = PlanOutcome.BEST_SITE if found_k == 0 else PlanOutcome.ALTERNATE_SITE
+            why = (f"{chosen.method} has the lower {'sigma_t' if obj == 'joint' else 'sigma_a'} "
+                   f"({chosen.risk.objective(obj):.2f} s vs "
+                   f"{other.risk.objective(obj):.2f} s)" if other else f"only valid candidate: {chosen.method}")
+            if not found.valid:
+                why += f"; search path rejected by the validator ({', '.join(found.validity.failed())})"
+            return PlanResult(outcome, PlanErrorCode.NONE, f"{site.label}: {why}", chosen=chosen, alternative=other,
+                              baseline=dub, search=found, site=site, method_reason=why, expansions=expansions,
+                              search_status=statuses)
+        # the search failed (limit, exhausted, deadline) or its path was invalid: Dubins fallback to the best site
+        why = f"search failed ({trail or stop_reason})"
+        if baseline is not None and baseline.valid and math.isfinite(baseline.risk.objective(obj)):
+            return PlanResult(PlanOutcome.DUBINS_FALLBACK, PlanErrorCode.NONE, f"{best.label}: Dubins fallback; {why}",
+                              chosen=baseline, baseline=baseline, search=found, site=best,
+                              method_reason=f"Dubins fallback: {why}", expansions=expansions, search_status=statuses)
+        dub_msg = baseline.reason if baseline is not None else "no Dubins solution"
+        if baseline is not None and not math.isinf(baseline.risk.sigma_a_s) and not baseline.valid:
+            code, outcome = PlanErrorCode.VALIDATION_FAILED, PlanOutcome.OPEN_LIST_EXHAUSTED
+            dub_msg += f" (invalid: {', '.join(baseline.validity.failed())})"
+        elif baseline is not None and math.isinf(baseline.risk.sigma_a_s) or "prohibited" in dub_msg:
+            code, outcome = PlanErrorCode.NO_VALID_PATH, PlanOutcome.NEAR_PROHIBITED
+        elif stop_reason == "deadline":
+            code, outcome = PlanErrorCode.TIMEOUT, PlanOutcome.UNREACHABLE
+        elif statuses and all(st == "open_list_exhausted" for _, st, _ in statuses):
+            code, outcome = PlanErrorCode.OPEN_LIST_EXHAUSTED, PlanOutcome.OPEN_LIST_EXHAUSTED
+        else:
+            code, outcome = PlanErrorCode.NO_VALID_PATH, PlanOutcome.UNREACHABLE
+        return PlanResult(outcome, code, f"no valid plan: {why}; Dubins: {dub_msg}", baseline=baseline, search=found,
+                          site=best, expansions=expansions, search_status=statuses)
+
+    def _dubins(self, site, start, glide, ev) -> CandidatePath | None:
+        from aclm_planner.dubins import min_risk_dubins
+
+        problem = build_problem(self.scenario.frame, start, site, glide)
+        obj = self.campaign
+        res = min_risk_dubins(problem, lambda segs: ev.metrics(segs, SELECT_DT_S, 4 * SELECT_DT_S).objective(obj))
+        if res.path is None:
+            return None if not res.candidates else CandidatePath(
+                "dubins", None, _inf_risk(), _no_report(res.reason), res.reason, site.label)
+        return self._candidate("dubins", res.path, site, problem, start, glide, ev, res.reason)
+
+    def _candidate(self, method, path, site, problem, start, glide, ev, reason) -> CandidatePath:
+        risk = ev.metrics(path.manoeuvre().segments)
+        report = validate_plan(path, start=(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft),
+                               runway=runway_geometry(problem), turn_radius_ft=glide.turn_radius_ft,
+                               v_bg_kt=glide.v_bg_kt, v_fe_kt=glide.v_fe_kt, gamma_bg_deg=glide.gamma_bg_deg,
+                               gamma_fe_deg=glide.gamma_fe_deg, scenario=self.scenario)
+        wps = path_waypoints(path, self.scenario.frame, glide.ground_speed_kt)
+        return CandidatePath(method, path, risk, report, reason, site.label, wps)
+
+
+def _inf_risk():
+    from aclm_planner.risk import RiskMetrics
+
+    return RiskMetrics(math.inf, math.inf, math.inf)
+
+
+def _no_report(reason: str):
+    from aclm_planner.validate import Check, ValidationReport
+
+    return ValidationReport(False, (Check("prohibited", False, reason),))
+
+
+def _default_runways(scenario) -> list:
+    if getattr(scenario, "runways", None) is not None:
+        return list(scenario.runways)
+    from aclm_planner.sites import load_runway_ends
+
+    return load_runway_ends(scenario.sites, region=scenario.region)

@@ -1,0 +1,289 @@
+"""Gradient-guided search ([P] II-A / IV-B; ALGORITHM.md 3-4), driver around the numba kernel.
+
+State s = (x, y, h, chi) in the local frame (ft east/north, ft MSL, local course deg) - the
+WGS84 (lat, lon) of [P] Eq. 1 is recovered at the end. Actions dchi in {-30, -15, 0, +15,
++30} deg, so headings are the lattice chi_0 + 15 k (the 5-deg ``DISCRETIZE_HDG`` is a
+duplicate tolerance only). Minimum leg l_min = 2 R tan 15 = 1607.695 ft; above 1000 ft MSL,
+when the creating leg had no airspace cost and the look-ahead at the node is 0, legs grow
+to l_min + 0.1 (h - 1000) ft. Fly-by geometry: the turn happens at the parent vertex, the
+two tangent stubs d_c = R tan(|dchi|/2) replaced by the arc R|dchi| at gamma_turn(chi_parent,
+dchi) (ALGORITHM.md 3.4); straights at gamma_opt(chi') (gamma_bg if limited reachability).
+
+f = g + sigma H, g = sum over legs of w_a(leg start) * integral of g_a dt (s),
+H = w . [h_d1, h_d2, h_chi, h_p, h_a]; prunes: h' < h_N, the reach prune with r_id = 9000
+ft, prohibited samples (Xi_n > 0.5) on legs and look-ahead rays; duplicates dropped;
+greedy best-first with the goal test on pop, at most ``max_expansions`` (20000) pops.
+
+Paper-vs-code choices (ALGORITHM.md 11.1 numbering):
+
+1. w_a **linear** in (dh - 1000)/500 as [P] (the code squares it).
+2. w_a applies when **g_a(s_N) > 0** as [P] (code: kappa(s_N) > 0).
+3. g is the sum of per-leg integrals each weighted by w_a at the leg's start (**code**):
+   [P]'s w_a(s) times the whole history makes g shrink to 0 as the path descends, which is
+   not a path cost; the code is clearly right here.
+4. Suppression sigma = 0 iff **g_a(s_0) > 0 and h_0 - h < 500 ft** as [P] (code also needs ga > 0).
+5. **One weight vector per campaign** as [P]: airspace [0.2, 0.2, 0.1, 0, 0.5], joint
+   [0.1, 0.1, 0.05, 0.5, 0.25] with w_gp = 0.0925 (the code switches per node).
+6. Look-ahead dive angles gamma_bg^site + {0, 5, 10} deg as [P] (code: thirds up to 10 deg).
+7. Prohibited zones are **hard constraints** as the code (legs, look-ahead, start check),
+   checked on every leg (the code skips legs with w_a = 0), plus the validator's exact test.
+15. The path ends at s_N's centreline: the final-turn Dubins ends at E (on the final, at
+   most d_f - 1500 ft past the fix), then a straight final to the threshold.
+16. h_chi's ratio is clipped at 1 always (code: unclipped above 1.1, a bug); h_d1 unclipped.
+17. Leg times (g) use the **ground speed** on the leg's course, not the airspeed.
+Other choices: time in g and metrics from ground speed; a turn at the root is flown as an
+arc from s_0 (the code turns instantly there; its first-leg altitude bug is moot);
+the final turn picks the shortest CSC with straights at gamma_opt of their own course;
+duplicate detection is an O(1) hash of (cell of ``cell_ft`` = 1296 ft - the area of the
+reference's hexagon of circumradius l_min/2 -, heading index, altitude bin of
+Delta h_disc = 1530 ft) covering open and closed nodes (the reference scans both lists);
+h_p clips w_p1 at 1 (the code exits); NaN f counts as inf; courses in the local frame are
+used for the glide tables (meridian convergence < 0.5 deg in the region: < 0.005 deg of
+gamma). Legs are integrated every ``step_ft`` (default: a quarter of the finest node
+spacing of the heatmaps, ~117 ft on the reference grids), not every 7.6 ft.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from aclm_planner import search_kernel as K
+from aclm_planner.dubins import append_final_approach, csc_segments
+from aclm_planner.dubins_geom import shortest_csc
+from aclm_planner.kernel_lookup import frame_params, grid_params
+from aclm_planner.paths import FT_PER_S_PER_KT, FlightPath, PathBuilder
+from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt
+
+__all__ = ["CAMPAIGN_WEIGHTS", "GROUND_RISK_WEIGHT", "SearchOptions", "PackedAirspace", "SearchRun",
+           "GradientSearch", "STATUS_NAMES"]
+
+CAMPAIGN_WEIGHTS = {"airspace": (0.2, 0.2, 0.1, 0.0, 0.5), "joint": (0.1, 0.1, 0.05, 0.5, 0.25)}
+GROUND_RISK_WEIGHT = {"airspace": 0.0, "joint": 0.0925}
+STATUS_NAMES = {0: "running", 1: "goal", 2: "iteration_limit", 3: "open_list_exhausted"}
+NM_FT = 1852.0 / 0.3048
+FT_PER_DEG_LAT = 111_000.0 / 0.3048
+
+
+@dataclass
+class SearchOptions:
+    """Tunables: ``max_expansions`` (MAX_ITER), ``step_ft`` (leg integration step, None = auto),
+    ``cell_ft`` (duplicate cell), ``chunk_pops`` (pops between deadline checks),
+    ``lookahead_dive_step_deg`` (5 = [P])."""
+
+    max_expansions: int = 20000
+    step_ft: float | None = None
+    cell_ft: float | None = None
+    chunk_pops: int = 500
+    lookahead_dive_step_deg: float = 5.0
+
+
+def _dummy_grid() -> tuple[np.ndarray, np.ndarray]:
+    return (np.array([0, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0.0]), np.zeros((1, 1, 1), dtype=np.float32))
+
+
+class PackedAirspace:
+    """Scenario grids and frame packed for the kernel (built once per scenario)."""
+
+    def __init__(self, scenario):
+        self.scenario = scenario
+        rows, vals = [], []
+        for name in ("traffic", "corridor_xi", "nofly_xi", "population"):
+            g = getattr(scenario, name, None)
+            if g is None:
+                p, v = _dummy_grid()
+            else:
+                p, v = grid_params(g), np.ascontiguousarray(g.values, dtype=np.float32)
+            rows.append(p)
+            vals.append(v)
+        self.grids = np.vstack(rows)
+        self.vals = tuple(vals)
+        self.fp = frame_params(scenario.frame)
+        w = scenario.weights
+        self.weights = (float(w.kappa), float(w.corridor), float(w.nofly))
+        lat_c = math.radians(scenario.frame.lat0_deg)
+        spacing = []
+        for name in ("corridor_xi", "nofly_xi"):
+            g = getattr(scenario, name, None)
+            if g is not None and g.kind == "node":
+                for d, s in ((g.dlat_deg, 1.0), (g.dlon_deg, math.cos(lat_c))):
+                    if d > 0:
+                        spacing.append(d * FT_PER_DEG_LAT * s)
+        self.auto_step_ft = max(25.0, 0.25 * min(spacing)) if spacing else 100.0
+
+    def cost(self, x_ft: float, y_ft: float, h_ft: float) -> tuple[float, float]:
+        """(g_a, Xi_n) at one local point, through the kernel's own look-ups."""
+        cfg = np.zeros(K.C_N)
+        cfg[K.C_WK], cfg[K.C_WU], cfg[K.C_WN] = self.weights
+        return K._cost(cfg, self.grids, self.vals[0], self.vals[1], self.vals[2], self.fp, x_ft, y_ft, h_ft)
+
+
+def course_tables(glide, limited: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """1-deg tables (361,) of the straight angle used, gamma_bg, gamma_FE, and the turn table (72, 49)."""
+    c = np.arange(361.0)
+    tab_bg = np.asarray(glide.gamma_bg_deg(c), dtype=float)
+    tab_fe = np.asarray(glide.gamma_fe_deg(c), dtype=float)
+    tab_s = tab_bg.copy() if limited else np.asarray(glide.gamma_ref_deg(c), dtype=float)
+    starts = np.arange(72) * 5.0
+    turns = np.arange(49) * 15.0 - 360.0
+    tg = np.asarray(glide.gamma_turn_deg(starts[:, None], np.where(turns == 0, 15.0, turns)[None, :]),
+                    dtype=float)
+    return tab_s, tab_bg, tab_fe, np.ascontiguousarray(tg)
+
+
+class SearchRun:
+    """One resumable search to one site. ``advance(n)`` pops up to n nodes; see :class:`GradientSearch`."""
+
+    def __init__(self, packed: PackedAirspace, problem: SiteProblem, weights, w_gp: float, opts: SearchOptions):
+        p, g = problem, problem.glide
+        self.problem, self.packed, self.opts = p, packed, opts
+        r = p.turn_radius_ft
+        lmin = 2.0 * r * math.tan(math.radians(15.0))
+        gamma_t = float(g.gamma_turn_nominal_deg)
+        cfg = np.zeros(K.C_N)
+        cfg[K.C_R], cfg[K.C_LMIN], cfg[K.C_ADAPT_FLOOR], cfg[K.C_ADAPT_SLOPE] = r, lmin, 1000.0, 0.1
+        cfg[K.C_DH_DISC] = 10.0 * math.floor(12.0 * lmin * math.tan(math.radians(gamma_t)) / 10.0)
+        cfg[K.C_RID] = 3.0 * r
+        cfg[K.C_HN], cfg[K.C_XN], cfg[K.C_YN], cfg[K.C_CHIN] = p.hN_ft, p.xN_ft, p.yN_ft, p.chiN_deg
+        cfg[K.C_NX], cfg[K.C_NY] = math.sin(math.radians(p.chiN_deg)), math.cos(math.radians(p.chiN_deg))
+        cfg[K.C_XT], cfg[K.C_YT], cfg[K.C_ZT], cfg[K.C_H0] = p.xt_ft, p.yt_ft, p.zt_ft, p.h0_ft
+        d_opt = max(p.h0_ft - p.hN_ft, 1.0) / math.tan(math.radians(gamma_t))
+        dmin0 = float(shortest_csc(p.x0_ft, p.y0_ft, p.chi0_deg, p.xN_ft, p.yN_ft, p.chiN_deg, r)[1])
+        if math.hypot(p.x0_ft - p.xN_ft, p.y0_ft - p.yN_ft) < 3 * r:
+            dmin0 = math.hypot(p.x0_ft - p.xN_ft, p.y0_ft - p.yN_ft)
+        cfg[K.C_DOPT], cfg[K.C_DL], cfg[K.C_DU] = d_opt, 0.5 * NM_FT, 0.5 * (d_opt + dmin0)
+        cfg[K.C_TAN_GOPT_SITE] = math.tan(math.radians(p.gamma_opt_site_deg))
+        cfg[K.C_CMIN], cfg[K.C_CMAX] = self._course_normaliser(d_opt)
+        g_n, _ = packed.cost(p.xN_ft, p.yN_ft, p.hN_ft)
+        g_0, xi0 = packed.cost(p.x0_ft, p.y0_ft, p.h0_ft)
+        self.start_xi_nofly = float(xi0)
+        cfg[K.C_GN_POS], cfg[K.C_G0_POS] = float(g_n > 0), float(g_0 > 0)
+        cfg[K.C_W1:K.C_WA + 1] = weights
+        cfg[K.C_STEP] = opts.step_ft or packed.auto_step_ft
+        cfg[K.C_LOOK], cfg[K.C_GBG_SITE] = 10.0 * lmin, p.gamma_bg_site_deg
+        cfg[K.C_LOOK_DG] = opts.lookahead_dive_step_deg
+        cfg[K.C_CELL] = opts.cell_ft or lmin / 2.0 * math.sqrt(1.5 * math.sqrt(3.0))
+        cfg[K.C_WK], cfg[K.C_WU], cfg[K.C_WN] = packed.weights
+        cfg[K.C_JOINT] = float(w_gp > 0)
+        cfg[K.C_ETAW] = 4.0 / 27.0 * d_opt * cfg[K.C_TAN_GOPT_SITE] / p.h0_ft
+        cfg[K.C_HCROSS], cfg[K.C_SUPP], cfg[K.C_WA_LO], cfg[K.C_WA_HI] = 5000.0, 500.0, 1000.0, 1500.0
+        cfg[K.C_EMAX] = NM_FT - 1500.0
+        cfg[K.C_GBG_N], cfg[K.C_GVFE_N] = float(g.gamma_bg_deg(p.chiN_deg)), float(g.gamma_fe_deg(p.chiN_deg))
+        cfg[K.C_CHI0], cfg[K.C_DF], cfg[K.C_X0], cfg[K.C_Y0] = p.chi0_deg, NM_FT, p.x0_ft, p.y0_ft
+        cfg[K.C_SEP_STEP], cfg[K.C_MAX_EXP] = 10.0, opts.max_expansions
+        self.cfg = cfg
+        # per-course tables on the heading lattice
+        courses = (p.chi0_deg + 15.0 * np.arange(24)) % 360.0
+        gs = np.array([p.straight_gamma_deg(c) for c in courses])
+        self.tan_gs = np.tan(np.radians(gs))
+        v_s = np.array([airspeed_for_gamma_kt(g, c, gg) for c, gg in zip(courses, gs)])
+        self.vg_s = np.asarray(g.ground_speed_kt(courses, v_s), dtype=float) * FT_PER_S_PER_KT
+        dchis = np.array([-30.0, -15.0, 15.0, 30.0])
+        tt = np.asarray(g.gamma_turn_deg(courses[:, None], dchis[None, :]), dtype=float)
+        self.tan_gt = np.zeros((24, 5))
+        self.tan_gt[:, [0, 1, 3, 4]] = np.tan(np.radians(tt))
+        self.tab_s, self.tab_bg, self.tab_vfe, self.tg = course_tables(g, p.limited)
+        # search state
+        cap = 5 * opts.max_expansions + 16
+        self.nf = np.zeros((cap, 8))
+        self.ni = np.zeros((cap, 4), dtype=np.int64)
+        self.hf = np.zeros(cap)
+        self.hi = np.zeros(cap, dtype=np.int64)
+        self.keys = np.full(1 << int(math.ceil(math.log2(2 * cap))), -1, dtype=np.int64)
+        self.st = np.zeros(5, dtype=np.int64)
+        self.out = np.zeros(16)
+        self.nf[0, :3] = p.x0_ft, p.y0_ft, p.h0_ft
+        self.ni[0] = 0, -1, 2, 0
+        gr, v = packed.grids, packed.vals
+        self.nf[0, 7] = K._lookahead(cfg, gr, v[0], v[1], v[2], packed.fp, p.x0_ft, p.y0_ft, p.h0_ft, p.chi0_deg)
+        K._hash_insert(self.keys, K.root_key(cfg, p.x0_ft, p.y0_ft, p.h0_ft))
+        self.st[0] = 1
+        K._push(self.hf, self.hi, self.st, 0.0, 0)
+        self.status = 0
+
+    def _course_normaliser(self, d_opt: float) -> tuple[float, float]:
+        p = self.problem
+        r_bg = max(p.h0_ft - p.hN_ft, 1.0) / math.tan(math.radians(p.gamma_bg_site_deg))
+        half = 1.1 * r_bg
+        gx, gy = np.meshgrid(np.linspace(p.x0_ft - half, p.x0_ft + half, 100),
+                             np.linspace(p.y0_ft - half, p.y0_ft + half, 100))
+        c = math.radians(p.chiN_deg)
+        rho = np.maximum(0.0, (gx - p.xN_ft) * math.sin(c) + (gy - p.yN_ft) * math.cos(c))
+        d = np.maximum(np.hypot(gx - p.xN_ft, gy - p.yN_ft), 1.0)
+        val = d_opt * rho / d
+        return float(val.min()), float(val.max())
+
+    @property
+    def expansions(self) -> int:
+        """Pops so far (the reference's closed-list size)."""
+        return int(self.st[2])
+
+    def advance(self, max_pops: int) -> int:
+        """Pop up to ``max_pops`` nodes; return the status (0 running, 1 goal, 2 limit, 3 exhausted)."""
+        if self.status != 0:
+            return self.status
+        pk = self.packed
+        self.status = int(K.run(self.cfg, pk.grids, pk.vals[0], pk.vals[1], pk.vals[2], pk.vals[3], pk.fp,
+                                self.tan_gs, self.vg_s, self.tan_gt, self.tab_s, self.tab_bg, self.tab_vfe, self.tg,
+                                self.nf, self.ni, self.hf, self.hi, self.keys, self.st, self.out, int(max_pops)))
+        return self.status
+
+    def node_chain(self) -> list[int]:
+        """Node ids root..goal of the solution."""
+        chain, n = [], int(self.st[4])
+        while n >= 0:
+            chain.append(n)
+            n = int(self.ni[n, 1])
+        return chain[::-1]
+
+    def path(self) -> FlightPath:
+        """The solution as a FlightPath: fly-by legs, final-turn Dubins, final approach."""
+        if self.status != 1:
+            raise RuntimeError(f"no solution (status {STATUS_NAMES.get(self.status)})")
+        p, g = self.problem, self.problem.glide
+        r = p.turn_radius_ft
+        chain = self.node_chain()
+        b = PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
+        prev_len, prev_dc, prev_course = 0.0, 0.0, p.chi0_deg
+        for idx in chain[1:]:
+            dchi = -30.0 + 15.0 * int(self.ni[idx, 2])
+            dc = r * math.tan(math.radians(abs(dchi)) / 2.0)
+            straight = max(0.0, prev_len - prev_dc - dc)
+            gam = p.straight_gamma_deg(prev_course)
+            b.straight(straight, gam, airspeed_for_gamma_kt(g, prev_course, gam), "leg")
+            if dchi != 0.0:
+                b.arc(r, dchi, float(g.gamma_turn_deg(prev_course % 360.0, dchi)), g.v_ref_kt, "turn")
+            prev_course = (p.chi0_deg + 15.0 * int(self.ni[idx, 0])) % 360.0
+            b.c = prev_course  # snap the lattice course (round-off)
+            prev_len, prev_dc = float(self.nf[idx, 3]), dc
+        o = self.out
+        pulled = float(o[0])
+        gam = p.straight_gamma_deg(prev_course)
+        b.straight(max(0.0, prev_len - prev_dc - pulled), gam, airspeed_for_gamma_kt(g, prev_course, gam), "leg")
+        csc_segments(p, b, float(o[3]), float(o[4]), float(o[5]), float(o[6]))
+        append_final_approach(p, b)
+        meta = {"nodes": len(chain), "final_turn_pull_back_ft": pulled, "final_turn_e_shift_ft": float(o[1]),
+                "expansions": self.expansions, "vertices": [(float(self.nf[i, 0]), float(self.nf[i, 1]),
+                                                              float(self.nf[i, 2])) for i in chain]}
+        return b.build("search", meta)
+
+
+class GradientSearch:
+    """The search for one scenario and campaign; ``start(problem)`` begins a resumable run.
+
+    >>> # gs = GradientSearch(scenario, "airspace"); run = gs.start(problem)
+    >>> # while run.advance(500) == 0: ...   # check the deadline between chunks
+    """
+
+    def __init__(self, scenario, campaign: str = "airspace", options: SearchOptions | None = None):
+        if campaign not in CAMPAIGN_WEIGHTS:
+            raise ValueError(f"campaign must be one of {sorted(CAMPAIGN_WEIGHTS)}, got {campaign!r}")
+        self.campaign = campaign
+        self.weights = CAMPAIGN_WEIGHTS[campaign]
+        self.w_gp = GROUND_RISK_WEIGHT[campaign]
+        self.options = options or SearchOptions()
+        self.packed = PackedAirspace(scenario)
+
+    def start(self, problem: SiteProblem) -> SearchRun:
+        return SearchRun(self.packed, problem, self.weights, self.w_gp, self.options)

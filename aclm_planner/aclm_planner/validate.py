@@ -1,0 +1,235 @@
+"""Independent plan validator: is a planned path flyable, descending, clear and aligned?
+
+It reads only the shared path representation (:mod:`aclm_planner.paths` data classes) and
+recomputes every point itself (its own arc formula), so an error in the search, the
+Dubins code or the path builder cannot hide in both. It never imports ``search``,
+``search_kernel``, ``dubins`` or ``dubins_geom``.
+
+Checks (each a :class:`Check` with a human detail; the plan is valid iff all pass):
+
+==================  ========================================================================
+``finite``          at least one segment; every number finite
+``starts_at_state`` first point within ``POS_TOL_FT`` and course within ``COURSE_TOL_DEG``
+                    of the aircraft state
+``continuity``      consecutive segments join: position ``POS_TOL_FT``, course
+                    ``COURSE_TOL_DEG``, altitude ``ALT_TOL_FT`` (course continuous, no jumps)
+``never_climbs``    every gamma >= 0 and every altitude at or below its predecessor
+``turn_radius``     every arc radius >= the aircraft's R - ``RADIUS_TOL_FT``
+``approach_fix``    the final-approach start E lies on the runway centreline (cross-track
+                    <= ``XTRACK_TOL_FT``), ``FIX_MIN_FT`` .. d_f + 2R + ``FIX_EXTRA_FT`` before
+                    the threshold, course within ``COURSE_TOL_DEG`` of the runway heading,
+                    and its glide angle to the threshold in [gamma_bg, gamma_FE](chi_t) +-
+                    ``GAMMA_TOL_DEG``
+``ends_at_runway``  the last point is the threshold (``END_TOL_FT``, elevation +-
+                    ``ALT_END_TOL_FT``) on the runway heading
+``glide_feasible``  every straight has gamma in [gamma_bg, gamma_FE] of its course +- tol
+``airspeed``        every segment's airspeed within [v_bg, v_FE] of the airframe
+``outside_nofly``   no point (every ``NOFLY_STEP_FT``) inside a prohibited polyhedron,
+                    exact membership ``scenario.nofly.contains(lat, lon, alt_ft)``
+==================  ========================================================================
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from aclm_planner.paths import FlightPath, Segment
+
+__all__ = ["Check", "ValidationReport", "RunwayGeometry", "validate_plan", "POS_TOL_FT", "COURSE_TOL_DEG"]
+
+POS_TOL_FT = 1.0
+COURSE_TOL_DEG = 0.5
+ALT_TOL_FT = 1.0
+RADIUS_TOL_FT = 1.0
+XTRACK_TOL_FT = 30.0
+FIX_MIN_FT = 1000.0
+FIX_EXTRA_FT = 700.0
+GAMMA_TOL_DEG = 0.05
+END_TOL_FT = 30.0
+ALT_END_TOL_FT = 20.0
+NOFLY_STEP_FT = 50.0
+D_FINAL_FT = 1852.0 / 0.3048
+
+
+@dataclass(frozen=True)
+class Check:
+    name: str
+    passed: bool
+    detail: str
+
+
+@dataclass(frozen=True)
+class ValidationReport:
+    """``valid`` iff every check passed; ``checks`` in the order of the module table."""
+
+    valid: bool
+    checks: tuple[Check, ...]
+
+    def failed(self) -> list[str]:
+        return [c.name for c in self.checks if not c.passed]
+
+    def as_message(self) -> dict:
+        """``common/v1#/$defs/validity`` payload."""
+        return {"valid": bool(self.valid),
+                "checks": [{"name": c.name, "passed": bool(c.passed), "detail": c.detail[:2000]}
+                           for c in self.checks]}
+
+
+@dataclass(frozen=True)
+class RunwayGeometry:
+    """Landing runway end in the local frame: threshold ``x_ft, y_ft`` (east/north ft),
+    ``elevation_ft`` (MSL) and landing ``heading_deg`` (true)."""
+
+    x_ft: float
+    y_ft: float
+    elevation_ft: float
+    heading_deg: float
+
+
+def _angle_diff(a: float, b: float) -> float:
+    return abs((a - b + 180.0) % 360.0 - 180.0)
+
+
+def _points(seg: Segment, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The validator's own pose formula: (x, y, course, h) at distances s along seg."""
+    c0 = math.radians(seg.course0_deg)
+    h = seg.h0_ft - s * math.tan(math.radians(seg.gamma_deg))
+    if seg.kind != "arc" or seg.turn_deg == 0.0:
+        return seg.x0_ft + s * math.sin(c0), seg.y0_ft + s * math.cos(c0), np.full_like(s, seg.course0_deg), h
+    turn = math.radians(seg.turn_deg)
+    r = seg.length_ft / abs(turn)
+    # centre on the inside of the turn, perpendicular to the start course
+    nx, ny = math.cos(c0), -math.sin(c0)  # unit vector to the right of the course
+    sign = 1.0 if turn > 0 else -1.0
+    cx, cy = seg.x0_ft + sign * r * nx, seg.y0_ft + sign * r * ny
+    phi = sign * s / r
+    # rotate the start radius vector (start - centre) clockwise by phi (course increases)
+    vx, vy = seg.x0_ft - cx, seg.y0_ft - cy
+    x = cx + vx * np.cos(phi) + vy * np.sin(phi)
+    y = cy - vx * np.sin(phi) + vy * np.cos(phi)
+    return x, y, seg.course0_deg + np.degrees(phi), h
+
+
+def _end(seg: Segment) -> tuple[float, float, float, float]:
+    x, y, c, h = _points(seg, np.array([seg.length_ft]))
+    return float(x[0]), float(y[0]), float(c[0]), float(h[0])
+
+
+def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float], runway: RunwayGeometry,
+                  turn_radius_ft: float, v_bg_kt: float, v_fe_kt: float, gamma_bg_deg, gamma_fe_deg,
+                  scenario=None, d_final_ft: float = D_FINAL_FT) -> ValidationReport:
+    """Validate ``path`` against the aircraft, the runway and the prohibited airspace.
+
+    Parameters
+    ----------
+    path : FlightPath, local frame (ft).
+    start : (x_ft, y_ft, course_deg, h_ft) aircraft state in the local frame.
+    runway : RunwayGeometry of the landing runway end.
+    turn_radius_ft, v_bg_kt, v_fe_kt : aircraft limits (R, [v_bg, v_FE]).
+    gamma_bg_deg, gamma_fe_deg : callables course_deg -> deg (GlideModel methods).
+    scenario : provides ``frame.to_geodetic`` and ``nofly.contains``; None skips the no-fly check
+        (the check is then reported as failed, never silently passed).
+    """
+    checks: list[Check] = []
+    segs = path.segments
+    nums = [v for s in segs for v in (s.x0_ft, s.y0_ft, s.course0_deg, s.length_ft, s.turn_deg, s.h0_ft,
+                                      s.gamma_deg, s.airspeed_kt)]
+    finite = bool(segs) and all(math.isfinite(v) for v in nums) and all(s.length_ft >= 0 for s in segs)
+    checks.append(Check("finite", finite, f"{len(segs)} segments" + ("" if finite else ", non-finite values")))
+    if not finite:
+        return ValidationReport(False, tuple(checks))
+
+    # start
+    s0 = segs[0]
+    dpos = math.hypot(s0.x0_ft - start[0], s0.y0_ft - start[1])
+    dc = _angle_diff(s0.course0_deg, start[2])
+    dh = abs(s0.h0_ft - start[3])
+    ok = dpos <= POS_TOL_FT and dc <= COURSE_TOL_DEG and dh <= ALT_TOL_FT
+    checks.append(Check("starts_at_state", ok, f"offset {dpos:.2f} ft, course {dc:.3f} deg, alt {dh:.2f} ft"))
+
+    # continuity
+    worst = (0.0, 0.0, 0.0)
+    bad = -1
+    for i in range(len(segs) - 1):
+        x, y, c, h = _end(segs[i])
+        n = segs[i + 1]
+        e = (math.hypot(n.x0_ft - x, n.y0_ft - y), _angle_diff(n.course0_deg, c), abs(n.h0_ft - h))
+        worst = tuple(max(a, b) for a, b in zip(worst, e))
+        if bad < 0 and (e[0] > POS_TOL_FT or e[1] > COURSE_TOL_DEG or e[2] > ALT_TOL_FT):
+            bad = i
+    checks.append(Check("continuity", bad < 0, f"max gap {worst[0]:.3f} ft, {worst[1]:.4f} deg, {worst[2]:.3f} ft"
+                        + ("" if bad < 0 else f"; first break after segment {bad}")))
+
+    # never climbs
+    min_gamma = min(s.gamma_deg for s in segs)
+    rises = [i for i in range(len(segs) - 1) if segs[i + 1].h0_ft > _end(segs[i])[3] + 1e-6]
+    ok = min_gamma >= -1e-9 and not rises
+    detail = f"min gamma {min_gamma:.4f} deg" + (f", rises at {rises[:5]}" if rises else "")
+    checks.append(Check("never_climbs", ok, detail))
+
+    # turn radius
+    radii = [s.length_ft / math.radians(abs(s.turn_deg)) for s in segs if s.kind == "arc" and s.turn_deg != 0]
+    rmin = min(radii) if radii else math.inf
+    checks.append(Check("turn_radius", rmin >= turn_radius_ft - RADIUS_TOL_FT,
+                        f"min radius {rmin:.1f} ft vs R = {turn_radius_ft:.1f} ft ({len(radii)} arcs)"))
+
+    # approach fix and runway end
+    hdg = runway.heading_deg
+    ux, uy = math.sin(math.radians(hdg)), math.cos(math.radians(hdg))
+    if path.approach_index < len(segs):
+        e_seg = segs[path.approach_index]
+        ex, ey, ec, eh = e_seg.x0_ft, e_seg.y0_ft, e_seg.course0_deg, e_seg.h0_ft
+    else:
+        ex, ey, ec, eh = _end(segs[-1])
+    rx, ry = runway.x_ft - ex, runway.y_ft - ey
+    along = rx * ux + ry * uy
+    xtrack = abs(-rx * uy + ry * ux)
+    gam = math.degrees(math.atan2(eh - runway.elevation_ft, max(along, 1e-6)))
+    g_lo, g_hi = float(gamma_bg_deg(hdg)), float(gamma_fe_deg(hdg))
+    ok = (xtrack <= XTRACK_TOL_FT and FIX_MIN_FT <= along <= d_final_ft + 2 * turn_radius_ft + FIX_EXTRA_FT
+          and _angle_diff(ec, hdg) <= COURSE_TOL_DEG + 0.5
+          and g_lo - GAMMA_TOL_DEG <= gam <= g_hi + GAMMA_TOL_DEG)
+    checks.append(Check("approach_fix", ok, f"{along:.0f} ft before threshold, cross-track {xtrack:.1f} ft, "
+                        f"course error {_angle_diff(ec, hdg):.2f} deg, glide {gam:.3f} deg in "
+                        f"[{g_lo:.3f}, {g_hi:.3f}]"))
+    lx, ly, lc, lh = _end(segs[-1])
+    dend = math.hypot(lx - runway.x_ft, ly - runway.y_ft)
+    finals_straight = all(s.kind == "straight" and _angle_diff(s.course0_deg, hdg) <= COURSE_TOL_DEG + 0.5
+                          for s in segs[path.approach_index:])
+    ok = dend <= END_TOL_FT and abs(lh - runway.elevation_ft) <= ALT_END_TOL_FT and finals_straight
+    checks.append(Check("ends_at_runway", ok, f"end {dend:.1f} ft from threshold, {lh - runway.elevation_ft:+.1f} ft "
+                        f"above it, final straight and aligned: {finals_straight}"))
+
+    # glide feasibility of straights and airspeed schedule
+    worst_g = ""
+    ok = True
+    for i, s in enumerate(segs):
+        if s.kind == "straight" and s.length_ft > 1.0:
+            lo, hi = float(gamma_bg_deg(s.course0_deg)), float(gamma_fe_deg(s.course0_deg))
+            if not lo - GAMMA_TOL_DEG <= s.gamma_deg <= hi + GAMMA_TOL_DEG:
+                ok = False
+                worst_g = worst_g or f"segment {i}: gamma {s.gamma_deg:.3f} not in [{lo:.3f}, {hi:.3f}]"
+    checks.append(Check("glide_feasible", ok, worst_g or "every straight within [gamma_bg, gamma_FE]"))
+    vs = [s.airspeed_kt for s in segs]
+    ok = min(vs) >= v_bg_kt - 1e-6 and max(vs) <= v_fe_kt + 1e-6
+    checks.append(Check("airspeed", ok, f"airspeed {min(vs):.2f}..{max(vs):.2f} kt within [{v_bg_kt}, {v_fe_kt}] kt"))
+
+    # prohibited airspace, exact membership
+    if scenario is None or getattr(scenario, "nofly", None) is None:
+        checks.append(Check("outside_nofly", False, "no scenario given: prohibited airspace not checked"))
+    else:
+        xs, ys, hs = [], [], []
+        for s in segs:
+            n = max(1, int(math.ceil(s.length_ft / NOFLY_STEP_FT)))
+            x, y, _, h = _points(s, np.linspace(0.0, s.length_ft, n + 1))
+            xs.append(x)
+            ys.append(y)
+            hs.append(h)
+        x, y, h = np.concatenate(xs), np.concatenate(ys), np.concatenate(hs)
+        lat, lon = scenario.frame.to_geodetic(x * 0.3048, y * 0.3048)
+        inside = np.asarray(scenario.nofly.contains(np.asarray(lat), np.asarray(lon), h), dtype=bool)
+        n_in = int(np.count_nonzero(inside))
+        checks.append(Check("outside_nofly", n_in == 0, f"{n_in} of {len(x)} points inside prohibited airspace"))
+    return ValidationReport(all(c.passed for c in checks), tuple(checks))
