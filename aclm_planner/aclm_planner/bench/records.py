@@ -36,11 +36,13 @@ class CaseRecord(InitialState):
     sigma_a: float = NAN
     sigma_g: float = NAN
     sigma_t: float = NAN
-    search_ok: bool = False
+    search_ok: bool = False  #: the search found a path at the site and the validator passed it
+    search_invalid: bool = False  #: the search found a path that the validator rejected
     search_sigma_a: float = NAN
     search_sigma_g: float = NAN
     search_sigma_t: float = NAN
-    dubins_ok: bool = False
+    dubins_ok: bool = False  #: the Dubins baseline found a valid path at the site
+    dubins_invalid: bool = False  #: the Dubins baseline's path was rejected by the validator
     dubins_sigma_a: float = NAN
     dubins_sigma_g: float = NAN
     dubins_sigma_t: float = NAN

@@ -16,6 +16,7 @@ import multiprocessing as mp
 import os
 import platform
 import time
+import warnings
 from collections.abc import Iterator
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
@@ -68,36 +69,33 @@ def _wind(config: BenchConfig) -> Any:
     return Wind(config.wind_kt, config.wind_from_deg)
 
 
-def build_planner(config: BenchConfig, scenario: Any = None) -> tuple[Any, Any]:
-    """(scenario, warmed-up Planner) for ``config``; the scenario is loaded unless given."""
+def build_planner(config: BenchConfig, scenario: Any = None, warm: bool = True) -> tuple[Any, Any]:
+    """(scenario, Planner) for ``config``, JIT-warmed unless ``warm`` is False; loads the scenario if not given."""
     from aclm_airspace.scenario import load_scenario
     from aclm_planner.planner import Planner
 
     scn = scenario if scenario is not None else load_scenario(config.scenario)
-    planner = Planner(scn, airframe=config.airframe, campaign=config.campaign)
-    warm = getattr(planner, "warm_up", None)
-    if callable(warm):
-        warm()
-    return scn, planner
+    return scn, Planner(scn, airframe=config.airframe, campaign=config.campaign, warm=warm)
 
 
-def case_filter(config: BenchConfig, scenario: Any) -> ScenarioCaseFilter:
+def case_filter(config: BenchConfig, scenario: Any, planner: Any = None) -> ScenarioCaseFilter:
     """ALGORITHM.md 9.1 filter: clearance of one turn radius from prohibited areas, a reachable site.
 
-    Reachability is the site ranking's (:func:`aclm_planner.selection.rank_sites`, the planner's
-    airframe and the campaign wind, the scenario's site list): at least one ranked site.
+    Reachability is the planner's own site ranking (:func:`aclm_planner.selection.rank_sites`
+    with the planner's glide model in the campaign wind, its runway list and selection
+    options): at least one ranked site. ``planner`` defaults to an un-warmed one.
     """
-    from aclm_planner.aircraft import load_airframe
-    from aclm_planner.glide import GlideModel
     from aclm_planner.selection import rank_sites
-    from aclm_planner.sites import load_runway_ends
 
-    glide = GlideModel(load_airframe(config.airframe), _wind(config))
-    runways = load_runway_ends(scenario.sites, region=scenario.region)
+    if planner is None:
+        _, planner = build_planner(config, scenario, warm=False)
+    glide = planner.glide(_wind(config))
+    runways = planner.runways
     region = scenario.region
+    kwargs = {"options": planner.selection_options} if planner.selection_options is not None else {}
 
     def reachable(lat: float, lon: float, alt_ft: float, course_deg: float) -> bool:
-        return bool(rank_sites(lat, lon, alt_ft, glide, runways, region=region).ranked)
+        return bool(rank_sites(lat, lon, alt_ft, glide, runways, region=region, **kwargs).ranked)
 
     clearance = config.min_nofly_distance_ft
     if clearance is None:
@@ -105,9 +103,10 @@ def case_filter(config: BenchConfig, scenario: Any) -> ScenarioCaseFilter:
     return ScenarioCaseFilter(scenario.nofly.distance_m, reachable, min_distance_ft=clearance)
 
 
-def sample_for_config(config: BenchConfig, n_cases: int, scenario: Any) -> tuple[SampledCases, float]:
+def sample_for_config(config: BenchConfig, n_cases: int, scenario: Any,
+                      planner: Any = None) -> tuple[SampledCases, float]:
     """The campaign's initial states and the clearance used (ft)."""
-    filt = case_filter(config, scenario)
+    filt = case_filter(config, scenario, planner)
     box = box_for_region(scenario.region)
     return sample_cases(n_cases, filt, box, seed=config.seed), filt.min_distance_ft
 
@@ -116,9 +115,16 @@ def sample_for_config(config: BenchConfig, n_cases: int, scenario: Any) -> tuple
 _WORKER: dict[str, Any] = {}
 
 
-def _init_worker(config: BenchConfig, scenario: Any = None) -> None:
-    """Per-process set-up: build and warm up the planner once."""
-    _, planner = build_planner(config, scenario)
+def _init_worker(config: BenchConfig, scenario: Any = None, planner: Any = None) -> None:
+    """Per-process set-up: build and warm up the planner once (or use ``planner``, already warm)."""
+    if planner is None:
+        if scenario is None:  # a spawned worker: the parent has shown the site-data warnings already
+            from aclm_planner.sites import SiteDataWarning
+
+            warnings.simplefilter("ignore", SiteDataWarning)
+        _, planner = build_planner(config, scenario)
+    elif not getattr(planner, "ready", True):
+        planner.warm_up()
     _WORKER.update(planner=planner, wind=_wind(config), config=config)
 
 
@@ -126,8 +132,7 @@ def _plan_case(state: InitialState) -> CaseRecord:
     from aclm_planner.planner import AircraftState
 
     planner, config = _WORKER["planner"], _WORKER["config"]
-    aircraft = AircraftState(lat_deg=state.lat_deg, lon_deg=state.lon_deg, alt_ft=state.alt_ft,
-                             course_deg=state.course_deg)
+    aircraft = AircraftState((state.lat_deg, state.lon_deg, state.alt_ft, state.course_deg))
     t0 = time.perf_counter()
     try:
         result = planner.plan(aircraft, _WORKER["wind"], deadline_s=config.deadline_s)
@@ -136,16 +141,19 @@ def _plan_case(state: InitialState) -> CaseRecord:
     return record_from_result(state, result, (time.perf_counter() - t0) * 1e3)
 
 
-def run_cases(states: list[InitialState], config: BenchConfig, scenario: Any = None,
-              progress: bool = True) -> list[CaseRecord]:
-    """Plan every state; ``config.workers`` processes (1 = in this process). Records in case order."""
+def run_cases(states: list[InitialState], config: BenchConfig, scenario: Any = None, progress: bool = True,
+              planner: Any = None) -> list[CaseRecord]:
+    """Plan every state; ``config.workers`` processes (1 = in this process, with ``planner`` if given).
+
+    Records come back in case order.
+    """
     from tqdm import tqdm
 
     bar = tqdm(total=len(states), desc=f"aclm-bench {config.campaign}", unit="case", disable=not progress)
     records: list[CaseRecord] = []
     try:
         if config.workers == 1:
-            _init_worker(config, scenario)
+            _init_worker(config, scenario, planner)
             it: Iterator[CaseRecord] = map(_plan_case, states)
             for rec in it:
                 records.append(rec)
@@ -201,9 +209,11 @@ def run_campaign(config: BenchConfig, n_cases: int, out_dir: str | Path, progres
     started = datetime.now(timezone.utc)
     t0 = time.perf_counter()
     scenario = load_scenario(config.scenario)
-    sampled, clearance = sample_for_config(config, n_cases, scenario)
+    in_process = config.workers == 1
+    _, planner = build_planner(config, scenario, warm=in_process)  # warm only if it plans here too
+    sampled, clearance = sample_for_config(config, n_cases, scenario, planner)
     t_sampled = time.perf_counter()
-    records = run_cases(sampled.states, config, scenario, progress)
+    records = run_cases(sampled.states, config, scenario, progress, planner if in_process else None)
     wall = time.perf_counter() - t0
     write_cases_csv(records, out / "cases.csv")
     summary = campaign_summary(records, config.campaign)

@@ -127,6 +127,8 @@ def campaign_summary(records: list[CaseRecord], campaign: str) -> dict:
         "epsilon": EPSILON,
         "comparison": {m: classify(records, m) for m in METRICS},
         "invalid_plans": sum(1 for r in plans if not r.valid),
+        "search_invalid_paths": sum(1 for r in records if r.search_invalid),
+        "dubins_invalid_paths": sum(1 for r in records if r.dubins_invalid),
         "best_site_cases": len(best),
         "best_site_converged": sum(1 for r in best if r.converged),
         "outcomes": dict(sorted(outcome_counts.items())),
