@@ -103,17 +103,19 @@ class RegularGrid:
         la, lo, al = self.axis("lat"), self.axis("lon"), self.axis("alt")
         return float(la[0]), float(la[-1]), float(lo[0]), float(lo[-1]), float(al[0]), float(al[-1])
 
-    def _index(self, x: np.ndarray, x0: float, dx: float, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(lower index, fraction in [0, 1], inside mask) on one axis."""
+    def _axis_u(self, x: np.ndarray, x0: float, dx: float, n: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """(fractional index u, inside mask) on one axis; (None, None) for a broadcast axis."""
         if dx == 0:
-            z = np.zeros(x.shape, dtype=np.intp)
-            return z, np.zeros(x.shape), np.ones(x.shape, dtype=bool)
-        m = self._n_intervals(n)
-        u = (x - x0) / dx
-        inside = (u >= 0.0) & (u <= m)
-        last = max(m - 1, 0)
-        i = np.clip(np.floor(u), 0, last).astype(np.intp)
-        return i, np.clip(u - i, 0.0, 1.0), inside
+            return None, None
+        u = (x - x0) * (1.0 / dx)
+        return u, (u >= 0.0) & (u <= self._n_intervals(n))
+
+    def _split(self, u: np.ndarray | None, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """Lower index clipped to the last interval, and the fraction in [0, 1]."""
+        if u is None:
+            return np.zeros(1, dtype=np.intp), np.zeros(1)
+        i = np.minimum(u.astype(np.intp), max(self._n_intervals(n) - 1, 0))
+        return i, u - i
 
     def lookup(self, lat_deg: ArrayLike, lon_deg: ArrayLike, alt_ft: ArrayLike) -> np.ndarray:
         """Grid value at points; arrays broadcast together -> float64 array of that shape.
@@ -124,18 +126,28 @@ class RegularGrid:
         """
         lat, lon, alt = np.broadcast_arrays(np.asarray(lat_deg, float), np.asarray(lon_deg, float),
                                             np.asarray(alt_ft, float))
+        shape = lat.shape
+        lat, lon, alt = lat.ravel(), lon.ravel(), alt.ravel()
         bad = np.isnan(lat) | np.isnan(lon) | np.isnan(alt)
         if bad.any():
-            first = int(np.flatnonzero(bad.ravel())[0])
+            first = int(np.flatnonzero(bad)[0])
             raise ValueError(f"{self.meta.get('name', 'grid')}.lookup: {int(bad.sum())} NaN coordinate(s), "
                              f"first at flat index {first}")
-        i, fi, oi = self._index(lat, self.lat0_deg, self.dlat_deg, self.nlat)
-        j, fj, oj = self._index(lon, self.lon0_deg, self.dlon_deg, self.nlon)
-        k, fk, ok = self._index(alt, self.alt0_ft, self.dalt_ft, self.nalt)
-        inside = oi & oj & ok
+        axes = ((lat, self.lat0_deg, self.dlat_deg, self.nlat), (lon, self.lon0_deg, self.dlon_deg, self.nlon),
+                (alt, self.alt0_ft, self.dalt_ft, self.nalt))
+        us, inside = [], np.ones(lat.shape, dtype=bool)
+        for x, x0, dx, n in axes:
+            u, m = self._axis_u(x, x0, dx, n)
+            us.append(u)
+            if m is not None:
+                inside &= m
+        out = np.full(lat.shape, float(self.outside_value))
+        sel = np.flatnonzero(inside) if not inside.all() else slice(None)
+        (i, fi), (j, fj), (k, fk) = (self._split(None if u is None else u[sel], n)
+                                     for u, (_, _, _, n) in zip(us, axes))
         v = self.values
         if self.kind == "cell":
-            out = v[i, j, k].astype(np.float64)
+            out[sel] = v[i, j, k]
         else:
             i1 = np.minimum(i + 1, self.nlat - 1)
             j1 = np.minimum(j + 1, self.nlon - 1)
@@ -144,8 +156,8 @@ class RegularGrid:
             c01 = v[i, j1, k] * (1 - fk) + v[i, j1, k1] * fk
             c10 = v[i1, j, k] * (1 - fk) + v[i1, j, k1] * fk
             c11 = v[i1, j1, k] * (1 - fk) + v[i1, j1, k1] * fk
-            out = (c00 * (1 - fj) + c01 * fj) * (1 - fi) + (c10 * (1 - fj) + c11 * fj) * fi
-        return np.where(inside, out, self.outside_value)
+            out[sel] = (c00 * (1 - fj) + c01 * fj) * (1 - fi) + (c10 * (1 - fj) + c11 * fj) * fi
+        return out.reshape(shape)
 
     def nonzero_fraction(self) -> float:
         """Fraction of cells/nodes with a value > 0."""
