@@ -6,6 +6,17 @@
   never copied into the repository).
 * :func:`pseudo_ecef_nm` and :func:`emulate_nofly_layer0` - the reference code's own frame and
   cost (ALGORITHM.md 1.4, 5.4-5.6), used only to cross-check against ``nofly.bin``.
+
+Cross-check of ``nofly.bin`` layer 0 (tests/test_airspace_reference.py), on the 250 x 250 nodes:
+
+* exact emulation in pseudo-ECEF (exact point-to-face distance): 516 non-zero nodes as in the file,
+  max |difference| 0.018 (181 nodes differ by > 1e-6). The residue comes from the upstream face
+  test's 1e-3 NM^2 overlap tolerance and its edge-index bug (ALGORITHM.md 5.4), which we do not copy;
+  10 nodes just outside a footprint are 1 in the file and 0.977-0.999 in the emulation.
+* our metric model: the 335 nodes inside a footprint are 1 in both. Outside, the reference buffer is
+  wider north-south (pseudo-ECEF shrinks N-S distances by sin(lat) = 0.63, and its walls lean because
+  X, Y scale with N + h): 469 non-zero nodes here vs 516, mean 0.00633 vs 0.00685, max node
+  difference 0.50. That difference is intended (isotropic 500 ft buffer), not an error.
 """
 from __future__ import annotations
 
