@@ -27,16 +27,20 @@ Paper-vs-code choices (ALGORITHM.md 11.1 numbering):
 6. Look-ahead dive angles gamma_bg^site + {0, 5, 10} deg as [P] (code: thirds up to 10 deg).
 7. Prohibited zones are **hard constraints** as the code (legs, look-ahead, start check),
    checked on every leg (the code skips legs with w_a = 0), plus the validator's exact test.
-15. The path ends at s_N's centreline: the final-turn Dubins ends at E (on the final, at
+15. The path ends on s_N's centreline: the final-turn Dubins ends at E (on the final, at
    most d_f - 1500 ft past the fix), then a straight final to the threshold.
 16. h_chi's ratio is clipped at 1 always (code: unclipped above 1.1, a bug); h_d1 unclipped.
 17. Leg times (g) use the **ground speed** on the leg's course, not the airspeed.
 Other choices: time in g and metrics from ground speed; a turn at the root is flown as an
 arc from s_0 (the code turns instantly there; its first-leg altitude bug is moot);
-the final turn picks the shortest CSC with straights at gamma_opt of their own course;
+the final turn picks the shortest CSC with its straight at gamma_opt of its own course,
+re-angled within [gamma_bg, gamma_FE] when that brings the final glide into its window
+(the reference fails the goal test instead: an extension, flyable by construction);
 duplicate detection is an O(1) hash of (cell of ``cell_ft`` = 1296 ft - the area of the
 reference's hexagon of circumradius l_min/2 -, heading index, altitude bin of
-Delta h_disc = 1530 ft) covering open and closed nodes (the reference scans both lists);
+Delta h_disc / 2 = 765 ft, so two nodes merged differ by less than the reference's +-765 ft
+tolerance; bins of 1530 ft merged too much and starved the goal region on the shipped
+case) covering open and closed nodes (the reference scans both lists linearly);
 h_p clips w_p1 at 1 (the code exits); NaN f counts as inf; courses in the local frame are
 used for the glide tables (meridian convergence < 0.5 deg in the region: < 0.005 deg of
 gamma). Legs are integrated every ``step_ft`` (default: a quarter of the finest node
@@ -77,6 +81,7 @@ class SearchOptions:
     cell_ft: float | None = None
     chunk_pops: int = 500
     lookahead_dive_step_deg: float = 5.0
+    alt_bin_ft: float | None = None
 
 
 def _dummy_grid() -> tuple[np.ndarray, np.ndarray]:
@@ -143,7 +148,8 @@ class SearchRun:
         gamma_t = float(g.gamma_turn_nominal_deg)
         cfg = np.zeros(K.C_N)
         cfg[K.C_R], cfg[K.C_LMIN], cfg[K.C_ADAPT_FLOOR], cfg[K.C_ADAPT_SLOPE] = r, lmin, 1000.0, 0.1
-        cfg[K.C_DH_DISC] = 10.0 * math.floor(12.0 * lmin * math.tan(math.radians(gamma_t)) / 10.0)
+        dh_disc = 10.0 * math.floor(12.0 * lmin * math.tan(math.radians(gamma_t)) / 10.0)  # 1530 ft
+        cfg[K.C_DH_DISC] = opts.alt_bin_ft or 0.5 * dh_disc
         cfg[K.C_RID] = 3.0 * r
         cfg[K.C_HN], cfg[K.C_XN], cfg[K.C_YN], cfg[K.C_CHIN] = p.hN_ft, p.xN_ft, p.yN_ft, p.chiN_deg
         cfg[K.C_NX], cfg[K.C_NY] = math.sin(math.radians(p.chiN_deg)), math.cos(math.radians(p.chiN_deg))
@@ -261,7 +267,7 @@ class SearchRun:
         pulled = float(o[0])
         gam = p.straight_gamma_deg(prev_course)
         b.straight(max(0.0, prev_len - prev_dc - pulled), gam, airspeed_for_gamma_kt(g, prev_course, gam), "leg")
-        csc_segments(p, b, float(o[3]), float(o[4]), float(o[5]), float(o[6]))
+        csc_segments(p, b, float(o[3]), float(o[4]), float(o[5]), float(o[6]), straight_gamma=float(o[14]))
         append_final_approach(p, b)
         meta = {"nodes": len(chain), "final_turn_pull_back_ft": pulled, "final_turn_e_shift_ft": float(o[1]),
                 "expansions": self.expansions, "vertices": [(float(self.nf[i, 0]), float(self.nf[i, 1]),

@@ -242,12 +242,14 @@ def _pop(hf, hi, st):
 
 
 @njit(cache=True)
-def final_turn(cfg, tab_s, tab_bg, tg, nf, ni, node, out):
+def final_turn(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
     """Final-turn Dubins from the popped node onto the approach fix (ALGORITHM.md 3.8 steps 3-5).
 
     Writes ``out``: [0] S pull-back ft, [1] E shift toward the threshold ft, [2] word,
     [3] delta1 deg, [4] straight ft, [5] delta2 deg, [6] psi_s deg, [7] h_S, [8] h_E,
-    [9] gamma_rem deg, [10] x_S, [11] y_S, [12] x_E, [13] y_E. Returns True on success.
+    [9] gamma_rem deg, [10] x_S, [11] y_S, [12] x_E, [13] y_E, [14] gamma of the straight (deg).
+    If the straight at gamma_opt misses the final-glide window, it is re-angled within
+    [gamma_bg, gamma_FE] of its course when that reaches the window. Returns True on success.
     """
     r = cfg[C_R]
     k = ni[node, 0]
@@ -281,11 +283,22 @@ def final_turn(cfg, tab_s, tab_bg, tg, nf, ni, node, out):
     he = sh
     if l1 > 0:
         he -= l1 * math.tan(math.radians(_turn_tab(tg, chi, d1)))
-    he -= ls * math.tan(math.radians(_tab(tab_s, psi)))
+    g_s = _tab(tab_s, psi)
+    he -= ls * math.tan(math.radians(g_s))
     if l2 > 0:
         he -= l2 * math.tan(math.radians(_turn_tab(tg, psi, d2)))
     dist = math.hypot(cfg[C_XT] - ex, cfg[C_YT] - ey)
+    lo = cfg[C_ZT] + dist * math.tan(math.radians(cfg[C_GBG_N]))
+    hi = cfg[C_ZT] + dist * math.tan(math.radians(cfg[C_GVFE_N]))
+    if (he < lo or he > hi) and ls > 1.0:
+        # re-angle the turn's straight within [gamma_bg, gamma_FE] of its course to land in the window
+        target = min(max(he, lo + 0.5), hi - 0.5)
+        t_new = math.tan(math.radians(g_s)) + (he - target) / ls
+        g_new = math.degrees(math.atan(t_new))
+        if _tab(tab_bg, psi) <= g_new <= _tab(tab_vfe, psi):
+            he, g_s = target, g_new
     grem = math.degrees(math.atan2(he - cfg[C_ZT], dist))
+    out[14] = g_s
     out[0], out[1], out[2], out[3], out[4], out[5], out[6] = pulled, moved, w, d1, ls, d2, psi
     out[7], out[8], out[9], out[10], out[11], out[12], out[13] = sh, he, grem, sx, sy, ex, ey
     return cfg[C_GBG_N] <= grem <= cfg[C_GVFE_N]
@@ -304,7 +317,7 @@ def goal_test(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
     brg = math.degrees(math.atan2(cfg[C_XN] - x, cfg[C_YN] - y))
     if h > cfg[C_HN] + 3.0 * r * math.tan(math.radians(_tab(tab_vfe, brg))):
         return False
-    return final_turn(cfg, tab_s, tab_bg, tg, nf, ni, node, out)
+    return final_turn(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out)
 
 
 @njit(cache=True)
