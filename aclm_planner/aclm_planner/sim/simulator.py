@@ -110,6 +110,13 @@ class Simulator:
         """Replace the mission (guidance restarts at its first leg)."""
         self.guidance = WaypointGuidance(list(waypoints), **self.params)
 
+    def clear_mission(self, hold_course_deg: float | None = None) -> None:
+        """Drop the mission: hold ``hold_course_deg`` (deg true; None = the initial
+        heading), wings level, at best glide after the failure (cruise before it)."""
+        self.guidance = None
+        if hold_course_deg is not None:
+            self._cruise_crs = float(hold_course_deg) % 360.0
+
     def fail_engine(self) -> None:
         """Fail the engine now."""
         if self.failure_time_s is None:
@@ -180,9 +187,15 @@ class Simulator:
                 break
             if callable(until) and until(self):
                 break
-        self.log.waypoints = list(self.guidance.wps)
+        return self.finish_log()
+
+    def finish_log(self) -> FlightLog:
+        """Attach the mission flown last (waypoints, frame, planned path) and the
+        end-of-flight flags to the log, so that ``log.metrics`` can be computed."""
         self.log.passed_threshold = self.passed_threshold
         self.log.on_ground = self.on_ground
-        self.log.ltp = self.guidance.ltp
-        self.log.reference_en = self.guidance.reference_path()
+        if self.guidance is not None:
+            self.log.waypoints = list(self.guidance.wps)
+            self.log.ltp = self.guidance.ltp
+            self.log.reference_en = self.guidance.reference_path()
         return self.log
