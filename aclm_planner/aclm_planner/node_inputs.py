@@ -21,8 +21,18 @@ class StateInputError(ValueError):
 
 
 @dataclass(frozen=True)
+class StateFt:
+    """Aircraft state in the planner's units: WGS84 degrees, feet MSL, course degrees true."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_ft: float
+    course_deg: float
+
+
+@dataclass(frozen=True)
 class PlanningInputs:
-    state: Any  # aclm_planner.planner.AircraftState
+    state: StateFt
     wind: Any  # aclm_planner.glide.Wind
     stamp_s: float
 
@@ -30,8 +40,6 @@ class PlanningInputs:
 def planning_inputs(state: dict, scenario: Any, default_wind_kt: float, default_wind_from_deg: float) -> PlanningInputs:
     """Convert and check one state payload; raise :class:`StateInputError` for out-of-region states."""
     from aclm_planner.glide import Wind
-    from aclm_planner.planner import AircraftState
-
     lat, lon = float(state["lat_deg"]), float(state["lon_deg"])
     alt_ft = m_to_ft(float(state["alt_msl_m"]))
     region = scenario.region
@@ -47,5 +55,5 @@ def planning_inputs(state: dict, scenario: Any, default_wind_kt: float, default_
         wind_obj = Wind(mps_to_kt(float(wind["speed_mps"])), float(wind["from_deg"]) % 360.0)
     else:
         wind_obj = Wind(default_wind_kt, default_wind_from_deg % 360.0)
-    aircraft = AircraftState(lat_deg=lat, lon_deg=lon, alt_ft=alt_ft, course_deg=float(state["course_deg"]) % 360.0)
+    aircraft = StateFt(lat_deg=lat, lon_deg=lon, alt_ft=alt_ft, course_deg=float(state["course_deg"]) % 360.0)
     return PlanningInputs(aircraft, wind_obj, float(state["stamp_s"]))
