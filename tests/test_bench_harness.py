@@ -21,7 +21,7 @@ from aclm_planner.bench.records import CSV_COLUMNS, read_cases_csv
 
 pytestmark = pytest.mark.slow
 
-CI_CASES = int(os.environ.get("ACLM_BENCH_CI_CASES", "30"))
+CI_CASES = int(os.environ.get("ACLM_BENCH_CI_CASES", "50"))
 SUMMARY_KEYS = ("cases", "search_failures", "dubins_failures", "converged", "search_better", "dubins_better",
                 "comparable", "runtime_ms", "best_site_runtime_ms", "invalid_plans", "scenario", "campaign",
                 "airframe", "wind", "seed", "workers", "machine", "sampling")
@@ -106,8 +106,9 @@ def test_bench_sampling__same_seed_same_cases(airspace_run):
     config = BenchConfig(campaign="airspace", scenario="dc", seed=0)
     again, _ = sample_for_config(config, CI_CASES, scn)
     records = read_cases_csv(airspace_run / "cases.csv")
-    assert [(r.halton_index, r.lat_deg, r.lon_deg, r.alt_ft, r.course_deg) for r in records] == pytest.approx(
-        [(s.halton_index, s.lat_deg, s.lon_deg, s.alt_ft, s.course_deg) for s in again.states], abs=1e-8)
+    assert [r.halton_index for r in records] == [s.halton_index for s in again.states]
+    for field in ("lat_deg", "lon_deg", "alt_ft", "course_deg"):
+        assert [getattr(r, field) for r in records] == [getattr(s, field) for s in again.states], field
     other, _ = sample_for_config(BenchConfig(campaign="airspace", scenario="dc", seed=1), 5, scn)
     assert other.states[0].halton_index != again.states[0].halton_index
 

@@ -84,7 +84,7 @@ def _format(value: object) -> str:
             return "nan"
         if math.isinf(value):
             return "inf" if value > 0 else "-inf"
-        return repr(round(value, 9))
+        return repr(value)  # shortest exact round trip
     return str(value)
 
 
