@@ -219,10 +219,11 @@ class PlannerNode(LifecycleNode):
     def _publish_plan(self, result: Any, emergency_id: str, provisional: bool) -> None:
         plan_id = f"{emergency_id}.{'provisional' if provisional else 'final'}"
         try:
-            payload = result.to_message(plan_id=plan_id, emergency_id=emergency_id, provisional=provisional)
-            self.plan_pub.publish(encode(payload))
+            payload = result.to_message(plan_id=plan_id, provisional=provisional)
+            payload["emergency_id"] = emergency_id
+            self.plan_pub.publish(encode(payload))  # encode re-validates the whole payload
             self._plans_published += 1
-        except MessageError as exc:  # the contract is a safety net: report, never publish garbage
+        except (MessageError, ValueError) as exc:  # the contract is a safety net: report, never publish garbage
             self.get_logger().error(f"plan {plan_id} broke the message contract: {exc}")
             self._publish_status("failed", PlanErrorCode.VALIDATION_FAILED, f"plan message invalid: {exc}",
                                  emergency_id)
