@@ -1,0 +1,116 @@
+"""The suite as separate processes (aclm_bringup → resolved executables + YAML), engine-out end to end."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import statistics
+import subprocess
+import sys
+import time
+import uuid
+from pathlib import Path
+
+import pytest
+from ros_testing import RosHarness
+
+from aclm_msgs_json import encode, make
+from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+REPO = Path(__file__).resolve().parents[1]
+STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_deg=1.5, airspeed_mps=46.3,
+             wind={"speed_mps": 3.6, "from_deg": 290.0})
+
+
+@pytest.fixture(scope="module")
+def suite():
+    ns = f"/aclm_mp_{uuid.uuid4().hex[:6]}"
+    proc = subprocess.Popen([sys.executable, str(REPO / "launch_scripts" / "aclm_bringup"), "--no-bridge",
+                             "--namespace", ns], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True, env=os.environ.copy())
+    h = RosHarness()
+    h.ns, h.proc = ns, proc
+    h.plans = h.record(f"{ns}/plan", LATCHED_QOS, expect="landing_plan")
+    h.status = h.record(f"{ns}/plan/status", RELIABLE_QOS, expect="plan_status")
+    h.sites = h.record(f"{ns}/sites/ranked", LATCHED_QOS, expect="ranked_sites")
+    yield h
+    h.close()
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(timeout=30)
+
+
+def _engine_out(h, eid: str) -> tuple[float, float]:
+    """Publish one emergency; return (trigger→provisional, trigger→final) in seconds."""
+    pub = h.publisher(f"{h.ns}/emergency", RELIABLE_QOS)
+    t0 = time.monotonic()
+    pub.publish(encode(make("emergency", stamp_s=time.time(), emergency_id=eid, kind="engine_out",
+                            state=dict(stamp_s=time.time(), **STATE))))
+    t_prov = t_final = None
+    deadline = t0 + 30
+    while time.monotonic() < deadline and t_final is None:
+        h.executor.spin_once(timeout_sec=0.01)
+        for p in h.plans:
+            if p["emergency_id"] == eid:
+                if p["provisional"] and t_prov is None:
+                    t_prov = time.monotonic() - t0
+                if not p["provisional"]:
+                    t_final = time.monotonic() - t0
+    statuses = [s for s in h.status if s.get("emergency_id") == eid]
+    assert t_final is not None, f"no final plan for {eid}; statuses: {statuses}"
+    return (t_prov if t_prov is not None else float("nan")), t_final
+
+
+def test_three_node_processes_plan_an_engine_out(suite):
+    h = suite
+    pub = h.publisher(f"{h.ns}/emergency", RELIABLE_QOS)
+    assert h.spin_until(lambda: pub.get_subscription_count() >= 2, 60), "planner and site selection not up"
+    # The planner warms up after joining the graph: wait until it answers ready (not NOT_READY).
+    ready = False
+    for attempt in range(60):
+        eid = f"probe-{attempt}"
+        pub.publish(encode(make("emergency", stamp_s=time.time(), emergency_id=eid, kind="engine_out",
+                                state=dict(stamp_s=time.time(), **STATE))))
+        h.spin_until(lambda eid=eid: any(s.get("emergency_id") == eid for s in h.status), 2)
+        if any(s.get("emergency_id") == eid and s["phase"] == "planning" for s in h.status):
+            ready = True
+            break
+    assert ready, "planner never became ready"
+    runs = int(os.environ.get("ACLM_LATENCY_RUNS", "5"))  # the issue note uses 20
+    latencies = [_engine_out(h, f"eo-mp-{i}") for i in range(runs)]
+    last = f"eo-mp-{runs - 1}"
+    final = [p for p in h.plans if p["emergency_id"] == last and not p["provisional"]][-1]
+    assert final["validity"]["valid"]
+    assert h.spin_until(lambda: any(s["emergency_id"] == last for s in h.sites), 5), "site selection ranked it"
+    prov = statistics.median(t for t, _ in latencies)
+    fin = statistics.median(t for _, t in latencies)
+    print(json.dumps({"trigger_to_provisional_median_s": prov, "trigger_to_final_median_s": fin, "n": runs}))
+
+
+def test_engine_out_trigger_prints_the_final_plan(suite):
+    h = suite
+    out = subprocess.run([sys.executable, str(REPO / "launch_scripts" / "engine_out_trigger"), "--lat", "38.8478",
+                          "--lon", "-76.9822", "--alt-ft", "7400", "--course-deg", "1.5", "--wind", "7@290",
+                          "--namespace", h.ns, "--timeout-s", "60"], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    plan = json.loads(out.stdout.strip().splitlines()[-1])
+    assert plan["schema"] == "aclm/landing_plan/v1" and not plan["provisional"] and plan["validity"]["valid"]
+
+
+def test_engine_out_trigger_times_out_with_a_message_and_nonzero_exit():
+    out = subprocess.run([sys.executable, str(REPO / "launch_scripts" / "engine_out_trigger"), "--lat", "38.85",
+                          "--lon", "-77.0", "--alt-ft", "5000", "--course-deg", "0", "--namespace",
+                          f"/nobody_{uuid.uuid4().hex[:6]}", "--timeout-s", "2", "--state-lead-s", "0.2"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 1 and "no final plan" in out.stderr
+
+
+def test_bringup_stops_every_node_on_ctrl_c(suite):
+    proc = suite.proc
+    assert proc.poll() is None
+    os.killpg(proc.pid, signal.SIGINT)
+    output, _ = proc.communicate(timeout=40)
+    text = output.decode(errors="replace")
+    assert "all nodes stopped" in text, text[-3000:]
+    assert proc.returncode == 0
