@@ -31,7 +31,8 @@ for campaign in $CAMPAIGNS; do
     --out "$OUT/$campaign" --workers "$WORKERS" --seed "$SEED" ${BENCH_ARGS:-} || status=$?
 done
 echo "[bench] reports:"
+case "$OUT" in /*) ABS_OUT=$OUT ;; *) ABS_OUT=$(pwd)/$OUT ;; esac
 for campaign in $CAMPAIGNS; do
-  echo "  $(pwd)/$OUT/$campaign/report.md"
+  echo "  $ABS_OUT/$campaign/report.md"
 done
 exit "$status"

@@ -50,6 +50,7 @@ class CaseRecord(InitialState):
     planner_time_ms: float = NAN  #: the planner's own planning_time_s, ms
     expansions: int = 0  #: search node expansions (all sites tried)
     valid: bool = False  #: the returned plan passed the independent validator
+    failed_checks: str = ""  #: validator checks failed by a rejected path, "search: a,b; dubins: c"
     message: str = ""
 
     @property

@@ -94,6 +94,10 @@ def _outcomes(s: dict, p: dict) -> list[str]:
     outcomes = ", ".join(f"{k} {v}" for k, v in s.get("outcomes", {}).items())
     lines += [f"Driver outcomes: {outcomes}. Methods returned: "
               + ", ".join(f"{k} {v}" for k, v in s.get("methods", {}).items()) + ".", ""]
+    checks = s.get("failed_checks") or {}
+    lines += [f"Paths found but rejected by the validator (not counted as converged): search "
+              f"{fmt(s.get('search_invalid_paths'))}, Dubins {fmt(s.get('dubins_invalid_paths'))}"
+              + (" (checks: " + ", ".join(f"{k} {v}" for k, v in checks.items()) + ")" if checks else "") + ".", ""]
     return lines
 
 

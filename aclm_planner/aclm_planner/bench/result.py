@@ -36,6 +36,12 @@ def _sigmas(candidate: Any) -> tuple[float, float, float]:
     return float(r.sigma_a_s), float(r.sigma_g_s), float(r.sigma_t_s)
 
 
+def _failed_checks(search: Any, dubins: Any) -> str:
+    parts = [f"{name}: {','.join(cand.validity.failed())}" for name, cand in (("search", search), ("dubins", dubins))
+             if _found(cand) and not cand.valid]
+    return "; ".join(parts)
+
+
 def record_from_result(state: InitialState, result: Any, runtime_ms: float,
                        error: BaseException | None = None) -> CaseRecord:
     """CaseRecord of ``state`` from the planner's ``result`` (None with ``error`` when plan() raised)."""
@@ -68,5 +74,6 @@ def record_from_result(state: InitialState, result: Any, runtime_ms: float,
         planner_time_ms=float(result.planning_time_s) * 1e3,
         expansions=int(result.expansions or 0),
         valid=bool(result.valid),
+        failed_checks=_failed_checks(search, dubins),
         message=str(result.message)[:300],
     )

@@ -102,6 +102,15 @@ def _useful_within(records: list[CaseRecord], metric: str, t_ms: float) -> dict:
     return {"t_ms": t_ms, "p_e1_given_e2": p, "f_t": f_t, "value": p * f_t}
 
 
+def _check_names(failed: str) -> list[str]:
+    """"search: a,b; dubins: c" -> ["search:a", "search:b", "dubins:c"]."""
+    out = []
+    for part in filter(None, (p.strip() for p in failed.split(";"))):
+        method, _, names = part.partition(":")
+        out += [f"{method.strip()}:{n.strip()}" for n in names.split(",") if n.strip()]
+    return out
+
+
 def campaign_summary(records: list[CaseRecord], campaign: str) -> dict:
     """Every figure of summary.json that is computed from the records (see module docstring)."""
     metric = objective_metric(campaign)
@@ -129,6 +138,7 @@ def campaign_summary(records: list[CaseRecord], campaign: str) -> dict:
         "invalid_plans": sum(1 for r in plans if not r.valid),
         "search_invalid_paths": sum(1 for r in records if r.search_invalid),
         "dubins_invalid_paths": sum(1 for r in records if r.dubins_invalid),
+        "failed_checks": dict(sorted(Counter(c for r in records for c in _check_names(r.failed_checks)).items())),
         "best_site_cases": len(best),
         "best_site_converged": sum(1 for r in best if r.converged),
         "outcomes": dict(sorted(outcome_counts.items())),
