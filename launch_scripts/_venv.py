@@ -13,7 +13,8 @@ def ensure_venv() -> None:
         import rclpy  # noqa: F401
     except ImportError:
         venv_python = REPO / ".venv" / "bin" / "python"
-        if venv_python.exists() and Path(sys.executable).resolve() != venv_python.resolve():
+        # .venv/bin/python is a symlink to the base interpreter: compare prefixes, not paths.
+        if venv_python.exists() and Path(sys.prefix).resolve() != (REPO / ".venv").resolve():
             os.execv(str(venv_python), [str(venv_python), *sys.argv])
         sys.exit("rclpy is not importable: run `make setup` (or ./scripts/setup.sh) first")
     sys.path.insert(0, str(REPO / "aclm_msgs_json"))

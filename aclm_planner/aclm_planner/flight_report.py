@@ -1,0 +1,151 @@
+"""Planned versus flown: a PNG over the airspace, and GeoJSON/KML of both tracks. No ROS import.
+
+Inputs are what the ROS graph carries: a ``landing_plan`` payload (SI, WGS84) and the
+simulator's flown-track CSV (columns of :mod:`aclm_planner.sim.flight_log`).
+"""
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+FT_TO_M = 0.3048
+
+
+def read_track_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Columns of a flown-track CSV as float arrays (blank cells become NaN)."""
+    path = Path(path)
+    with path.open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        raise ValueError(f"{path}: flown track is empty")
+    out = {}
+    for key in rows[0]:
+        vals = []
+        for r in rows:
+            try:
+                vals.append(float(r[key]) if r[key] not in ("", None) else math.nan)
+            except ValueError:
+                vals.append(math.nan)
+        out[key] = np.array(vals)
+    return out
+
+
+def planned_arrays(plan: dict) -> dict[str, np.ndarray]:
+    """lat_deg, lon_deg, alt_ft, time_s of the plan's waypoints (plus the threshold at the end)."""
+    wps = plan["waypoints"]
+    lat = [w["lat_deg"] for w in wps]
+    lon = [w["lon_deg"] for w in wps]
+    alt = [w["alt_msl_m"] / FT_TO_M for w in wps]
+    t = [w["time_s"] for w in wps]
+    thr = plan["site"]["threshold"]
+    if abs(lat[-1] - thr["lat_deg"]) + abs(lon[-1] - thr["lon_deg"]) > 1e-7:
+        lat.append(thr["lat_deg"])
+        lon.append(thr["lon_deg"])
+        alt.append(thr["alt_msl_m"] / FT_TO_M)
+        t.append(t[-1])
+    return {"lat_deg": np.array(lat), "lon_deg": np.array(lon), "alt_ft": np.array(alt), "time_s": np.array(t)}
+
+
+def _line_feature(name: str, lat, lon, alt_ft, props: dict) -> dict:
+    coords = [[float(x), float(y), float(z) * FT_TO_M] for x, y, z in zip(lon, lat, alt_ft) if np.isfinite(x + y + z)]
+    return {"type": "Feature", "properties": {"name": name, **props},
+            "geometry": {"type": "LineString", "coordinates": coords}}
+
+
+def _flown_after_failure(track: dict[str, np.ndarray]) -> np.ndarray:
+    engine_out = track.get("engine_out")
+    return engine_out > 0.5 if engine_out is not None else np.ones_like(track["lat_deg"], dtype=bool)
+
+
+def write_geojson(plan: dict, track: dict[str, np.ndarray], path: str | Path) -> Path:
+    """FeatureCollection: the planned path and the flown track (coordinates lon, lat, alt m MSL)."""
+    p = planned_arrays(plan)
+    m = _flown_after_failure(track)
+    site = plan["site"]
+    fc = {"type": "FeatureCollection", "features": [
+        _line_feature("planned", p["lat_deg"], p["lon_deg"], p["alt_ft"],
+                      {"plan_id": plan["plan_id"], "method": plan["method"], "runway":
+                       f"{site['airport_ident']} {site['runway']}", **plan["risk"]}),
+        _line_feature("flown", track["lat_deg"][m], track["lon_deg"][m], track["alt_ft"][m], {"source": "JSBSim c182"}),
+    ]}
+    path = Path(path)
+    path.write_text(json.dumps(fc))
+    return path
+
+
+def write_kml(plan: dict, track: dict[str, np.ndarray], path: str | Path) -> Path:
+    """KML with two absolute-altitude LineStrings (planned red, flown blue)."""
+    p = planned_arrays(plan)
+    m = _flown_after_failure(track)
+
+    def coords(lat, lon, alt_ft) -> str:
+        return " ".join(f"{x:.7f},{y:.7f},{z * FT_TO_M:.1f}" for x, y, z in zip(lon, lat, alt_ft)
+                        if np.isfinite(x + y + z))
+
+    placemarks = [("planned", "ff0000ff", coords(p["lat_deg"], p["lon_deg"], p["alt_ft"])),
+                  ("flown", "ffff0000", coords(track["lat_deg"][m], track["lon_deg"][m], track["alt_ft"][m]))]
+    body = "".join(
+        f"<Placemark><name>{name}</name><Style><LineStyle><color>{color}</color><width>3</width></LineStyle>"
+        f"</Style><LineString><altitudeMode>absolute</altitudeMode><coordinates>{c}</coordinates></LineString>"
+        f"</Placemark>" for name, color, c in placemarks)
+    text = ('<?xml version="1.0" encoding="UTF-8"?>\n<kml xmlns="http://www.opengis.net/kml/2.2"><Document>'
+            f"<name>ACLM {plan['plan_id']}</name>{body}</Document></kml>\n")
+    path = Path(path)
+    path.write_text(text)
+    return path
+
+
+def write_png(plan: dict, track: dict[str, np.ndarray], scenario: Any, path: str | Path,
+              heatmap_alt_ft: float = 1500.0) -> Path:
+    """Top view (traffic density at ``heatmap_alt_ft``, no-fly and corridor outlines, planned vs flown)
+    and altitude profile (altitude vs time from the failure)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    p = planned_arrays(plan)
+    m = _flown_after_failure(track)
+    lat_all = np.concatenate([p["lat_deg"], track["lat_deg"][m]])
+    lon_all = np.concatenate([p["lon_deg"], track["lon_deg"][m]])
+    pad = 0.03
+    lat_lo, lat_hi = np.nanmin(lat_all) - pad, np.nanmax(lat_all) + pad
+    lon_lo, lon_hi = np.nanmin(lon_all) - pad, np.nanmax(lon_all) + pad
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(14, 6), gridspec_kw={"width_ratios": [1.2, 1]})
+    lat_g, lon_g = np.meshgrid(np.linspace(lat_lo, lat_hi, 200), np.linspace(lon_lo, lon_hi, 200), indexing="ij")
+    cost = scenario.point_cost(lat_g.ravel(), lon_g.ravel(), np.full(lat_g.size, heatmap_alt_ft))
+    img = ax.pcolormesh(lon_g, lat_g, cost.g_a.reshape(lat_g.shape), cmap="Greys", vmin=0, vmax=1, shading="auto")
+    fig.colorbar(img, ax=ax, label=f"g_a at {heatmap_alt_ft:.0f} ft MSL")
+    for pset, color in ((scenario.nofly, "red"), (scenario.corridors, "orange")):
+        for pr in pset.prisms:
+            ax.fill(np.append(pr.lon_deg, pr.lon_deg[0]), np.append(pr.lat_deg, pr.lat_deg[0]), color=color,
+                    alpha=0.25, lw=0.8)
+    ax.plot(p["lon_deg"], p["lat_deg"], "r-", lw=2, label=f"planned ({plan['method']})")
+    ax.plot(track["lon_deg"][m], track["lat_deg"][m], "b--", lw=1.5, label="flown (JSBSim C182)")
+    thr = plan["site"]["threshold"]
+    runway = f"{plan['site']['airport_ident']} {plan['site']['runway']}"
+    ax.plot(thr["lon_deg"], thr["lat_deg"], "k^", ms=9, label=runway)
+    ax.set_xlim(lon_lo, lon_hi)
+    ax.set_ylim(lat_lo, lat_hi)
+    ax.set_aspect(1.0 / math.cos(math.radians(0.5 * (lat_lo + lat_hi))))
+    ax.set_xlabel("longitude (deg)")
+    ax.set_ylabel("latitude (deg)")
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(f"{plan['plan_id']}: sigma_a {plan['risk']['sigma_a_s']:.1f} s")
+    t_fail = np.nanmin(track["t_s"][m]) if m.any() else 0.0
+    ax2.plot(p["time_s"], p["alt_ft"], "r-", lw=2, label="planned")
+    ax2.plot(track["t_s"][m] - t_fail, track["alt_ft"][m], "b--", lw=1.5, label="flown")
+    ax2.set_xlabel("time since engine failure / plan start (s)")
+    ax2.set_ylabel("altitude (ft MSL)")
+    ax2.grid(alpha=0.3)
+    ax2.legend()
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
