@@ -14,7 +14,11 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-__all__ = ["FlightLog", "FlightMetrics"]
+__all__ = ["FlightLog", "FlightMetrics", "TOUCHDOWN_HEIGHT_FT"]
+
+#: Height above the threshold elevation (ft) below which airspeed samples may be left out
+#: (``min_height_ft``): the JSBSim c182's wheels touch with the CG about 4-5 ft up.
+TOUCHDOWN_HEIGHT_FT = 10.0
 
 COLUMNS = ("t_s", "lat_deg", "lon_deg", "alt_ft", "cas_kt", "tas_kt", "ground_speed_kt",
            "course_deg", "xte_m", "alt_planned_ft", "leg", "engine_out", "airspeed_cmd_kt",
@@ -91,8 +95,25 @@ class FlightLog:
         a = np.array(self.rows, dtype=float).reshape(-1, len(COLUMNS))
         return {c: a[:, i] for i, c in enumerate(COLUMNS)}
 
+    def airspeed_samples_kt(self, settle_s: float = 20.0, min_height_ft: float | None = None) -> np.ndarray:
+        """KCAS samples of the engine-out flight after ``settle_s`` (all engine-out samples
+        if none is that late): the samples the airspeed metrics are computed from. With
+        ``min_height_ft``, samples lower than that above the last waypoint (the threshold
+        elevation) are left out too: the wheels are on or about to touch the runway."""
+        a = self.as_arrays()
+        out = a["engine_out"] > 0.5
+        if not out.any():
+            raise ValueError("the log holds no engine-out samples")
+        if min_height_ft is not None and self.waypoints:
+            out &= a["alt_ft"] >= self.waypoints[-1].alt_ft + min_height_ft
+            if not out.any():
+                raise ValueError(f"no engine-out sample {min_height_ft} ft above the threshold")
+        s = out & (a["t_s"] >= a["t_s"][out][0] + settle_s)
+        return a["cas_kt"][s if s.any() else out]
+
     def metrics(self, v_bg_kt: float, v_fe_kt: float, settle_s: float = 20.0,
-                threshold_xte_m: float = 75.0, envelope_margin_kt: float = 0.5) -> FlightMetrics:
+                threshold_xte_m: float = 75.0, envelope_margin_kt: float = 0.5,
+                fix_index: int | None = None, min_height_ft: float | None = None) -> FlightMetrics:
         """Airspeed and tracking figures of the engine-out part of the flight.
 
         ``*_cross_track_m`` is measured from the active leg (so it includes the
@@ -104,7 +125,9 @@ class FlightLog:
         counts samples within [v_bg - margin, v_FE + margin]. The approach fix is
         the last-but-one waypoint: the errors there are taken at the logged point
         closest to it (``cross_track_at_fix_m`` is that horizontal distance; a
-        fly-by passes inside the corner by R (1/cos(dchi/2) - 1)).
+        fly-by passes inside the corner by R (1/cos(dchi/2) - 1)). ``fix_index`` names
+        the approach-fix waypoint when it is not the last-but-one; ``min_height_ft`` see
+        :meth:`airspeed_samples_kt`.
         ``reached_threshold``: crossed the threshold line with
         |xte| <= ``threshold_xte_m`` above the ground.
         """
@@ -114,14 +137,11 @@ class FlightLog:
         if not out.any():
             raise ValueError("the log holds no engine-out samples")
         t_fail = a["t_s"][out][0]
-        s = out & (a["t_s"] >= t_fail + settle_s)
-        if not s.any():
-            s = out
-        v = a["cas_kt"][s]
+        v = self.airspeed_samples_kt(settle_s, min_height_ft)
         inside = (v >= v_bg_kt - envelope_margin_kt) & (v <= v_fe_kt + envelope_margin_kt)
         xte = a["xte_m"][out & np.isfinite(a["xte_m"])]
         perr = self.path_error_m()[out]
-        n_final = max(len(self.waypoints) - 2, 0)
+        n_final = max(len(self.waypoints) - 2, 0) if fix_index is None else int(fix_index)
         alt_err = xt_fix = nan
         if len(self.waypoints) >= 2 and self.ltp is not None:
             fix = self.waypoints[n_final]

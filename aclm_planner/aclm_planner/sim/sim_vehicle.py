@@ -38,6 +38,7 @@ from aclm_planner.mavlink.mission import MissionItem
 from aclm_planner.mavlink.protocol import MAVLINK, Message
 from aclm_planner.mavlink.vehicle import PLANE_MODE_AUTO, VehicleMissionProtocol
 from aclm_planner.sim.flight_log import COLUMNS
+from aclm_planner.sim.fly_case import TOUCHDOWN_HEIGHT_FT
 from aclm_planner.sim.mission_adapter import FlownRoute, MissionNotFlyable, mission_to_route, validate_item
 from aclm_planner.sim.simulator import Simulator
 
@@ -230,7 +231,8 @@ class SimVehicle:
                if sim.on_ground else f"max_sim_time_s = {self.max_sim_time_s:.0f} s reached")
         metrics: dict[str, Any] = {}
         try:
-            m = log.metrics(self.v_bg_kt, self.v_fe_kt)
+            m = log.metrics(self.v_bg_kt, self.v_fe_kt, fix_index=self.route.approach_fix_index if self.route
+                            else None, min_height_ft=TOUCHDOWN_HEIGHT_FT)
             metrics = {k: v for k, v in m.to_dict().items() if v is not None}
         except ValueError as exc:  # no engine-out samples
             why += f" (no metrics: {exc})"
