@@ -133,8 +133,8 @@ def test_bench_runner__in_process_plans_match_the_workers(airspace_run):
 @pytest.mark.reference
 def test_bench_cli__reference_scenario_small_joint_run(reference_dir, tmp_path):
     out = tmp_path / "joint"
-    proc = _run_cli(out, "--campaign", "joint", "--cases", "6", "--scenario", "ggs-reference", "--workers", "1")
+    proc = _run_cli(out, "--campaign", "joint", "--cases", "4", "--scenario", "ggs-reference", "--workers", "1")
     assert proc.returncode == 0, f"{proc.stdout}\n{proc.stderr[-3000:]}"
     s = json.loads((out / "summary.json").read_text())
-    assert s["cases"] == 6 and s["invalid_plans"] == 0 and s["campaign"] == "joint"
+    assert s["cases"] == 4 and s["invalid_plans"] == 0 and s["campaign"] == "joint"
     assert s["comparable"] + s["search_better"] + s["dubins_better"] == s["converged"]

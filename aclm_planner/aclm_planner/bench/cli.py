@@ -7,7 +7,7 @@ Example::
 Initial states: Halton (2, 3, 5, 7) in the reference box (:mod:`aclm_planner.bench.cases`);
 wind 7 kt from 290 deg unless ``--wind-kt`` / ``--wind-from-deg``; exit status 0 when the run
 completed and every returned plan passed the validator, 1 when some plan is invalid, 2 on
-bad arguments.
+bad arguments or an unusable scenario, airframe or output directory.
 """
 from __future__ import annotations
 
@@ -61,7 +61,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"aclm-bench: {exc}", file=sys.stderr)
         return 2
     out = args.out if args.out is not None else Path("out") / "bench" / args.campaign
-    summary = run_campaign(config, args.cases, out, progress=not args.no_progress)
+    try:
+        summary = run_campaign(config, args.cases, out, progress=not args.no_progress)
+    except (ValueError, OSError) as exc:  # bad scenario / airframe / output directory, with the reason
+        print(f"aclm-bench: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return 2
     rt = summary["runtime_ms"]
     print(f"aclm-bench {args.campaign}: {summary['cases']} cases on {args.scenario}; search failures "
           f"{summary['search_failures']}, Dubins failures {summary['dubins_failures']}, converged "

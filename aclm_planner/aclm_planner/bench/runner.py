@@ -116,21 +116,31 @@ _WORKER: dict[str, Any] = {}
 
 
 def _init_worker(config: BenchConfig, scenario: Any = None, planner: Any = None) -> None:
-    """Per-process set-up: build and warm up the planner once (or use ``planner``, already warm)."""
-    if planner is None:
-        if scenario is None:  # a spawned worker: the parent has shown the site-data warnings already
-            from aclm_planner.sites import SiteDataWarning
+    """Per-process set-up: build and warm up the planner once (or use ``planner``, already warm).
 
-            warnings.simplefilter("ignore", SiteDataWarning)
-        _, planner = build_planner(config, scenario)
-    elif not getattr(planner, "ready", True):
-        planner.warm_up()
-    _WORKER.update(planner=planner, wind=_wind(config), config=config)
+    A failure is kept and re-raised by the first case (a raising Pool initializer would be
+    restarted forever instead of ending the run).
+    """
+    try:
+        if planner is None:
+            if scenario is None:  # a spawned worker: the parent has shown the site-data warnings already
+                from aclm_planner.sites import SiteDataWarning
+
+                warnings.simplefilter("ignore", SiteDataWarning)
+            _, planner = build_planner(config, scenario)
+        elif not getattr(planner, "ready", True):
+            planner.warm_up()
+    except Exception as exc:  # reported by _plan_case
+        _WORKER.update(error=exc)
+        return
+    _WORKER.update(planner=planner, wind=_wind(config), config=config, error=None)
 
 
 def _plan_case(state: InitialState) -> CaseRecord:
     from aclm_planner.planner import AircraftState
 
+    if _WORKER.get("error") is not None:
+        raise RuntimeError(f"worker set-up failed: {_WORKER['error']!r}") from _WORKER["error"]
     planner, config = _WORKER["planner"], _WORKER["config"]
     aircraft = AircraftState((state.lat_deg, state.lon_deg, state.alt_ft, state.course_deg))
     t0 = time.perf_counter()
