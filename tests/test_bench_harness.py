@@ -1,6 +1,8 @@
 """CI-sized end-to-end run of ``aclm-bench`` on the embedded scenario "dc" (structure and validity, never timing).
 
-One small campaign is run through the real CLI in a subprocess (2 spawn workers); the tests
+One 50-case airspace campaign (``ACLM_BENCH_CI_CASES`` overrides) is run through the real CLI
+in a subprocess (2 spawn workers; about 30-40 s on 2 shared cores, the whole module about
+60 s with the 4-case reference joint run, which skips without ../shared/ggs_aclm); the tests
 then check the files, the CSV columns, the summary keys, that the counts add up, that no
 returned plan is invalid, that the case sampling is deterministic for a fixed seed and that
 re-planning a few cases in-process gives the same plans as the workers did.
