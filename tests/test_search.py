@@ -41,7 +41,7 @@ def test_local_to_geodetic_matches_local_frame():
     n = RNG.uniform(-60000, 60000, 200)
     lat, lon = frame.to_geodetic(e, n)
     got = np.array([local_to_geodetic(fp, a, b) for a, b in zip(e, n)])
-    assert np.max(np.abs(got[:, 0] - lat)) < 1e-11 and np.max(np.abs(got[:, 1] - lon)) < 1e-11
+    assert np.max(np.abs(got[:, 0] - lat)) < 1e-10 and np.max(np.abs(got[:, 1] - lon)) < 1e-10
 
 
 @pytest.fixture(scope="module")

@@ -36,6 +36,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from aclm_planner.dubins_geom import WORDS, csc_word, shortest_csc
+from aclm_planner.glide_tables import tables_for
 from aclm_planner.paths import FlightPath, PathBuilder, Segment
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_deg
 
@@ -108,8 +109,8 @@ class _Builder:
         # window of the search's goal test: h_N from gamma_bg at the bearing s_0 -> threshold can fall
         # outside it (a tailwind bearing, a headwind runway), so the end altitude is clipped into it
         d = max(p.final_distance_ft(ex, ey), 1.0)
-        lo = p.zt_ft + d * _tan(float(p.glide.gamma_bg_deg(p.chiN_deg))) + 1.0
-        hi = p.zt_ft + d * _tan(float(p.glide.gamma_fe_deg(p.chiN_deg))) - 1.0
+        lo = p.zt_ft + d * _tan(tables_for(p.glide).bg(p.chiN_deg)) + 1.0
+        hi = p.zt_ft + d * _tan(tables_for(p.glide).fe(p.chiN_deg)) - 1.0
         eh = min(max(eh, lo), max(hi, lo))
         self.end = (ex, ey, p.chiN_deg, eh)
         self.moved_ft = moved
@@ -154,7 +155,8 @@ def _restraighten(p: SiteProblem, segs: list[Segment], err_ft: float, orbits: in
         return None
     s = segs[i]
     g_new = math.degrees(math.atan((s.length_ft * _tan(s.gamma_deg) - err_ft) / s.length_ft))
-    lo, hi = float(p.glide.gamma_bg_deg(s.course0_deg)), float(p.glide.gamma_fe_deg(s.course0_deg))
+    tab = tables_for(p.glide)
+    lo, hi = tab.bg(s.course0_deg), tab.fe(s.course0_deg)
     if not lo - 1e-9 <= g_new <= hi + 1e-9:
         return None
     g_new = min(max(g_new, lo), hi)

@@ -20,7 +20,9 @@ from numba import njit
 
 __all__ = ["grid_params", "frame_params", "grid_value", "local_to_geodetic", "INVERSE_ITERATIONS"]
 
-INVERSE_ITERATIONS = 6
+#: fixed-point steps of the latitude inverse; the error shrinks ~e^2 = 0.0067 per step, so 4
+#: steps are within 1e-10 deg of LocalFrame's 6 (tested)
+INVERSE_ITERATIONS = 4
 
 
 def grid_params(grid) -> np.ndarray:

@@ -88,9 +88,18 @@ class Segment:
         return cx + r * np.sin(b), cy + r * np.cos(b), self.course0_deg + np.degrees(turned), h
 
     def end(self) -> tuple[float, float, float, float]:
-        """End pose ``(x_ft, y_ft, course_deg in [0, 360), h_ft)``."""
-        x, y, c, h = self.at(np.array([self.length_ft]))
-        return float(x[0]), float(y[0]), float(c[0]) % 360.0, float(h[0])
+        """End pose ``(x_ft, y_ft, course_deg in [0, 360), h_ft)`` (scalar closed form of :meth:`at`)."""
+        c0 = math.radians(self.course0_deg)
+        h = self.h1_ft
+        if self.kind == "straight" or self.turn_deg == 0.0:
+            return (self.x0_ft + self.length_ft * math.sin(c0), self.y0_ft + self.length_ft * math.cos(c0),
+                    self.course0_deg % 360.0, h)
+        r = self.radius_ft
+        side = 1.0 if self.turn_deg > 0 else -1.0
+        ac = c0 + side * math.pi / 2.0
+        cx, cy = self.x0_ft + r * math.sin(ac), self.y0_ft + r * math.cos(ac)
+        b = c0 + math.radians(self.turn_deg) - side * math.pi / 2.0
+        return cx + r * math.sin(b), cy + r * math.cos(b), (self.course0_deg + self.turn_deg) % 360.0, h
 
 
 @dataclass

@@ -227,7 +227,7 @@ class Planner:
 
         problem = build_problem(self.scenario.frame, start, site, glide)
         obj = self.campaign
-        res = min_risk_dubins(problem, lambda segs: ev.metrics(segs, SELECT_DT_S, 4 * SELECT_DT_S).objective(obj))
+        res = min_risk_dubins(problem, lambda segs: ev.objective(segs, obj, SELECT_DT_S))
         if res.path is None:
             return None if not res.candidates else CandidatePath(
                 "dubins", None, _inf_risk(), _no_report(res.reason), res.reason, site.label)

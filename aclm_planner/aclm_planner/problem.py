@@ -20,25 +20,17 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from aclm_planner.glide_tables import tables_for
+
 __all__ = ["SiteProblem", "turn_gamma_deg", "airspeed_for_gamma_kt"]
-
-
-def _f(v) -> float:
-    try:
-        return float(v)
-    except TypeError:
-        return float(v[0])
 
 
 def turn_gamma_deg(glide, course_start_deg: float, dchi_deg: float) -> float:
     """Turn glide angle (deg, + down) of a turn of signed ``dchi_deg`` starting on ``course_start_deg``.
 
-    The glide models handle turns of any length (the reference splits turns longer than
-    90.1 deg into 90-deg chunks); a zero turn has no arc and returns 0.
+    From the glide model's tabulation (:mod:`aclm_planner.glide_tables`); 0 for no turn.
     """
-    if abs(dchi_deg) < 1e-9:
-        return 0.0
-    return _f(glide.gamma_turn_deg(float(course_start_deg) % 360.0, float(dchi_deg)))
+    return tables_for(glide).turn(float(course_start_deg), float(dchi_deg))
 
 
 def airspeed_for_gamma_kt(glide, course_deg: float, gamma_deg: float) -> float:
@@ -47,22 +39,7 @@ def airspeed_for_gamma_kt(glide, course_deg: float, gamma_deg: float) -> float:
     Values outside [gamma_bg, gamma_FE] extrapolate linearly, so an infeasible angle shows
     up as an airspeed outside [v_bg, v_FE] in the validator.
     """
-    g_bg = _f(glide.gamma_bg_deg(course_deg))
-    g_ref = _f(glide.gamma_ref_deg(course_deg))
-    g_fe = _f(glide.gamma_fe_deg(course_deg))
-    if gamma_deg <= g_ref:
-        lo, hi, v_lo, v_hi = g_bg, g_ref, glide.v_bg_kt, glide.v_ref_kt
-    else:
-        lo, hi, v_lo, v_hi = g_ref, g_fe, glide.v_ref_kt, glide.v_fe_kt
-    if hi - lo < 1e-9:
-        return float(v_lo)
-    v = v_lo + (v_hi - v_lo) * (gamma_deg - lo) / (hi - lo)
-    # round-off at the ends of the schedule must not fail the validator
-    if abs(gamma_deg - g_bg) < 1e-9:
-        v = glide.v_bg_kt
-    if abs(gamma_deg - g_fe) < 1e-9:
-        v = glide.v_fe_kt
-    return float(v)
+    return tables_for(glide).airspeed(float(course_deg), float(gamma_deg))
 
 
 @dataclass
@@ -99,8 +76,8 @@ class SiteProblem:
 
     def straight_gamma_deg(self, course_deg: float) -> float:
         """Angle of a straight leg on ``course_deg``: gamma_opt, or gamma_bg if limited."""
-        g = self.glide.gamma_bg_deg(course_deg) if self.limited else self.glide.gamma_ref_deg(course_deg)
-        return _f(g)
+        t = tables_for(self.glide)
+        return t.bg(course_deg) if self.limited else t.ref(course_deg)
 
     def final_distance_ft(self, x_ft: float, y_ft: float) -> float:
         """Along-runway distance (ft) from (x, y) to the threshold."""

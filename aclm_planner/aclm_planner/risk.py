@@ -101,9 +101,11 @@ class RiskEvaluator:
         Usually ``GlideModel.ground_speed_kt``.
     """
 
-    def __init__(self, scenario, ground_speed_kt: Callable[[np.ndarray, np.ndarray], np.ndarray]):
+    def __init__(self, scenario, ground_speed_kt: Callable[[np.ndarray, np.ndarray], np.ndarray],
+                 fine_step_ft: float = 20.0):
         self.scenario = scenario
         self.ground_speed_kt = ground_speed_kt
+        self.fine_step_ft = fine_step_ft  # dense step of the time profile (arc chord error < 0.02 ft)
 
     # -- point costs -------------------------------------------------------------------------
     def geodetic(self, x_ft: np.ndarray, y_ft: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -131,7 +133,7 @@ class RiskEvaluator:
     # -- integrals ---------------------------------------------------------------------------
     def sigma_a(self, segments: tuple[Segment, ...], dt_s: float = DT_AIRSPACE_S) -> float:
         """Airspace exposure (s) along ``segments``; inf if any sample has Xi_n > 0.5."""
-        smp = sample_uniform_time(segments, dt_s, self.ground_speed_kt)
+        smp = sample_uniform_time(segments, dt_s, self.ground_speed_kt, self.fine_step_ft)
         if len(smp.t_s) < 2:
             return 0.0
         lat, lon = self.geodetic(smp.x_ft, smp.y_ft)
@@ -142,12 +144,18 @@ class RiskEvaluator:
 
     def sigma_g(self, segments: tuple[Segment, ...], dt_s: float = DT_GROUND_S) -> float:
         """Ground exposure (s) along ``segments``; eta = 0 at h >= 5000 ft MSL."""
-        smp = sample_uniform_time(segments, dt_s, self.ground_speed_kt)
+        smp = sample_uniform_time(segments, dt_s, self.ground_speed_kt, self.fine_step_ft)
         if len(smp.t_s) < 2:
             return 0.0
         lat, lon = self.geodetic(smp.x_ft, smp.y_ft)
         eta = np.where(smp.h_ft >= H_CROSS_FT, 0.0, self.population(lat, lon))
         return trapezoid(eta, smp.t_s)
+
+    def objective(self, segments: tuple[Segment, ...], campaign: str, dt_a_s: float = DT_AIRSPACE_S) -> float:
+        """The campaign's figure only (sigma_a; sigma_t for "joint", sigma_g at 10 dt_a)."""
+        if campaign != "joint":
+            return self.sigma_a(segments, dt_a_s)
+        return self.metrics(segments, dt_a_s, max(DT_GROUND_S, 10 * dt_a_s)).sigma_t_s
 
     def metrics(self, segments: tuple[Segment, ...], dt_a_s: float = DT_AIRSPACE_S,
                 dt_g_s: float = DT_GROUND_S) -> RiskMetrics:

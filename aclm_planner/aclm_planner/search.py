@@ -56,6 +56,7 @@ import numpy as np
 from aclm_planner import search_kernel as K
 from aclm_planner.dubins import append_final_approach, csc_segments
 from aclm_planner.dubins_geom import shortest_csc
+from aclm_planner.glide_tables import tables_for
 from aclm_planner.kernel_lookup import frame_params, grid_params
 from aclm_planner.paths import FT_PER_S_PER_KT, FlightPath, PathBuilder
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt
@@ -126,15 +127,8 @@ class PackedAirspace:
 
 def course_tables(glide, limited: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """1-deg tables (361,) of the straight angle used, gamma_bg, gamma_FE, and the turn table (72, 49)."""
-    c = np.arange(361.0)
-    tab_bg = np.asarray(glide.gamma_bg_deg(c), dtype=float)
-    tab_fe = np.asarray(glide.gamma_fe_deg(c), dtype=float)
-    tab_s = tab_bg.copy() if limited else np.asarray(glide.gamma_ref_deg(c), dtype=float)
-    starts = np.arange(72) * 5.0
-    turns = np.arange(49) * 15.0 - 360.0
-    tg = np.asarray(glide.gamma_turn_deg(starts[:, None], np.where(turns == 0, 15.0, turns)[None, :]),
-                    dtype=float)
-    return tab_s, tab_bg, tab_fe, np.ascontiguousarray(tg)
+    t = tables_for(glide)
+    return (t.tab_bg if limited else t.tab_ref), t.tab_bg, t.tab_fe, t.tg
 
 
 class SearchRun:
@@ -258,8 +252,10 @@ class SearchRun:
             straight = max(0.0, prev_len - prev_dc - dc)
             gam = p.straight_gamma_deg(prev_course)
             b.straight(straight, gam, airspeed_for_gamma_kt(g, prev_course, gam), "leg")
-            if dchi != 0.0:
-                b.arc(r, dchi, float(g.gamma_turn_deg(prev_course % 360.0, dchi)), g.v_ref_kt, "turn")
+            if dchi != 0.0:  # the kernel's own (exact) lattice turn angle
+                kp = int(self.ni[int(self.ni[idx, 1]), 0])
+                gt = math.degrees(math.atan(self.tan_gt[kp, int(self.ni[idx, 2])]))
+                b.arc(r, dchi, gt, g.v_ref_kt, "turn")
             prev_course = (p.chi0_deg + 15.0 * int(self.ni[idx, 0])) % 360.0
             b.c = prev_course  # snap the lattice course (round-off)
             prev_len, prev_dc = float(self.nf[idx, 3]), dc

@@ -202,15 +202,18 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     checks.append(Check("ends_at_runway", ok, f"end {dend:.1f} ft from threshold, {lh - runway.elevation_ft:+.1f} ft "
                         f"above it, final straight and aligned: {finals_straight}"))
 
-    # glide feasibility of straights and airspeed schedule
+    # glide feasibility of straights (one vectorised call per bound) and airspeed schedule
+    idx = [i for i, s in enumerate(segs) if s.kind == "straight" and s.length_ft > 1.0]
     worst_g = ""
     ok = True
-    for i, s in enumerate(segs):
-        if s.kind == "straight" and s.length_ft > 1.0:
-            lo, hi = float(gamma_bg_deg(s.course0_deg)), float(gamma_fe_deg(s.course0_deg))
-            if not lo - GAMMA_TOL_DEG <= s.gamma_deg <= hi + GAMMA_TOL_DEG:
+    if idx:
+        courses = np.array([segs[i].course0_deg % 360.0 for i in idx])
+        lo_all = np.atleast_1d(np.asarray(gamma_bg_deg(courses), dtype=float))
+        hi_all = np.atleast_1d(np.asarray(gamma_fe_deg(courses), dtype=float))
+        for i, lo, hi in zip(idx, lo_all, hi_all):
+            if not lo - GAMMA_TOL_DEG <= segs[i].gamma_deg <= hi + GAMMA_TOL_DEG:
                 ok = False
-                worst_g = worst_g or f"segment {i}: gamma {s.gamma_deg:.3f} not in [{lo:.3f}, {hi:.3f}]"
+                worst_g = worst_g or f"segment {i}: gamma {segs[i].gamma_deg:.3f} not in [{lo:.3f}, {hi:.3f}]"
     checks.append(Check("glide_feasible", ok, worst_g or "every straight within [gamma_bg, gamma_FE]"))
     vs = [s.airspeed_kt for s in segs]
     ok = min(vs) >= v_bg_kt - 1e-6 and max(vs) <= v_fe_kt + 1e-6
@@ -228,8 +231,17 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
             ys.append(y)
             hs.append(h)
         x, y, h = np.concatenate(xs), np.concatenate(ys), np.concatenate(hs)
-        lat, lon = scenario.frame.to_geodetic(x * 0.3048, y * 0.3048)
-        inside = np.asarray(scenario.nofly.contains(np.asarray(lat), np.asarray(lon), h), dtype=bool)
+        lat, lon = (np.asarray(a) for a in scenario.frame.to_geodetic(x * 0.3048, y * 0.3048))
+        inside = np.zeros(len(x), dtype=bool)
+        cand = np.ones(len(x), dtype=bool)
+        bounds = getattr(scenario.nofly, "latlon_bounds", None)
+        if callable(bounds) and len(scenario.nofly):  # exact pre-filter: the prisms' lat/lon box
+            la0, la1, lo0, lo1 = bounds()
+            m = 1e-4  # deg (~10 m): edges straight in the frame bulge far less in lat/lon
+            cand = (lat >= la0 - m) & (lat <= la1 + m) & (lon >= lo0 - m) & (lon <= lo1 + m)
+        if cand.any():
+            inside[cand] = np.asarray(scenario.nofly.contains(lat[cand], lon[cand], h[cand]), dtype=bool)
         n_in = int(np.count_nonzero(inside))
-        checks.append(Check("outside_nofly", n_in == 0, f"{n_in} of {len(x)} points inside prohibited airspace"))
+        checks.append(Check("outside_nofly", n_in == 0, f"{n_in} of {len(x)} points inside prohibited airspace "
+                            f"({int(cand.sum())} near it tested exactly)"))
     return ValidationReport(all(c.passed for c in checks), tuple(checks))
