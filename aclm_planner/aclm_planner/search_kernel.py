@@ -19,6 +19,9 @@ length), ga (weighted integral of the creating leg), ha (look-ahead at the node)
 (cell x, cell y, k, altitude bin); ``st`` int64: n_nodes, heap size, pops, status, goal.
 ``out`` float64 (16,): final turn of the goal node (see :func:`final_turn`).
 Status: 0 running, 1 goal found, 2 iteration limit, 3 open list exhausted.
+
+Numba's on-disk cache is keyed on this file only: after editing ``kernel_lookup.py`` or
+``dubins_geom.py`` (whose functions are inlined here), delete ``__pycache__/search_kernel*.nb?``.
 """
 from __future__ import annotations
 
