@@ -24,6 +24,11 @@ key                               required  meaning
 ``density_altitude_ft``           no        ISA density altitude of the polar, ft; default 0
 ``max_wind_kt``                   no        highest steady wind the model is valid for, kt;
                                             default 15.5508 (8 m/s, end of the reference tables)
+``planning_sink_margin``          no        fraction added to every modelled sink rate for
+                                            planning (default 0): plans then assume a glide
+                                            that much steeper than the model, so a guidance
+                                            that can only bleed energy (fly faster, up to
+                                            v_FE) arrives on profile instead of short
 ``glide_points``                  no        measured straight glides that replace the parabolic
                                             polar: list of ``{airspeed_kt, gamma_air_deg}``
                                             (air-referenced, positive down), at least 2,
@@ -55,7 +60,7 @@ AIRFRAME_DIR = Path(__file__).resolve().parent / "data" / "airframes"
 
 _REQUIRED = ("name", "description", "provenance", "mass_kg", "wing_area_m2", "cd0", "k_induced",
              "v_bg_kt", "v_fe_kt", "turn_radius_ft", "bank_limit_deg", "gamma_turn_nominal_deg")
-_OPTIONAL = ("v_ref_kt", "density_altitude_ft", "max_wind_kt", "glide_points")
+_OPTIONAL = ("v_ref_kt", "density_altitude_ft", "max_wind_kt", "planning_sink_margin", "glide_points")
 
 
 class AirframeError(ValueError):
@@ -81,6 +86,7 @@ class Airframe:
     v_ref_kt: float = float("nan")
     density_altitude_ft: float = 0.0
     max_wind_kt: float = 8.0 / KT_TO_MS
+    planning_sink_margin: float = 0.0
     glide_points: tuple[tuple[float, float], ...] = field(default=())
     source: str = ""
 
@@ -96,6 +102,9 @@ class Airframe:
         if not self.v_bg_kt <= self.v_ref_kt <= self.v_fe_kt:
             raise AirframeError(f"airframe {self.name!r}: need v_bg <= v_ref <= v_FE, got "
                                 f"{self.v_bg_kt}/{self.v_ref_kt}/{self.v_fe_kt} kt")
+        if not (math.isfinite(self.planning_sink_margin) and 0.0 <= self.planning_sink_margin < 0.3):
+            raise AirframeError(f"airframe {self.name!r}: planning_sink_margin {self.planning_sink_margin} "
+                                "not in [0, 0.3)")
         if not 0 < self.bank_limit_deg < 80:
             raise AirframeError(f"airframe {self.name!r}: bank_limit_deg {self.bank_limit_deg} not in (0, 80)")
         if not 0 <= self.max_wind_kt < self.v_bg_kt:
@@ -136,7 +145,8 @@ class Airframe:
         and lift L = n W cos(gamma_a) with n = 1/cos(bank). With C_L1 = W/(q S):
         sin(gamma_a) = (C_D0 + k (n C_L1 cos(gamma_a))^2) / C_L1, solved by fixed point.
         With ``glide_points`` the straight angle is interpolated from them and the turn adds
-        the polar's induced-drag increment k C_L1 cos^2(gamma_a) (n^2 - 1).
+        the polar's induced-drag increment k C_L1 cos^2(gamma_a) (n^2 - 1). The result includes
+        ``planning_sink_margin`` (sin(gamma_a) scaled by 1 + margin).
         """
         if airspeed_kt <= 0:
             raise ValueError(f"airspeed must be positive, got {airspeed_kt} kt")
@@ -156,6 +166,7 @@ class Airframe:
             else:
                 sin_gamma = (self.cd0 + self.k_induced * load_factor ** 2 * cl1 ** 2 * cos2) / cl1
             cos2 = max(0.0, 1.0 - sin_gamma ** 2)
+        sin_gamma *= 1.0 + self.planning_sink_margin
         if not 0 < sin_gamma < 1:
             raise ValueError(f"airframe {self.name!r}: no steady glide at {airspeed_kt} kt, n={load_factor}")
         return math.degrees(math.asin(sin_gamma))
@@ -202,7 +213,7 @@ def load_airframe(name_or_path: str | Path) -> Airframe:
     if missing or unknown:
         raise AirframeError(f"airframe file {path}: missing keys {missing}, unknown keys {unknown}")
     kwargs = dict(data)
-    for key in _REQUIRED[3:] + _OPTIONAL[:3]:
+    for key in _REQUIRED[3:] + _OPTIONAL[:4]:
         if key in kwargs:
             try:
                 kwargs[key] = float(kwargs[key])

@@ -161,7 +161,9 @@ class Simulator:
                 v_cmd = self.params["v_bg_kt"]
         f.set_controls(*self.ap.surfaces(f, v_cmd, bank))
         f.run()
-        if alt - self.terrain_ft < 3.0 or f["position/h-agl-ft"] < 3.0:
+        # Weight on wheels ends the flight: the CG rides ~4-5 ft above the runway on the gear,
+        # so a height test alone never fires after a touchdown.
+        if alt - self.terrain_ft < 3.0 or f["position/h-agl-ft"] < 3.0 or f["gear/wow"] > 0.5:
             self.on_ground = True
         self._last_cmd = cmd
         if t >= self._next_log or self.passed_threshold or self.on_ground:

@@ -31,6 +31,14 @@ v_ref_kt: 90.05
 turn_radius_ft: 3000.0
 bank_limit_deg: 30.0
 gamma_turn_nominal_deg: 5.715
+# Planning margin (added by the integration, not identified): plans assume 5 % more sink than
+# the identified polar. Why: flying planned paths in the simulator loses more height than the
+# polar predicts (fly-by geometry, guidance banking harder than the planned 13 deg to hold the
+# arc, speed transients): the first end-to-end demo flight (launch_scripts/aclm_demo) arrived
+# 230 ft low over a 7300 ft descent (3.2 %), and aclm-fly search plans arrived 50-158 ft low.
+# The guidance can only correct a plan that is too high (fly faster, up to v_FE: 8 % more
+# sink than at v*), never one that is too low, so the margin goes on the steep side.
+planning_sink_margin: 0.05
 density_altitude_ft: 0.0
 glide_points:
 - airspeed_kt: 60.0045
