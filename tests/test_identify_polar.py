@@ -37,7 +37,7 @@ def test_polar_reproduces_straight_glide_sink(airframe, cas_kt):
     pred, _ = polar_sink_fpm(airframe.cd0, airframe.k_induced, W_LB, S_FT2, p.tas_kt, p.alt_ft)
     assert p.sink_fpm == pytest.approx(pred, rel=0.035)
     # air-path angle depends on EAS only: the file's measured angle holds at 8000 ft too
-    assert p.gamma_deg == pytest.approx(airframe.gamma_air_deg(p.cas_kt), rel=0.01)
+    assert p.gamma_deg == pytest.approx(airframe.gamma_air_deg(p.cas_kt, include_margin=False), rel=0.01)
 
 
 def test_polar_reproduces_banked_glide_sink(airframe):
@@ -46,7 +46,7 @@ def test_polar_reproduces_banked_glide_sink(airframe):
                              p.alt_ft, 30.0)
     assert p.sink_fpm == pytest.approx(pred, rel=0.04)
     n = 1.0 / math.cos(math.radians(30.0))
-    assert p.gamma_deg == pytest.approx(airframe.gamma_air_deg(p.cas_kt, n), rel=0.04)
+    assert p.gamma_deg == pytest.approx(airframe.gamma_air_deg(p.cas_kt, n, include_margin=False), rel=0.04)
 
 
 def test_engine_failure__propeller_stops_and_gives_no_thrust():

@@ -138,7 +138,7 @@ class Airframe:
         v_ms = airspeed_kt * KT_TO_MS
         return 2.0 * load_factor * self.mass_kg * G0_MS2 / (self.density_kg_m3 * v_ms * v_ms * self.wing_area_m2)
 
-    def gamma_air_deg(self, airspeed_kt: float, load_factor: float = 1.0) -> float:
+    def gamma_air_deg(self, airspeed_kt: float, load_factor: float = 1.0, include_margin: bool = True) -> float:
         """Air-referenced glide angle gamma_a (deg, positive down) at airspeed V (kt), load factor n.
 
         Steady glide: drag balances the weight component along the path, D = W sin(gamma_a),
@@ -146,7 +146,8 @@ class Airframe:
         sin(gamma_a) = (C_D0 + k (n C_L1 cos(gamma_a))^2) / C_L1, solved by fixed point.
         With ``glide_points`` the straight angle is interpolated from them and the turn adds
         the polar's induced-drag increment k C_L1 cos^2(gamma_a) (n^2 - 1). The result includes
-        ``planning_sink_margin`` (sin(gamma_a) scaled by 1 + margin).
+        ``planning_sink_margin`` (sin(gamma_a) scaled by 1 + margin) unless ``include_margin`` is
+        false (the identified polar itself, e.g. to compare with measured glides).
         """
         if airspeed_kt <= 0:
             raise ValueError(f"airspeed must be positive, got {airspeed_kt} kt")
@@ -166,7 +167,8 @@ class Airframe:
             else:
                 sin_gamma = (self.cd0 + self.k_induced * load_factor ** 2 * cl1 ** 2 * cos2) / cl1
             cos2 = max(0.0, 1.0 - sin_gamma ** 2)
-        sin_gamma *= 1.0 + self.planning_sink_margin
+        if include_margin:
+            sin_gamma *= 1.0 + self.planning_sink_margin
         if not 0 < sin_gamma < 1:
             raise ValueError(f"airframe {self.name!r}: no steady glide at {airspeed_kt} kt, n={load_factor}")
         return math.degrees(math.asin(sin_gamma))
