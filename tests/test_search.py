@@ -9,6 +9,7 @@ from pyproj import Geod
 from test_planner_fixtures import RUNWAY, synthetic_scenario
 
 from aclm_airspace.grids import RegularGrid
+from aclm_planner.approach import THRESHOLD_CROSSING_HEIGHT_FT
 from aclm_planner.glide import GlideModel, Wind
 from aclm_planner.kernel_lookup import frame_params, grid_params, grid_value, local_to_geodetic
 from aclm_planner.planner_setup import build_problem
@@ -73,7 +74,7 @@ def test_search_finds_the_runway_and_chunks_do_not_change_the_result(setup):
     assert all(b <= a + 1e-9 for a, b in zip(hs, hs[1:]))
     x, y, c, h = path.end_pose()
     assert math.hypot(x - problem.xt_ft, y - problem.yt_ft) < 30.0
-    assert h == pytest.approx(problem.zt_ft, abs=1.0)
+    assert h == pytest.approx(problem.zt_ft + THRESHOLD_CROSSING_HEIGHT_FT, abs=1.0)  # crosses at 50 ft
 
 
 def test_search_vertices_agree_with_pyproj_geodesics(setup):

@@ -17,9 +17,16 @@ from pyproj import Geod
 
 from aclm_planner.units import FT_TO_M, NM_TO_M, wrap360
 
-__all__ = ["ApproachFix", "approach_fix", "FINAL_LENGTH_NM", "WGS84"]
+__all__ = ["ApproachFix", "approach_fix", "FINAL_LENGTH_NM", "THRESHOLD_CROSSING_HEIGHT_FT", "WGS84"]
 
 FINAL_LENGTH_NM = 1.0  #: d_f, length of the straight final from the fix to the threshold
+#: Height (ft) above the threshold elevation at which a planned final crosses the threshold.
+#: Not in the method (its final glides to z): 50 ft is the usual threshold-crossing height of a
+#: published approach, and it is the margin that lets a flight arriving a few tens of feet low
+#: (guidance lag, speed transients) still reach the runway instead of touching down short
+#: (aclm-fly, JSBSim c182: search plans arrived 30-65 ft low at the fix before the fixes of
+#: this change). The fix s_N and h_N are not changed by it.
+THRESHOLD_CROSSING_HEIGHT_FT = 50.0
 WGS84 = Geod(ellps="WGS84")
 
 

@@ -28,7 +28,13 @@ Paper-vs-code choices (ALGORITHM.md 11.1 numbering):
 7. Prohibited zones are **hard constraints** as the code (legs, look-ahead, start check),
    checked on every leg (the code skips legs with w_a = 0), plus the validator's exact test.
 15. The path ends on s_N's centreline: the final-turn Dubins ends at E (on the final, at
-   most d_f - 1500 ft past the fix), then a straight final to the threshold.
+   most d_f - 1500 ft past the fix), then a straight final that crosses the threshold at
+   ``THRESHOLD_CROSSING_HEIGHT_FT`` = 50 ft (the reference glides to z itself, which leaves
+   no margin: a flight a few feet low touches down short). The kernel's final-glide window
+   is measured to that crossing point, and the final turn's straight is re-angled so the
+   final glide aims at the middle of [gamma_bg, gamma_FE](chi_t) (the kernel: anywhere in
+   the window, an edge when re-angled), see :meth:`SearchRun._final_connection`. The fix
+   s_N itself (h_N = z + d_f tan gamma_bg, ALGORITHM.md 6.2) is unchanged.
 16. h_chi's ratio is clipped at 1 always (code: unclipped above 1.1, a bug); h_d1 unclipped.
 17. Leg times (g) use the **ground speed** on the leg's course, not the airspeed.
 Other choices: time in g and metrics from ground speed; a turn at the root is flown as an
@@ -54,7 +60,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from aclm_planner import search_kernel as K
-from aclm_planner.dubins import append_final_approach, csc_segments
+from aclm_planner.approach import THRESHOLD_CROSSING_HEIGHT_FT as TCH_FT
+from aclm_planner.dubins import csc_segments
 from aclm_planner.dubins_geom import shortest_csc
 from aclm_planner.glide_tables import tables_for
 from aclm_planner.kernel_lookup import frame_params, grid_params
@@ -147,7 +154,8 @@ class SearchRun:
         cfg[K.C_RID] = 3.0 * r
         cfg[K.C_HN], cfg[K.C_XN], cfg[K.C_YN], cfg[K.C_CHIN] = p.hN_ft, p.xN_ft, p.yN_ft, p.chiN_deg
         cfg[K.C_NX], cfg[K.C_NY] = math.sin(math.radians(p.chiN_deg)), math.cos(math.radians(p.chiN_deg))
-        cfg[K.C_XT], cfg[K.C_YT], cfg[K.C_ZT], cfg[K.C_H0] = p.xt_ft, p.yt_ft, p.zt_ft, p.h0_ft
+        # the final glide aims at the threshold-crossing point (threshold, z + TCH), not at z
+        cfg[K.C_XT], cfg[K.C_YT], cfg[K.C_ZT], cfg[K.C_H0] = p.xt_ft, p.yt_ft, p.zt_ft + TCH_FT, p.h0_ft
         d_opt = max(p.h0_ft - p.hN_ft, 1.0) / math.tan(math.radians(gamma_t))
         dmin0 = float(shortest_csc(p.x0_ft, p.y0_ft, p.chi0_deg, p.xN_ft, p.yN_ft, p.chiN_deg, r)[1])
         if math.hypot(p.x0_ft - p.xN_ft, p.y0_ft - p.yN_ft) < 3 * r:
@@ -263,12 +271,52 @@ class SearchRun:
         pulled = float(o[0])
         gam = p.straight_gamma_deg(prev_course)
         b.straight(max(0.0, prev_len - prev_dc - pulled), gam, airspeed_for_gamma_kt(g, prev_course, gam), "leg")
-        csc_segments(p, b, float(o[3]), float(o[4]), float(o[5]), float(o[6]), straight_gamma=float(o[14]))
-        append_final_approach(p, b)
-        meta = {"nodes": len(chain), "final_turn_pull_back_ft": pulled, "final_turn_e_shift_ft": float(o[1]),
+        final_gamma = self._final_connection(b, o)
+        final_approach(p, b)
+        meta = {"nodes": len(chain), "final_turn_pull_back_ft": pulled,
+                "final_turn_straight_gamma_deg": final_gamma, "final_turn_e_shift_ft": float(o[1]),
                 "expansions": self.expansions, "vertices": [(float(self.nf[i, 0]), float(self.nf[i, 1]),
                                                               float(self.nf[i, 2])) for i in chain]}
         return b.build("search", meta)
+
+    def _final_connection(self, b: PathBuilder, o: np.ndarray) -> float:
+        """Append the final-turn CSC (kernel geometry ``o[3:7]``) with its straight re-angled so
+        that the final glide E -> crossing point aims at the **middle** of [gamma_bg, gamma_FE](chi_t).
+
+        The kernel accepted the goal with a final glide somewhere in that window (at an edge
+        when it had to re-angle); an edge leaves the guidance no authority on that side (it can
+        only steepen by flying faster, never gain height), so the straight's angle is moved,
+        within its own [gamma_bg, gamma_FE], to the value whose final glide is closest to the
+        window's middle angle. That final glide stays in the window: the reachable end
+        heights are an interval that already met it. Returns the straight's angle (deg).
+        """
+        p = self.problem
+        d1, ls, d2, psi, g_k = float(o[3]), float(o[4]), float(o[5]), float(o[6]), float(o[14])
+        saved = (len(b.segments), b.x, b.y, b.c, b.h)
+        csc_segments(p, b, d1, ls, d2, psi, straight_gamma=g_k)
+        if ls <= 1.0:
+            return g_k
+        t = tables_for(p.glide)
+        dist = max(p.final_distance_ft(b.x, b.y), 1.0)
+        mid = 0.5 * (t.bg(p.chiN_deg) + t.fe(p.chiN_deg))
+        h_target = p.zt_ft + TCH_FT + dist * math.tan(math.radians(mid))
+        tan_new = math.tan(math.radians(g_k)) + (b.h - h_target) / ls
+        g_new = min(max(math.degrees(math.atan(tan_new)), t.bg(psi)), t.fe(psi))
+        del b.segments[saved[0]:]
+        b.x, b.y, b.c, b.h = saved[1:]
+        csc_segments(p, b, d1, ls, d2, psi, straight_gamma=g_new)
+        return g_new
+
+
+def final_approach(p: SiteProblem, b: PathBuilder) -> PathBuilder:
+    """Mark E (the current point) and append the straight final E -> threshold, descending to the
+    threshold-crossing height ``TCH_FT`` (50 ft) above the threshold elevation (not to z)."""
+    b.mark_approach()
+    d = p.final_distance_ft(b.x, b.y)
+    if d > 1.0:
+        gamma = math.degrees(math.atan2(b.h - (p.zt_ft + TCH_FT), d))
+        b.straight(d, gamma, airspeed_for_gamma_kt(p.glide, b.c, gamma), "final")
+    return b
 
 
 class GradientSearch:

@@ -20,8 +20,10 @@ Checks (each a :class:`Check` with a human detail; the plan is valid iff all pas
                     the threshold, course within ``COURSE_TOL_DEG`` of the runway heading,
                     and its glide angle to the threshold in [gamma_bg, gamma_FE](chi_t) +-
                     ``GAMMA_TOL_DEG``
-``ends_at_runway``  the last point is the threshold (``END_TOL_FT``, elevation +-
-                    ``ALT_END_TOL_FT``) on the runway heading
+``ends_at_runway``  the last point is the threshold (``END_TOL_FT``) on the runway heading,
+                    crossing it between the elevation and ``TCH_MAX_FT`` above it
+                    (+- ``ALT_END_TOL_FT``); the approach-fix glide angle above is measured
+                    to that crossing point
 ``glide_feasible``  every straight has gamma in [gamma_bg, gamma_FE] of its course +- tol
 ``airspeed``        every segment's airspeed within [v_bg, v_FE] of the airframe
 ``outside_nofly``   no point (every ``NOFLY_STEP_FT``) inside a prohibited polyhedron,
@@ -49,6 +51,8 @@ FIX_EXTRA_FT = 700.0
 GAMMA_TOL_DEG = 0.05
 END_TOL_FT = 30.0
 ALT_END_TOL_FT = 20.0
+#: Highest threshold-crossing height (ft above the elevation) a plan may aim at (search: 50 ft).
+TCH_MAX_FT = 50.0
 NOFLY_STEP_FT = 50.0
 D_FINAL_FT = 1852.0 / 0.3048
 
@@ -186,7 +190,9 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     rx, ry = runway.x_ft - ex, runway.y_ft - ey
     along = rx * ux + ry * uy
     xtrack = abs(-rx * uy + ry * ux)
-    gam = math.degrees(math.atan2(eh - runway.elevation_ft, max(along, 1e-6)))
+    lx, ly, lc, lh = _end(segs[-1])
+    # glide from E to the path's own threshold-crossing point (z .. z + TCH_MAX_FT)
+    gam = math.degrees(math.atan2(eh - max(lh, runway.elevation_ft), max(along, 1e-6)))
     g_lo, g_hi = float(gamma_bg_deg(hdg)), float(gamma_fe_deg(hdg))
     ok = (xtrack <= XTRACK_TOL_FT and FIX_MIN_FT <= along <= d_final_ft + 2 * turn_radius_ft + FIX_EXTRA_FT
           and _angle_diff(ec, hdg) <= COURSE_TOL_DEG + 0.5
@@ -194,11 +200,11 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     checks.append(Check("approach_fix", ok, f"{along:.0f} ft before threshold, cross-track {xtrack:.1f} ft, "
                         f"course error {_angle_diff(ec, hdg):.2f} deg, glide {gam:.3f} deg in "
                         f"[{g_lo:.3f}, {g_hi:.3f}]"))
-    lx, ly, lc, lh = _end(segs[-1])
     dend = math.hypot(lx - runway.x_ft, ly - runway.y_ft)
     finals_straight = all(s.kind == "straight" and _angle_diff(s.course0_deg, hdg) <= COURSE_TOL_DEG + 0.5
                           for s in segs[path.approach_index:])
-    ok = dend <= END_TOL_FT and abs(lh - runway.elevation_ft) <= ALT_END_TOL_FT and finals_straight
+    tch = lh - runway.elevation_ft
+    ok = dend <= END_TOL_FT and -ALT_END_TOL_FT <= tch <= TCH_MAX_FT + ALT_END_TOL_FT and finals_straight
     checks.append(Check("ends_at_runway", ok, f"end {dend:.1f} ft from threshold, {lh - runway.elevation_ft:+.1f} ft "
                         f"above it, final straight and aligned: {finals_straight}"))
 
