@@ -1,0 +1,44 @@
+"""The whole chain as the demo runs it: sim engine-out → plan → MAVLink upload → AUTO → threshold.
+
+Runs ``launch_scripts/aclm_demo`` (suite + JSBSim C182 as separate processes, faster than real
+time) and checks its final JSON line against stated tolerances of the plan:
+threshold reached, cross-track at most 150 m anywhere after the failure, altitude at the
+approach fix within 300 ft of the plan, airspeed inside [v_bg - 3, v_FE + 3] kt.
+"""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from aclm_planner.aircraft import load_airframe
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path):
+    out = subprocess.run([sys.executable, str(REPO / "launch_scripts" / "aclm_demo"), "--out", str(tmp_path),
+                          "--time-scale", "20", "--timeout-s", "200"], capture_output=True, text=True, timeout=300)
+    lines = out.stdout.strip().splitlines()
+    assert lines, out.stderr[-3000:]
+    result = json.loads(lines[-1])
+    timeline = "\n".join(lines[:-1])
+    assert result["reached_threshold"] is True, timeline
+    assert out.returncode == 0
+    assert result["handoff_done"] and not result["failures"], timeline
+    assert result["site"] and result["runway"] and result["planning_ms"] > 0
+    assert result["max_cross_track_m"] <= 150.0, timeline
+    assert abs(result["alt_error_at_fix_ft"]) <= 300.0, timeline
+    af = load_airframe("c182_jsbsim")
+    assert af.v_bg_kt - 3.0 <= result["airspeed_min_kt"] <= result["airspeed_max_kt"] <= af.v_fe_kt + 3.0
+    for name in ("planned_vs_flown.png", "planned_vs_flown.geojson", "planned_vs_flown.kml"):
+        assert (tmp_path / name).stat().st_size > 0
+    geo = json.loads((tmp_path / "planned_vs_flown.geojson").read_text())
+    assert [f["properties"]["name"] for f in geo["features"]] == ["planned", "flown"]
+    for marker in ("ENGINE OUT", "SITES RANKED", "FINAL PLAN", "MISSION UPLOADED",
+                   "SIM AUTO ENGAGED", "APPROACH FIX REACHED", "THRESHOLD REACHED"):
+        assert marker in timeline, f"timeline lacks {marker}:\n{timeline}"
