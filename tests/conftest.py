@@ -22,6 +22,18 @@ def reference_dir() -> Path:
     return REFERENCE_DIR
 
 
+@pytest.fixture
+def context():
+    """A fresh rclpy Context for one test (initialised, shut down afterwards)."""
+    import rclpy
+    from rclpy.context import Context
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    yield ctx
+    rclpy.shutdown(context=ctx)
+
+
 def pytest_sessionfinish(session: pytest.Session, exitstatus: int) -> None:
     # pytest exits 5 when nothing ran; CI must treat that as a failure, never a pass.
     if exitstatus == pytest.ExitCode.NO_TESTS_COLLECTED:

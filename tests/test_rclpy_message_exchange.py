@@ -6,7 +6,6 @@ import time
 import pytest
 import rclpy
 from msg_samples import sample
-from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import String
 
@@ -14,14 +13,6 @@ from aclm_msgs_json import decode, encode
 from aclm_msgs_json.qos import LATCHED_QOS
 
 pytestmark = pytest.mark.ros
-
-
-@pytest.fixture
-def context():
-    ctx = Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
 
 
 def test_landing_plan_survives_the_topic_graph(context):

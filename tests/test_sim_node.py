@@ -53,14 +53,6 @@ def glide_plan(wind: SimWind) -> dict:
                 validity={"valid": True, "checks": []}, planning_time_s=0.1)
 
 
-@pytest.fixture
-def context():
-    ctx = Context()
-    rclpy.init(context=ctx)
-    yield ctx
-    rclpy.shutdown(context=ctx)
-
-
 class Graph:
     """The sim node and a listener node spinning in a background executor."""
 

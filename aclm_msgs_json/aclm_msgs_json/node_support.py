@@ -62,6 +62,19 @@ class Diagnostics:
         self._pub.publish(msg)
 
 
+class WarnOnce:
+    """Log a warning the first time a key is seen: a bad input stream gives one clear line, not a flood."""
+
+    def __init__(self, node: Node):
+        self._node = node
+        self._seen: set[str] = set()
+
+    def __call__(self, key: str, text: str) -> None:
+        if key not in self._seen:
+            self._seen.add(key)
+            self._node.get_logger().warning(text)
+
+
 def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads: int = 2,
              on_shutdown: Callable[[Node], None] | None = None) -> None:
     """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, then tear down cleanly."""

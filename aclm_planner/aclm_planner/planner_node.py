@@ -24,7 +24,7 @@ from rclpy.qos_event import SubscriptionEventCallbacks
 from std_msgs.msg import String
 
 from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
-from aclm_msgs_json.node_support import Diagnostics, declare, run_node
+from aclm_msgs_json.node_support import Diagnostics, WarnOnce, declare, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.node_inputs import StateInputError, planning_inputs
 
@@ -60,7 +60,7 @@ class PlannerNode(LifecycleNode):
         self._latest_state_wall = 0.0
         self._lock = threading.Lock()
         self._job: tuple[str, threading.Event] | None = None
-        self._warned: set[str] = set()
+        self._warn_once = WarnOnce(self)
         self._plans_published = 0
 
         self.diag = Diagnostics(self)
@@ -121,11 +121,6 @@ class PlannerNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     # ------------------------------------------------------------------ inputs
-    def _warn_once(self, key: str, text: str) -> None:
-        if key not in self._warned:
-            self._warned.add(key)
-            self.get_logger().warning(text)
-
     def _on_state(self, msg: String) -> None:
         try:
             payload = decode(msg, expect="aircraft_state")

@@ -14,7 +14,7 @@ from rclpy.node import Node
 from std_msgs.msg import String
 
 from aclm_msgs_json import MessageError, decode, encode
-from aclm_msgs_json.node_support import Diagnostics, declare, run_node
+from aclm_msgs_json.node_support import Diagnostics, WarnOnce, declare, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.node_inputs import StateInputError, planning_inputs
 from aclm_planner.site_messages import ranked_sites_payload
@@ -50,15 +50,10 @@ class SiteSelectionNode(Node):
         self.create_subscription(String, "emergency", self._on_emergency, RELIABLE_QOS)
         self._last_rank_s = -1e9
         self._last_stamp = -1.0
-        self._warned: set[str] = set()
+        self._warn_once = WarnOnce(self)
         self.rankings = 0
         self.diag.set("ok", f"{len(self.runways)} runway ends loaded", scenario=self.scenario_name)
         self.get_logger().info(f"{len(self.runways)} runway ends in scenario {self.scenario_name!r}")
-
-    def _warn_once(self, key: str, text: str) -> None:
-        if key not in self._warned:
-            self._warned.add(key)
-            self.get_logger().warning(text)
 
     def _on_state(self, msg: String) -> None:
         try:
