@@ -44,8 +44,9 @@ def glide_path(wind: SimWind) -> list[Waypoint]:
     h_b = h_f + 5000.0 / 0.3048 * _ground_tan_gamma(40.0, 90.0, wind)
     lon_a, lat_a, _ = GEOD.fwd(lon_b, lat_b, 270.0, 4000.0)
     h_a = h_b + 4000.0 / 0.3048 * _ground_tan_gamma(90.0, 90.0, wind)
+    # a waypoint's airspeed is flown on the leg that ends there (MAVLink DO_CHANGE_SPEED semantics)
     return [Waypoint(lat_a, lon_a, h_a, 90.0, 90.0), Waypoint(lat_b, lon_b, h_b, 40.0, 90.0),
-            Waypoint(lat_f, lon_f, h_f, RWY_HDG, 80.0), Waypoint(THR[0], THR[1], THR[2], RWY_HDG, 80.0)]
+            Waypoint(lat_f, lon_f, h_f, RWY_HDG, 90.0), Waypoint(THR[0], THR[1], THR[2], RWY_HDG, 80.0)]
 
 
 def fly(wind: SimWind):

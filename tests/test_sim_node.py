@@ -43,7 +43,8 @@ def glide_plan(wind: SimWind) -> dict:
     kinds = ["start", "vertex", "approach_fix", "threshold"]
     out = [{"lat_deg": w.lat_deg, "lon_deg": w.lon_deg, "alt_msl_m": ft_to_m(w.alt_ft),
             "course_deg": float(w.course_deg) % 360.0, "time_s": 60.0 * i, "kind": kinds[i],
-            "airspeed_mps": kt_to_mps(w.airspeed_kt)} for i, w in enumerate(wps)]
+            "airspeed_mps": kt_to_mps(wps[min(i + 1, len(wps) - 1)].airspeed_kt)}  # flown from here on
+           for i, w in enumerate(wps)]
     thr = {"lat_deg": THR[0], "lon_deg": THR[1], "alt_msl_m": ft_to_m(THR[2])}
     fix = {k: out[2][k] for k in ("lat_deg", "lon_deg", "alt_msl_m")}
     return make("landing_plan", plan_id="sim-test", stamp_s=time.time(), provisional=False, outcome="best_site",

@@ -29,16 +29,19 @@ def test_plan_to_route__flies_the_uploaded_items_with_their_speeds_and_fix():
     assert route.waypoints[1].alt_ft == pytest.approx(items[2].z / 0.3048)
     assert route.threshold.course_deg == pytest.approx(HEADING_DEG)
     assert plan["waypoints"][route.approach_fix_index]["kind"] == "approach_fix"
-    # DO_CHANGE_SPEED(36 m/s) before item 2, 38 m/s before item 4: m/s -> kt on the legs after them
+    # the plan flies 36 m/s from the start and 38 m/s from its waypoint 2 on: DO_CHANGE_SPEED(36)
+    # follows item 0, DO_CHANGE_SPEED(38) follows waypoint 2, so the leg 2 -> 3 is the first at 38
     assert route.waypoints[1].airspeed_kt == pytest.approx(36.0 * 3600 / 1852)
-    assert route.waypoints[2].airspeed_kt == pytest.approx(38.0 * 3600 / 1852)
+    assert route.waypoints[2].airspeed_kt == pytest.approx(36.0 * 3600 / 1852)
+    assert route.waypoints[3].airspeed_kt == pytest.approx(38.0 * 3600 / 1852)
     assert route.waypoints[-1].airspeed_kt == pytest.approx(38.0 * 3600 / 1852)
 
 
 def test_mission_to_route__starts_from_the_current_item():
     items = plan_to_mission(make_plan())
-    route = mission_to_route(items, 5)
-    assert route.seqs[0] == 4 and route.seqs[1] == 5  # origin = the positional item before seq 5
+    nav = [it.seq for it in items if it.command in (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LAND)]
+    route = mission_to_route(items, nav[3])
+    assert route.seqs[:2] == nav[2:4]  # origin = the positional item before the current one
     assert mission_to_route(items, FIRST_FLOWN_SEQ).seqs[0] == 0
 
 

@@ -15,9 +15,12 @@ Mission layout (``seq`` in brackets)
 [1]   ``DO_CHANGE_SPEED`` (178) airspeed (param1 = 0 airspeed, param2 = m/s,
       param3 = -1 throttle unchanged) when the plan carries ``airspeed_mps``. It cannot
       command zero throttle on ArduPlane; the engine-out is handled outside the autopilot.
-[..]  ``NAV_WAYPOINT`` for each path waypoint after the start, with its altitude; a new
-      ``DO_CHANGE_SPEED`` precedes a waypoint whose airspeed differs by at least
-      :data:`SPEED_CHANGE_MIN_MPS` from the last one commanded.
+[..]  ``NAV_WAYPOINT`` for each fly-by waypoint after the start (see "Arcs" below), with its
+      altitude; a new ``DO_CHANGE_SPEED`` **follows** the waypoint from which a different
+      airspeed (by at least :data:`SPEED_CHANGE_MIN_MPS`) is flown: an autopilot applies a
+      ``DO_*`` item once the ``NAV`` item before it is reached, i.e. to the next leg (before
+      this, the item preceded the waypoint and the new speed was flown one leg early: the
+      final's speed on the final turn, an acceleration that cost ~70 ft before the fix).
 [k]   ``DO_LAND_START`` (189) at the approach fix, just before the approach-fix waypoint
       (the first waypoint of kind ``approach_fix``; else the last waypoint before the
       threshold). ``MAV_CMD_DO_LAND_START`` / set-current can jump here.
@@ -27,6 +30,24 @@ Mission layout (``seq`` in brackets)
       is replaced by this item rather than duplicated.
 
 The item to make current after upload is :data:`FIRST_FLOWN_SEQ` (1).
+
+Arcs (``fly_by=True``, the default)
+-----------------------------------
+A plan samples each arc every <= 15 deg (kind ``arc`` waypoints on the arc). Flown as fly-by
+waypoints those samples are chords, each cut again at its corners, and a long plan needs
+hundreds of items. Instead each run of arc samples turning the same way is replaced by the
+intersections of its tangents, one per piece of at most :data:`MAX_VERTEX_TURN_DEG` (90 deg):
+a fly-by turn of radius R at such a vertex, switching R tan(|dchi|/2) before it, **is** the
+planned arc (ALGORITHM.md 3.4: the search tree is this polyline). The radius is recovered
+from the samples (chord = 2 R sin(dchi/2)); the vertex altitude is the planned altitude at
+the arc's middle (arc length), the point of the fly-by turn nearest the vertex, which is
+where the simulator's guidance puts it. The arc's end points (tangent points) are dropped:
+they lie on the legs into and out of the vertex. Between two kept points the planned
+altitude is then linear in flown distance up to the difference of the turn and straight
+angles over half an arc (< 3 ft for a 30 deg turn at R = 3000 ft, 0.2 deg apart). A leg's
+airspeed is the one planned over most of its length. Kept: the start, the vertices, every
+non-arc waypoint (the approach fix included) and the threshold. Mission sizes: see
+``tests/test_mavlink_mission.py`` (the 15-deg samples made 50-80 items for a typical search plan).
 """
 from __future__ import annotations
 
@@ -49,10 +70,17 @@ FIRST_FLOWN_SEQ = 1
 SPEED_CHANGE_MIN_MPS = 0.5
 #: Waypoints closer than this (m) to the previous emitted one are skipped (duplicates).
 MIN_SPACING_M = 1.0
+#: Largest course change (deg) of one fly-by vertex replacing arc samples.
+MAX_VERTEX_TURN_DEG = 90.0
+#: Course change (deg) between consecutive waypoints below which they are not an arc piece.
+ARC_MIN_TURN_DEG = 0.5
+#: Largest difference (deg) between a chord's bearing and the mean course of its ends on an arc piece.
+ARC_CHORD_TOL_DEG = 1.0
 
 __all__ = [
     "FIRST_FLOWN_SEQ",
     "MissionItem",
+    "fly_by_waypoints",
     "PlanNotUploadable",
     "plan_to_mission",
 ]
@@ -134,6 +162,103 @@ def _dist_m(a: dict, b: dict) -> float:
     return math.hypot(dn, de)
 
 
+def _wrap180(a_deg: float) -> float:
+    return (a_deg + 180.0) % 360.0 - 180.0
+
+
+def _arc_chunks(wps: list[dict], loc: list[tuple[float, float]]) -> list[tuple[int, int]]:
+    """Index pairs (a, b): waypoints a..b are one arc of the same turn direction, |turn| <= 90 deg.
+
+    A pair of waypoints is an arc piece when their courses differ by more than
+    :data:`ARC_MIN_TURN_DEG` and the chord between them bears the mean of the two courses
+    (within :data:`ARC_CHORD_TOL_DEG`), as on a circle; a corner (a course that jumps at a
+    waypoint of a hand-made polyline) is not an arc and is kept as it is.
+    """
+    turns = []
+    for k in range(len(wps) - 1):
+        t = _wrap180(wps[k + 1]["course_deg"] - wps[k]["course_deg"])
+        bearing = math.degrees(math.atan2(loc[k + 1][0] - loc[k][0], loc[k + 1][1] - loc[k][1]))
+        on_circle = abs(_wrap180(bearing - wps[k]["course_deg"] - 0.5 * t)) <= ARC_CHORD_TOL_DEG
+        turns.append(t if on_circle and abs(t) <= 2.0 * MAX_VERTEX_TURN_DEG else 0.0)
+    chunks: list[tuple[int, int]] = []
+    k = 0
+    while k < len(turns):
+        if abs(turns[k]) <= ARC_MIN_TURN_DEG:
+            k += 1
+            continue
+        a, total, sign = k, 0.0, math.copysign(1.0, turns[k])
+        while (k < len(turns) and abs(turns[k]) > ARC_MIN_TURN_DEG and math.copysign(1.0, turns[k]) == sign
+               and abs(total + turns[k]) <= MAX_VERTEX_TURN_DEG + 1e-6):
+            total += turns[k]
+            k += 1
+        chunks.append((a, k))
+    return chunks
+
+
+def fly_by_waypoints(wps: list[dict]) -> list[dict]:
+    """Replace arc samples by fly-by vertices (module docstring, "Arcs").
+
+    ``wps``: path waypoints (``common/v1`` waypoint dicts: ``lat_deg``, ``lon_deg``,
+    ``alt_msl_m``, ``course_deg`` true, optional ``airspeed_mps``, ``kind``) from the start to
+    the last one before the threshold. Returns new dicts (kind ``vertex`` for the tangent
+    intersections); each carries ``airspeed_mps`` = the airspeed planned over most of the leg
+    that **starts** there.
+    """
+    if len(wps) < 2:
+        return [dict(w) for w in wps]
+    lat0, lon0 = wps[0]["lat_deg"], wps[0]["lon_deg"]
+    r_e = 6371008.8 * math.cos(math.radians(lat0))
+    loc = [(math.radians(w["lon_deg"] - lon0) * r_e, math.radians(w["lat_deg"] - lat0) * 6371008.8) for w in wps]
+    chord = [math.dist(loc[k], loc[k + 1]) for k in range(len(wps) - 1)]
+    s_cum = [0.0]
+    for c in chord:
+        s_cum.append(s_cum[-1] + c)
+    kept: list[tuple[float, dict]] = []  # (distance along the original waypoints, waypoint)
+    drop: set[int] = set()
+    for a, b in _arc_chunks(wps, loc):
+        turns = [_wrap180(wps[k + 1]["course_deg"] - wps[k]["course_deg"]) for k in range(a, b)]
+        radius = sum(chord[k] / (2.0 * math.sin(math.radians(abs(t)) / 2.0)) for k, t in zip(range(a, b), turns))
+        radius /= len(turns)
+        total = sum(turns)
+        d = radius * math.tan(math.radians(abs(total)) / 2.0)
+        ca, cb = math.radians(wps[a]["course_deg"]), math.radians(wps[b]["course_deg"])
+        ve = 0.5 * (loc[a][0] + d * math.sin(ca) + loc[b][0] - d * math.sin(cb))
+        vn = 0.5 * (loc[a][1] + d * math.cos(ca) + loc[b][1] - d * math.cos(cb))
+        arc = [radius * math.radians(abs(t)) for t in turns]
+        half, acc, alt = 0.5 * sum(arc), 0.0, wps[b]["alt_msl_m"]
+        for j, ln in enumerate(arc):
+            if acc + ln >= half:
+                f = (half - acc) / ln if ln > 0 else 0.0
+                alt = wps[a + j]["alt_msl_m"] + f * (wps[a + j + 1]["alt_msl_m"] - wps[a + j]["alt_msl_m"])
+                break
+            acc += ln
+        f_s = (half - acc) / arc[j] if arc[j] > 0 else 0.0
+        s_mid = s_cum[a + j] + f_s * chord[a + j]
+        v = {"lat_deg": lat0 + math.degrees(vn / 6371008.8), "lon_deg": lon0 + math.degrees(ve / r_e),
+             "alt_msl_m": alt, "course_deg": wps[a]["course_deg"], "kind": "vertex"}
+        kept.append((s_mid, v))
+        drop.update(k for k in range(a, b + 1) if k != 0 and wps[k].get("kind") != "approach_fix")
+    kept += [(s_cum[k], dict(w)) for k, w in enumerate(wps) if k not in drop]
+    kept.sort(key=lambda t: t[0])
+    # airspeed of each kept leg: the one planned over most of its length
+    starts = [t[0] for t in kept]
+    votes: list[dict[float, float]] = [{} for _ in kept]
+    for k in range(len(wps) - 1):
+        v = wps[k].get("airspeed_mps")
+        if v is None:
+            continue
+        mid = 0.5 * (s_cum[k] + s_cum[k + 1])
+        j = max(0, sum(1 for s0 in starts if s0 <= mid) - 1)
+        votes[j][float(v)] = votes[j].get(float(v), 0.0) + chord[k]
+    out = []
+    for (_, w), vote in zip(kept, votes):
+        w = dict(w)
+        if vote:
+            w["airspeed_mps"] = max(vote, key=vote.get)
+        out.append(w)
+    return out
+
+
 def _check_uploadable(plan: dict) -> None:
     plan_id = str(plan.get("plan_id", "?"))
     validity = plan.get("validity")
@@ -151,7 +276,7 @@ def _check_uploadable(plan: dict) -> None:
 
 
 def plan_to_mission(plan: dict, *, include_speed: bool = True,
-                    acceptance_radius_m: float = 0.0) -> list[MissionItem]:
+                    acceptance_radius_m: float = 0.0, fly_by: bool = True) -> list[MissionItem]:
     """Convert a decoded ``aclm/landing_plan/v1`` payload into mission items.
 
     Parameters
@@ -163,6 +288,9 @@ def plan_to_mission(plan: dict, *, include_speed: bool = True,
         Emit ``DO_CHANGE_SPEED`` items from the waypoints' ``airspeed_mps``.
     acceptance_radius_m : float
         ``NAV_WAYPOINT`` param2, metres (0 = the autopilot's default).
+    fly_by : bool
+        Replace arc samples by fly-by vertices (:func:`fly_by_waypoints`); False emits every
+        plan waypoint.
 
     Returns
     -------
@@ -177,9 +305,12 @@ def plan_to_mission(plan: dict, *, include_speed: bool = True,
     wps: list[dict] = plan["waypoints"]
     site = plan["site"]
     thr = site["threshold"]
-    path = list(wps[1:])
+    path = list(wps)
     if path and path[-1].get("kind") == "threshold":
         path = path[:-1]
+    if fly_by:
+        path = fly_by_waypoints(path)
+    start, path = path[0], path[1:]
     fix_idx = next((i for i, w in enumerate(path) if w.get("kind") == "approach_fix"), None)
     if fix_idx is None:
         fix_idx = len(path) - 1 if path else None
@@ -190,7 +321,6 @@ def plan_to_mission(plan: dict, *, include_speed: bool = True,
     def add(**kw: Any) -> None:
         out.append(MissionItem(seq=len(out), **kw))
 
-    start = wps[0]
     add(command=MAV_CMD_NAV_WAYPOINT, x=_deg_e7(start["lat_deg"]), y=_deg_e7(start["lon_deg"]),
         z=float(start["alt_msl_m"]))
     speed_mps: float | None = None
@@ -215,9 +345,9 @@ def plan_to_mission(plan: dict, *, include_speed: bool = True,
                 z=float(w["alt_msl_m"]))
         elif _dist_m(last, w) < MIN_SPACING_M:
             continue
-        maybe_speed(w)
         add(command=MAV_CMD_NAV_WAYPOINT, param2=float(acceptance_radius_m),
             x=_deg_e7(w["lat_deg"]), y=_deg_e7(w["lon_deg"]), z=float(w["alt_msl_m"]))
+        maybe_speed(w)  # flown from this waypoint on: the item follows it
         last = w
     add(command=MAV_CMD_NAV_LAND, param4=float(site.get("heading_deg", 0.0)),
         x=_deg_e7(thr["lat_deg"]), y=_deg_e7(thr["lon_deg"]), z=float(thr["alt_msl_m"]))

@@ -2,6 +2,16 @@
 via bank, final alignment onto the runway heading, altitude-profile tracking by
 airspeed modulation. Pure Python; no JSBSim.
 
+The path flown is the fly-by path: the legs joined at each interior waypoint by the arc of
+radius R tangent to both, entered R tan(|dchi|/2) before the waypoint. On such an arc the
+guidance follows the arc itself (course of its tangent, radial error as cross-track, and
+the turn rate V_g/R as feed-forward), so it does not lag outside the turn; on legs it
+follows the leg. The planned altitude it tracks is linear in **flown** distance between
+the arcs' midpoints, where each waypoint's altitude applies (the mission's fly-by vertices
+carry the planned altitude at the arc's middle, ``aclm_planner.mavlink.mission``); a
+reference along the polyline instead runs ahead of the aircraft by the corner cut and jumps
+at every switch, and the airspeed law then bleeds height that cannot be regained.
+
 Frames: a local tangent plane (east, north metres) about the first waypoint,
 built from the WGS84 radii of curvature there. Over the 20-30 km of a glide the
 flat-earth error is below 1e-4 of the distance (a few metres), well inside the
@@ -10,6 +20,7 @@ tolerances the simulator reports. Cross-track error is positive right of the leg
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass
 
@@ -73,8 +84,8 @@ class WaypointGuidance:
         ``course_deg`` (runway heading), the final leg is the extended runway
         centreline through it, so the fly-by onto it is the final alignment turn.
     turn_radius_m : float
-        Planned ground turn radius R; fly-by switching at R tan(|dchi|/2) and the
-        turn rate is limited to ~1.2 V_g/R so the aircraft flies the planned arc.
+        Planned ground turn radius R; fly-by switching at R tan(|dchi|/2), the arc
+        followed with the feed-forward rate V_g/R, the turn rate limited to 1.5 V_g/R.
     bank_limit_deg : float
         Bank limit.
     v_bg_kt, v_fe_kt : float
@@ -107,6 +118,16 @@ class WaypointGuidance:
             speeds.append(v)
         first = next((s for s in speeds if s is not None), 0.5 * (v_bg_kt + v_fe_kt))
         self.speeds = [s if s is not None else first for s in speeds]
+        n = len(self.wps)
+        self.turn = [0.0] + [_wrap(self._course(self.legs[i][1]) - self._course(self.legs[i - 1][1]))
+                             for i in range(1, n - 1)] + [0.0]
+        self.d_sw = [self.R * math.tan(min(abs(t), math.radians(170.0)) / 2.0) for t in self.turn]
+        self.arc = [self.R * min(abs(t), math.radians(170.0)) for t in self.turn]
+        self.flown = [0.0]  # flown distance (m) at each waypoint's arc midpoint
+        for i in range(n - 1):
+            straight = max(0.0, self.legs[i][2] - self.d_sw[i] - self.d_sw[i + 1])
+            self.flown.append(self.flown[-1] + max(0.5 * self.arc[i] + straight + 0.5 * self.arc[i + 1], 1e-3))
+        self.alts = [w.alt_ft for w in self.wps]
 
     def _leg_geometry(self, i: int) -> tuple[tuple[float, float], tuple[float, float], float]:
         """(start point, unit vector, length) of leg i (metres, local frame)."""
@@ -127,10 +148,30 @@ class WaypointGuidance:
         return math.atan2(u[0], u[1])
 
     def _switch_distance(self, i: int) -> float:
-        if i + 1 >= len(self.legs):
-            return 0.0
-        d = _wrap(self._course(self.legs[i + 1][1]) - self._course(self.legs[i][1]))
-        return self.R * math.tan(min(abs(d), math.radians(170.0)) / 2.0)
+        """Distance (m) before the end of leg ``i`` at which the fly-by turn onto leg i+1 starts."""
+        return self.d_sw[i + 1] if i + 1 < len(self.legs) else 0.0
+
+    def planned_alt_ft(self, flown_m: float) -> float:
+        """Planned altitude (ft MSL) at flown distance ``flown_m`` (linear between arc midpoints)."""
+        f, h = self.flown, self.alts
+        if flown_m <= f[0]:
+            return h[0]
+        j = min(bisect.bisect_right(f, flown_m), len(f) - 1)
+        return h[j - 1] + (h[j] - h[j - 1]) * min(1.0, (flown_m - f[j - 1]) / (f[j] - f[j - 1]))
+
+    def _arc_state(self, i: int, e: float, n: float) -> tuple[float, float, float, float]:
+        """On the fly-by arc at the start of leg ``i``: (path course rad, cross-track m (+ right),
+        flown distance from the arc midpoint m, turn side +1 right / -1 left)."""
+        (x0, y0), u, _ = self.legs[i]
+        side = 1.0 if self.turn[i] > 0 else -1.0
+        tx, ty = x0 + self.d_sw[i] * u[0], y0 + self.d_sw[i] * u[1]  # tangent point on leg i
+        cx, cy = tx + side * self.R * u[1], ty - side * self.R * u[0]  # arc centre
+        b_out = math.atan2(tx - cx, ty - cy)
+        b_now = math.atan2(e - cx, n - cy)
+        full = min(abs(self.turn[i]), math.radians(170.0))
+        phi = min(max(side * _wrap(b_out - b_now), 0.0), full)  # turn still to go, rad
+        xt = side * (self.R - math.hypot(e - cx, n - cy))
+        return self._course(u) - side * phi, xt, self.R * (0.5 * full - phi), side
 
     def leg_position(self, i: int, e: float, n: float) -> tuple[float, float]:
         """(along_to_go_m, cross_track_m) on leg ``i`` (cross-track + right)."""
@@ -149,16 +190,21 @@ class WaypointGuidance:
             to_go, xt = self.leg_position(self.leg, e, n)
         i = self.leg
         _, u, length = self.legs[i]
-        chi_leg = self._course(u)
-        chi_cmd = chi_leg - self.chi_inf * (2.0 / math.pi) * math.atan(self.k_xt * xt)
         vg = max(ground_speed_kt * KT_TO_MS, 20.0)
+        along = length - to_go
+        ff = 0.0
+        if self.d_sw[i] > 0.0 and along < self.d_sw[i]:  # on the fly-by arc that starts leg i
+            chi_path, xt, from_mid, side = self._arc_state(i, e, n)
+            ff = side * vg / self.R
+        else:
+            chi_path, from_mid = self._course(u), 0.5 * self.arc[i] + along - self.d_sw[i]
+        chi_cmd = chi_path - self.chi_inf * (2.0 / math.pi) * math.atan(self.k_xt * xt)
         chi_err = _wrap(chi_cmd - math.radians(course_deg))
-        rate_lim = 1.2 * vg / self.R
-        chidot = max(-rate_lim, min(rate_lim, chi_err / self.tau))
+        rate_lim = 1.5 * vg / self.R
+        chidot = max(-rate_lim, min(rate_lim, ff + chi_err / self.tau))
         bank = math.atan(vg * chidot / G_MS2)
         bank = max(-self.bank_limit, min(self.bank_limit, bank))
-        frac = min(1.0, max(0.0, 1.0 - to_go / length)) if length > 0 else 1.0
-        h_plan = self.wps[i].alt_ft + frac * (self.wps[i + 1].alt_ft - self.wps[i].alt_ft)
+        h_plan = self.planned_alt_ft(self.flown[i] + from_mid)
         v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_plan)
         v_cmd = max(self.v_bg, min(self.v_fe, v_cmd))
         passed = i == len(self.legs) - 1 and to_go <= 0.0
