@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 
 from aclm_msgs_json import make
@@ -135,3 +136,64 @@ def test_wpl__malformed_file_raises_value_error(tmp_path, bad):
     path.write_text(bad)
     with pytest.raises(ValueError):
         read_wpl(path)
+
+
+def _arc_plan() -> tuple[dict, object, object]:
+    """A plan from PathBuilder: straight, 180 deg right turn, straight, 60 deg left turn, final."""
+    from aclm_airspace.frames import LocalFrame
+    from aclm_planner.paths import PathBuilder
+    from aclm_planner.plan_result import path_waypoints
+
+    frame = LocalFrame(38.80, -77.05)
+    b = PathBuilder(0.0, 0.0, 0.0, 6000.0).straight(2000.0, 5.5, 90.0).arc(3000.0, 180.0, 5.7, 90.0)
+    b.straight(3000.0, 5.5, 90.0).arc(3000.0, -60.0, 5.7, 90.0).mark_approach()
+    b.straight(6076.0, 5.6, 92.0, "final")
+    path = b.build("search")
+    wps = path_waypoints(path, frame, lambda c, v: np.asarray(v, dtype=float))
+    plan = make_plan()
+    thr = {"lat_deg": wps[-1]["lat_deg"], "lon_deg": wps[-1]["lon_deg"], "alt_msl_m": wps[-1]["alt_msl_m"]}
+    plan = dict(plan, waypoints=wps, site=dict(plan["site"], threshold=thr, heading_deg=wps[-1]["course_deg"]))
+    return plan, path, frame
+
+
+def test_plan_to_mission__arc_samples_become_fly_by_vertices_on_the_planned_arcs():
+    plan, path, frame = _arc_plan()
+    raw = plan_to_mission(plan, fly_by=False)
+    items = plan_to_mission(plan)
+    nav = [it for it in items if it.command == MAV_CMD_NAV_WAYPOINT]
+    # start + 2 vertices (180 deg in two 90 deg pieces) + 1 vertex (60 deg) + approach fix
+    assert len(nav) == 5 and len(items) < len(raw) - 10
+    e, n = frame.to_local(np.array([it.lat_deg for it in nav]), np.array([it.lon_deg for it in nav]))
+    x, y = np.asarray(e) / 0.3048, np.asarray(n) / 0.3048
+    # tangent intersections of the first 90 deg piece: R tan 45 = R ahead of the arc start on 000
+    arc1 = path.segments[1]
+    assert (x[1], y[1]) == pytest.approx((arc1.x0_ft, arc1.y0_ft + 3000.0), abs=1.0)
+    # ... and of the second piece, R to the east and R past the first one
+    assert (x[2], y[2]) == pytest.approx((arc1.x0_ft + 6000.0, arc1.y0_ft + 3000.0), abs=1.0)
+    # altitudes: the planned altitude at the middle of each piece (45 deg and 135 deg along the arc)
+    for k, frac in ((1, 0.25), (2, 0.75)):
+        h_mid = float(arc1.at(np.array([frac * arc1.length_ft]))[3][0])
+        assert nav[k].z == pytest.approx(h_mid * 0.3048, abs=0.02)
+    # the approach fix is kept, after DO_LAND_START; the final's speed follows the fix
+    cmds = [it.command for it in items]
+    i_ls = cmds.index(MAV_CMD_DO_LAND_START)
+    assert cmds[i_ls + 1] == MAV_CMD_NAV_WAYPOINT and cmds[i_ls + 2] == MAV_CMD_DO_CHANGE_SPEED
+    assert items[i_ls + 2].param2 == pytest.approx(92.0 * 1852 / 3600)
+
+
+def test_fly_by_vertices__flown_by_the_guidance_stay_on_the_planned_arcs():
+    from aclm_planner.paths import densify
+    from aclm_planner.sim.guidance import WaypointGuidance
+    from aclm_planner.sim.mission_adapter import mission_to_route
+
+    plan, path, frame = _arc_plan()
+    route = mission_to_route(plan_to_mission(plan), FIRST_FLOWN_SEQ)
+    g = WaypointGuidance(route.waypoints, turn_radius_m=3000.0 * 0.3048)
+    ref_e, ref_n = g.reference_path(spacing_m=5.0)
+    lat, lon = g.ltp.lat0, g.ltp.lon0
+    e0, n0 = frame.to_local(np.array([lat]), np.array([lon]))
+    x, y, *_ = densify(path.segments, 50.0)
+    pe, pn = x * 0.3048 - float(e0[0]), y * 0.3048 - float(n0[0])
+    d = np.sqrt(np.min((np.asarray(ref_e)[:, None] - pe[None, :]) ** 2
+                       + (np.asarray(ref_n)[:, None] - pn[None, :]) ** 2, axis=0))
+    assert d.max() < 5.0  # metres: the fly-by path of the vertices is the planned path

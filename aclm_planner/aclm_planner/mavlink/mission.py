@@ -188,7 +188,7 @@ def _arc_chunks(wps: list[dict], loc: list[tuple[float, float]]) -> list[tuple[i
             continue
         a, total, sign = k, 0.0, math.copysign(1.0, turns[k])
         while (k < len(turns) and abs(turns[k]) > ARC_MIN_TURN_DEG and math.copysign(1.0, turns[k]) == sign
-               and abs(total + turns[k]) <= MAX_VERTEX_TURN_DEG + 1e-6):
+               and abs(total + turns[k]) <= MAX_VERTEX_TURN_DEG + ARC_MIN_TURN_DEG):
             total += turns[k]
             k += 1
         chunks.append((a, k))
@@ -207,8 +207,11 @@ def fly_by_waypoints(wps: list[dict]) -> list[dict]:
     if len(wps) < 2:
         return [dict(w) for w in wps]
     lat0, lon0 = wps[0]["lat_deg"], wps[0]["lon_deg"]
-    r_e = 6371008.8 * math.cos(math.radians(lat0))
-    loc = [(math.radians(w["lon_deg"] - lon0) * r_e, math.radians(w["lat_deg"] - lat0) * 6371008.8) for w in wps]
+    # equirectangular plane with the WGS84 radii of curvature at the start (as the sim's guidance)
+    w2 = 1.0 - 6.69437999014e-3 * math.sin(math.radians(lat0)) ** 2
+    r_n = 6378137.0 * (1.0 - 6.69437999014e-3) / w2 ** 1.5
+    r_e = 6378137.0 / math.sqrt(w2) * math.cos(math.radians(lat0))
+    loc = [(math.radians(w["lon_deg"] - lon0) * r_e, math.radians(w["lat_deg"] - lat0) * r_n) for w in wps]
     chord = [math.dist(loc[k], loc[k + 1]) for k in range(len(wps) - 1)]
     s_cum = [0.0]
     for c in chord:
@@ -234,7 +237,7 @@ def fly_by_waypoints(wps: list[dict]) -> list[dict]:
             acc += ln
         f_s = (half - acc) / arc[j] if arc[j] > 0 else 0.0
         s_mid = s_cum[a + j] + f_s * chord[a + j]
-        v = {"lat_deg": lat0 + math.degrees(vn / 6371008.8), "lon_deg": lon0 + math.degrees(ve / r_e),
+        v = {"lat_deg": lat0 + math.degrees(vn / r_n), "lon_deg": lon0 + math.degrees(ve / r_e),
              "alt_msl_m": alt, "course_deg": wps[a]["course_deg"], "kind": "vertex"}
         kept.append((s_mid, v))
         drop.update(k for k in range(a, b + 1) if k != 0 and wps[k].get("kind") != "approach_fix")
