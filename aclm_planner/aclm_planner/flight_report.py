@@ -51,6 +51,18 @@ def planned_arrays(plan: dict) -> dict[str, np.ndarray]:
     return {"lat_deg": np.array(lat), "lon_deg": np.array(lon), "alt_ft": np.array(alt), "time_s": np.array(t)}
 
 
+def along_track_nm(lat_deg: np.ndarray, lon_deg: np.ndarray) -> np.ndarray:
+    """Cumulative WGS84 geodesic distance along a polyline, NM, shape (N,) starting at 0."""
+    from pyproj import Geod
+
+    ok = np.isfinite(lat_deg) & np.isfinite(lon_deg)
+    lat, lon = lat_deg[ok], lon_deg[ok]
+    _, _, d_m = Geod(ellps="WGS84").inv(lon[:-1], lat[:-1], lon[1:], lat[1:])
+    out = np.full(lat_deg.shape, np.nan)
+    out[ok] = np.concatenate([[0.0], np.cumsum(d_m)]) / 1852.0
+    return out
+
+
 def _line_feature(name: str, lat, lon, alt_ft, props: dict) -> dict:
     coords = [[float(x), float(y), float(z) * FT_TO_M] for x, y, z in zip(lon, lat, alt_ft) if np.isfinite(x + y + z)]
     return {"type": "Feature", "properties": {"name": name, **props},
@@ -102,8 +114,8 @@ def write_kml(plan: dict, track: dict[str, np.ndarray], path: str | Path) -> Pat
 
 def write_png(plan: dict, track: dict[str, np.ndarray], scenario: Any, path: str | Path,
               heatmap_alt_ft: float = 1500.0) -> Path:
-    """Top view (traffic density at ``heatmap_alt_ft``, no-fly and corridor outlines, planned vs flown)
-    and altitude profile (altitude vs time from the failure)."""
+    """Top view (g_a at ``heatmap_alt_ft``, no-fly and corridor outlines, planned vs flown) and the
+    altitude profile against distance along each path."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -137,10 +149,11 @@ def write_png(plan: dict, track: dict[str, np.ndarray], scenario: Any, path: str
     ax.set_ylabel("latitude (deg)")
     ax.legend(loc="best", fontsize=8)
     ax.set_title(f"{plan['plan_id']}: sigma_a {plan['risk']['sigma_a_s']:.1f} s")
-    t_fail = np.nanmin(track["t_s"][m]) if m.any() else 0.0
-    ax2.plot(p["time_s"], p["alt_ft"], "r-", lw=2, label="planned")
-    ax2.plot(track["t_s"][m] - t_fail, track["alt_ft"][m], "b--", lw=1.5, label="flown")
-    ax2.set_xlabel("time since engine failure / plan start (s)")
+    # Altitude against distance flown: the profile the planner promises, independent of speed.
+    ax2.plot(along_track_nm(p["lat_deg"], p["lon_deg"]), p["alt_ft"], "r-", lw=2, label="planned")
+    ax2.plot(along_track_nm(track["lat_deg"][m], track["lon_deg"][m]), track["alt_ft"][m], "b--", lw=1.5,
+             label="flown")
+    ax2.set_xlabel("distance along the path from the engine failure / plan start (NM)")
     ax2.set_ylabel("altitude (ft MSL)")
     ax2.grid(alpha=0.3)
     ax2.legend()
