@@ -11,6 +11,7 @@ from typing import Any
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
 from rclpy.node import Node
 
@@ -77,13 +78,21 @@ class WarnOnce:
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads: int = 2,
              on_shutdown: Callable[[Node], None] | None = None) -> None:
-    """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, then tear down cleanly."""
+    """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, then tear down cleanly.
+
+    A node that cannot be built from its parameters (out of range, wrong type, a scenario that
+    does not load) logs one line naming the problem and the process exits with status 2.
+    """
     rclpy.init(args=args)
     # SIGTERM (what launchers and systemd send) becomes the same clean path as Ctrl-C.
     signal.signal(signal.SIGTERM, lambda *_: rclpy.try_shutdown())
     node = None
     try:
-        node = factory()
+        try:
+            node = factory()
+        except (ParameterException, ValueError, FileNotFoundError) as exc:
+            rclpy.logging.get_logger("aclm").error(f"cannot start: {type(exc).__name__}: {exc}")
+            raise SystemExit(2) from None
         executor = MultiThreadedExecutor(num_threads=threads)
         executor.add_node(node)
         executor.spin()
