@@ -42,7 +42,7 @@ def test_local_to_geodetic_matches_local_frame():
     n = RNG.uniform(-60000, 60000, 200)
     lat, lon = frame.to_geodetic(e, n)
     got = np.array([local_to_geodetic(fp, a, b) for a, b in zip(e, n)])
-    assert np.max(np.abs(got[:, 0] - lat)) < 1e-10 and np.max(np.abs(got[:, 1] - lon)) < 1e-10
+    assert np.max(np.abs(got[:, 0] - lat)) < 5e-11 and np.max(np.abs(got[:, 1] - lon)) < 5e-11
 
 
 @pytest.fixture(scope="module")
@@ -99,3 +99,51 @@ def test_iteration_limit_is_reported(setup):
 
     run = _solve(GradientSearch(scn, options=SearchOptions(max_expansions=20)), problem, 1000)
     assert run.status == 2 and run.expansions == 20
+
+
+def test_masked_lookup_and_zero_boxes_match_plain_lookup():
+    from aclm_planner.kernel_lookup import grid_value_masked, occupancy, zero_between
+
+    scn = synthetic_scenario()
+    for g in (scn.corridor_xi, scn.nofly_xi, scn.traffic):
+        p = grid_params(g)
+        stack = p[None, :]
+        occ = occupancy(g.values)
+        lat = RNG.uniform(g.lat0_deg - 0.01, g.lat0_deg + g.dlat_deg * g.nlat, 300)
+        lon = RNG.uniform(g.lon0_deg - 0.01, g.lon0_deg + g.dlon_deg * g.nlon, 300)
+        alt = RNG.uniform(-100, 12000, 300)
+        for a, b, c in zip(lat, lon, alt):
+            assert grid_value_masked(stack, 0, g.values, occ, a, b, c) == grid_value(p, g.values, a, b, c)
+        for k in range(len(lat) - 1):  # a zero box means zero everywhere on the segment between the points
+            if zero_between(stack, 0, occ, lat[k], lon[k], alt[k], lat[k + 1], lon[k + 1], alt[k + 1]):
+                u = np.linspace(0.0, 1.0, 25)
+                vals = [grid_value(p, g.values, lat[k] + t * (lat[k + 1] - lat[k]), lon[k] + t * (lon[k + 1] - lon[k]),
+                                   alt[k] + t * (alt[k + 1] - alt[k])) for t in u]
+                assert max(vals) == 0.0
+
+
+def test_occupancy_blocks_cover_the_corner_nodes():
+    from aclm_planner.kernel_lookup import occupancy
+
+    v = np.zeros((17, 9, 3), dtype=np.float32)
+    v[8, 0, 0] = 1.0  # a node on the boundary of blocks 0 and 1 is read by cells of both
+    occ = occupancy(v)
+    assert occ.shape == (3, 2, 1) and occ[0, 0, 0] == 1 and occ[1, 0, 0] == 1 and occ[2, 0, 0] == 0
+
+
+def test_numba_cache_stamp_drops_stale_kernels(tmp_path):
+    from aclm_planner.numba_cache import invalidate_if_changed
+
+    kern, dep = tmp_path / "kern.py", tmp_path / "dep.py"
+    kern.write_text("x = 1\n")
+    dep.write_text("y = 1\n")
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    stale = cache / "kern.run-10.py311.nbi"
+    stale.write_text("")
+    invalidate_if_changed(str(kern), [str(dep)])  # first stamp: the cache's provenance is unknown
+    assert not stale.exists()
+    stale.write_text("")
+    assert not invalidate_if_changed(str(kern), [str(dep)]) and stale.exists()
+    dep.write_text("y = 2\n")
+    assert invalidate_if_changed(str(kern), [str(dep)]) and not stale.exists()

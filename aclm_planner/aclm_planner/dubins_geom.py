@@ -30,7 +30,7 @@ WORDS = ("RSR", "RSL", "LSR", "LSL")
 _EPS_DEG = 1e-9
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def wrap360_scalar(a: float) -> float:
     """Wrap one angle (deg) to [0, 360)."""
     w = a % 360.0
@@ -39,7 +39,7 @@ def wrap360_scalar(a: float) -> float:
     return w
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _turn(chi_from: float, chi_to: float, side: float) -> float:
     """Signed course change (deg) turning in direction ``side`` (+1 right, -1 left)."""
     m = (side * (chi_to - chi_from)) % 360.0
@@ -48,7 +48,7 @@ def _turn(chi_from: float, chi_to: float, side: float) -> float:
     return side * m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def csc_word(x0: float, y0: float, chi0: float, x1: float, y1: float, chi1: float,
              r: float, word: int) -> tuple[bool, float, float, float, float]:
     """One CSC word from pose (x0, y0, chi0) to (x1, y1, chi1), radius ``r`` (ft, deg).
@@ -82,7 +82,7 @@ def csc_word(x0: float, y0: float, chi0: float, x1: float, y1: float, chi1: floa
     return True, delta1, length, delta2, psi_s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def csc_length(delta1: float, straight: float, delta2: float, r: float) -> float:
     """Horizontal length (ft) of a CSC path: r (|delta1| + |delta2|) + straight."""
     return r * math.radians(abs(delta1) + abs(delta2)) + straight

@@ -20,9 +20,10 @@ length), ga (weighted integral of the creating leg), ha (look-ahead at the node)
 ``out`` float64 (16,): final turn of the goal node (see :func:`final_turn`).
 Status: 0 running, 1 goal found, 2 iteration limit, 3 open list exhausted.
 
-Numba's on-disk cache is keyed on this file only: after editing ``kernel_lookup.py`` or
-``dubins_geom.py`` (whose functions are inlined here), delete ``__pycache__/search_kernel*.nb?``.
+Numba's on-disk cache is keyed on this file only; :mod:`aclm_planner.numba_cache` drops this
+module's cache when ``kernel_lookup.py`` or ``dubins_geom.py`` (inlined here) change.
 """
+# ruff: noqa: F405 - C_* and INF come from search_costs
 from __future__ import annotations
 
 import math
@@ -30,160 +31,29 @@ import math
 import numpy as np
 from numba import njit
 
+from aclm_planner import dubins_geom, kernel_lookup, search_costs
 from aclm_planner.dubins_geom import csc_length, shortest_csc
-from aclm_planner.kernel_lookup import grid_value, local_to_geodetic
+from aclm_planner.kernel_lookup import occupancy
+from aclm_planner.numba_cache import invalidate_if_changed
+from aclm_planner.search_costs import *  # noqa: F403 - the cfg layout C_* and INF (search.py reads K.C_*)
+from aclm_planner.search_costs import (  # noqa: F401 - _cost, _lookahead: used by search.py
+    _cost,
+    _dmin,
+    _hchi,
+    _leg,
+    _lookahead,
+    _lookahead_m,
+    _tab,
+    _turn_tab,
+    _wa,
+)
 
-(C_R, C_LMIN, C_ADAPT_FLOOR, C_ADAPT_SLOPE, C_DH_DISC, C_RID, C_HN, C_XN, C_YN, C_CHIN, C_NX, C_NY,
- C_XT, C_YT, C_ZT, C_H0, C_DOPT, C_DL, C_DU, C_TAN_GOPT_SITE, C_CMIN, C_CMAX, C_GN_POS, C_G0_POS,
- C_W1, C_W2, C_WCHI, C_WP, C_WA, C_STEP, C_LOOK, C_GBG_SITE, C_CELL, C_WK, C_WU, C_WN, C_JOINT,
- C_ETAW, C_HCROSS, C_SUPP, C_WA_LO, C_WA_HI, C_EMAX, C_GBG_N, C_GVFE_N, C_CHI0, C_DF, C_X0, C_Y0,
- C_SEP_STEP, C_MAX_EXP, C_LOOK_DG, C_N) = range(53)
+invalidate_if_changed(__file__, [kernel_lookup.__file__, dubins_geom.__file__, search_costs.__file__])
 
-INF = math.inf
-_FT = 0.3048
 _OFF = 1 << 20
 
 
-@njit(cache=True)
-def _tab(tab: np.ndarray, chi: float) -> float:
-    """Linear interpolation in a 1-deg course table of 361 entries (0..360)."""
-    c = chi % 360.0
-    i = int(math.floor(c))
-    f = c - i
-    return tab[i] * (1.0 - f) + tab[i + 1] * f
-
-
-@njit(cache=True)
-def _turn_tab(tg: np.ndarray, chi: float, dchi: float) -> float:
-    """Turn angle (deg) from the (72 start courses x 49 turns of -360..360) table."""
-    u = (chi % 360.0) / 5.0
-    i0 = int(math.floor(u)) % 72
-    i1 = (i0 + 1) % 72
-    fu = u - math.floor(u)
-    w = min(max((dchi + 360.0) / 15.0, 0.0), 48.0)
-    j0 = min(int(math.floor(w)), 47)
-    fw = w - j0
-    a = tg[i0, j0] * (1 - fw) + tg[i0, j0 + 1] * fw
-    b = tg[i1, j0] * (1 - fw) + tg[i1, j0 + 1] * fw
-    return a * (1 - fu) + b * fu
-
-
-@njit(cache=True)
-def _cost(cfg, grids, vals_tr, vals_co, vals_nf, fp, x, y, h):
-    """(g_a, Xi_n) at local (x, y) ft, altitude h ft."""
-    lat, lon = local_to_geodetic(fp, x * _FT, y * _FT)
-    return _cost_ll(cfg, grids, vals_tr, vals_co, vals_nf, lat, lon, h)
-
-
-@njit(cache=True)
-def _cost_ll(cfg, grids, vals_tr, vals_co, vals_nf, lat, lon, h):
-    """(g_a, Xi_n) at WGS84 (lat, lon) deg, altitude h ft."""
-    kap = grid_value(grids[0], vals_tr, lat, lon, h)
-    xu = grid_value(grids[1], vals_co, lat, lon, h)
-    xn = grid_value(grids[2], vals_nf, lat, lon, h)
-    return cfg[C_WK] * kap + cfg[C_WU] * xu + cfg[C_WN] * xn, xn
-
-
-@njit(cache=True)
-def _wa(cfg, h):
-    """Altitude weight w_a (linear, [P] Eq. w_a) if g_a(s_N) > 0, else 1."""
-    if cfg[C_GN_POS] < 0.5:
-        return 1.0
-    dh = h - cfg[C_HN]
-    if dh >= cfg[C_WA_HI]:
-        return 1.0
-    if dh < cfg[C_WA_LO]:
-        return 0.0
-    return (dh - cfg[C_WA_LO]) / (cfg[C_WA_HI] - cfg[C_WA_LO])
-
-
-@njit(cache=True)
-def _dmin(cfg, x, y, chi):
-    d = math.hypot(x - cfg[C_XN], y - cfg[C_YN])
-    if d < 3.0 * cfg[C_R]:
-        return d
-    w, tot, d1, ls, d2, psi = shortest_csc(x, y, chi, cfg[C_XN], cfg[C_YN], cfg[C_CHIN], cfg[C_R])
-    return tot
-
-
-@njit(cache=True)
-def _hchi(cfg, x, y, h, d):
-    hmax = cfg[C_HN] + 3000.0
-    if h > hmax:
-        return 0.0
-    rho = (x - cfg[C_XN]) * cfg[C_NX] + (y - cfg[C_YN]) * cfg[C_NY]
-    if rho <= 0.0:
-        return 0.0
-    ratio = min(1.0, (rho - cfg[C_CMIN]) / max(cfg[C_CMAX] - cfg[C_CMIN], 1e-9))
-    return max(ratio, 0.0) * (cfg[C_DOPT] / max(d, 1.0)) * (hmax - h) / hmax
-
-
-@njit(cache=True)
-def _lookahead(cfg, grids, vals_tr, vals_co, vals_nf, fp, x, y, h, chi):
-    """h_a: mean g_a over 5 x 3 rays at 10 l_min; inf if a ray ends in prohibited airspace."""
-    w = _wa(cfg, h)
-    if w == 0.0:
-        return 0.0
-    dd = cfg[C_LOOK]
-    s = 0.0
-    for i in range(5):
-        th = math.radians(chi - 30.0 + 15.0 * i)
-        qx = x + dd * math.sin(th)
-        qy = y + dd * math.cos(th)
-        qlat, qlon = local_to_geodetic(fp, qx * _FT, qy * _FT)
-        for j in range(3):
-            qh = h - dd * math.tan(math.radians(cfg[C_GBG_SITE] + cfg[C_LOOK_DG] * j))
-            ga, xn = _cost_ll(cfg, grids, vals_tr, vals_co, vals_nf, qlat, qlon, qh)
-            if xn > 0.5:
-                return INF
-            s += ga
-    return w * s / 15.0
-
-
-@njit(cache=True)
-def _leg(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, x, y, h, chi, length, tan_g, vg, lcum):
-    """(unweighted airspace integral [s], population heuristic h_p) along a straight leg."""
-    n = max(1, int(math.ceil(length / cfg[C_STEP])))
-    ds = length / n
-    dt = ds / vg
-    sx, sy = math.sin(math.radians(chi)), math.cos(math.radians(chi))
-    # a ~2000-ft straight of the conformal frame is straight in lat/lon to centimetres:
-    # convert its end points only and interpolate
-    lat0, lon0 = local_to_geodetic(fp, x * _FT, y * _FT)
-    lat1, lon1 = local_to_geodetic(fp, (x + length * sx) * _FT, (y + length * sy) * _FT)
-    acc = 0.0
-    prev = 0.0
-    pacc = 0.0
-    pprev = 0.0
-    joint = cfg[C_JOINT] > 0.5 and h <= cfg[C_HCROSS]
-    for k in range(n + 1):
-        d = k * ds
-        u = k / n
-        plat, plon, ph = lat0 + u * (lat1 - lat0), lon0 + u * (lon1 - lon0), h - d * tan_g
-        ga, xn = _cost_ll(cfg, grids, vals_tr, vals_co, vals_nf, plat, plon, ph)
-        if xn > 0.5:
-            return INF, 0.0
-        if k > 0:
-            acc += 0.5 * (ga + prev) * dt
-        prev = ga
-        if joint:
-            lk = lcum + d
-            wp1 = min((1.0 - lk / cfg[C_DOPT]) ** 2, 1.0)
-            if cfg[C_H0] >= cfg[C_HCROSS]:
-                wp2 = 0.0 if ph >= cfg[C_HCROSS] else 1.0 - ph / cfg[C_HCROSS]
-            else:
-                wp2 = 1.0 - ph / cfg[C_H0]
-            val = wp1 * wp2 * grid_value(grids[3], vals_pop, plat, plon, 0.0)
-            if k > 0:
-                pacc += 0.5 * (val + pprev) * dt
-            pprev = val
-    hp = 0.0
-    if joint:
-        hp = pacc / (cfg[C_ETAW] * (length / vg))
-    return acc, hp
-
-
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _key(cfg, x, y, k, h):
     ix = int(math.floor(x / cfg[C_CELL])) + _OFF
     iy = int(math.floor(y / cfg[C_CELL])) + _OFF
@@ -191,22 +61,33 @@ def _key(cfg, x, y, k, h):
     return (((ix * (1 << 21)) + iy) * 32 + k) * 8192 + ih
 
 
-@njit(cache=True)
-def _hash_insert(keys, key):
-    """Insert ``key``; return False if it was already present (a duplicate)."""
+@njit(cache=True, inline="always")
+def _slot(keys, key):
+    """Open-addressing slot of ``key``: where it is, or the empty (-1) slot where it would go."""
     mask = len(keys) - 1
     i = (key * 0x9E3779B1) & mask
-    while True:
-        cur = keys[i]
-        if cur == -1:
-            keys[i] = key
-            return True
-        if cur == key:
-            return False
+    while keys[i] != -1 and keys[i] != key:
         i = (i + 1) & mask
+    return i
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _hash_insert(keys, key):
+    """Insert ``key``; return False if it was already present (a duplicate)."""
+    i = _slot(keys, key)
+    if keys[i] == key:
+        return False
+    keys[i] = key
+    return True
+
+
+@njit(cache=True, inline="always")
+def _hash_contains(keys, key):
+    """True if ``key`` is in the table (a child there would be dropped as a duplicate)."""
+    return keys[_slot(keys, key)] == key
+
+
+@njit(cache=True, inline="always")
 def _push(hf, hi, st, f, node):
     n = st[1]
     hf[n] = f
@@ -221,7 +102,7 @@ def _push(hf, hi, st, f, node):
         n = p
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _pop(hf, hi, st):
     top = hi[0]
     n = st[1] - 1
@@ -324,8 +205,8 @@ def goal_test(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
 
 
 @njit(cache=True)
-def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, tan_gs, vg_s, tan_gt,
-             nf, ni, parent, a, child):
+def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt,
+             nf, ni, parent, a, child, keys):
     """Fill node ``child`` as the successor of ``parent`` by action ``a``; return its f (inf = pruned)."""
     r = cfg[C_R]
     kp = ni[parent, 0]
@@ -357,6 +238,8 @@ def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, tan_gs, vg_s, 
     ni[child, 0], ni[child, 1], ni[child, 2], ni[child, 3] = k, parent, a, ni[parent, 3] + 1
     if h <= 0.0 or h < cfg[C_HN]:
         return INF
+    if _hash_contains(keys, _key(cfg, x, y, k, h)):  # a duplicate: dropped whatever its cost
+        return INF
     dgc = math.hypot(x - cfg[C_XN], y - cfg[C_YN])
     if (h - cfg[C_HN]) / cfg[C_TAN_GOPT_SITE] < dgc - cfg[C_RID]:
         return INF
@@ -370,13 +253,13 @@ def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, tan_gs, vg_s, 
     hd1 = om * abs(nf[child, 5] + dmin - cfg[C_DOPT]) / cfg[C_DOPT]
     hd2 = (1.0 - om) * min(1.0, dmin / cfg[C_DOPT])
     hchi = _hchi(cfg, x, y, h, dgc)
-    ga_raw, hp = _leg(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, vx, vy, ph, chi, length, tg_s,
-                      vg_s[k], lcum)
+    ga_raw, hp = _leg(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, vx, vy, ph, chi,
+                      length, tg_s, vg_s[k], lcum)
     if ga_raw == INF:
         return INF
     ga = _wa(cfg, ph) * ga_raw
     g = nf[parent, 4] + ga
-    ha = _lookahead(cfg, grids, vals_tr, vals_co, vals_nf, fp, x, y, h, chi)
+    ha = _lookahead_m(cfg, grids, vals_tr, vals_co, vals_nf, occ_co, occ_nf, fp, x, y, h, chi)
     nf[child, 4], nf[child, 6], nf[child, 7] = g, ga, ha
     if ha == INF:
         return INF
@@ -390,9 +273,35 @@ def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, tan_gs, vg_s, 
     return f
 
 
-@njit(cache=True)
 def run(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, tan_gs, vg_s, tan_gt, tab_s, tab_bg, tab_vfe,
         tg, nf, ni, hf, hi, keys, st, out, max_pops):
+    """Pop up to ``max_pops`` nodes (see module docstring); returns the status.
+
+    Adds the Xi grids' occupancy masks (:func:`masks_for`) to the compiled :func:`run_kernel`.
+    """
+    occ_co, occ_nf = masks_for(vals_co), masks_for(vals_nf)
+    return run_kernel(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt,
+                      tab_s, tab_bg, tab_vfe, tg, nf, ni, hf, hi, keys, st, out, max_pops)
+
+
+_MASKS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def masks_for(values: np.ndarray) -> np.ndarray:
+    """Block occupancy mask of a grid's values (computed once per array; grids are not mutated)."""
+    hit = _MASKS.get(id(values))
+    if hit is not None and hit[0] is values:
+        return hit[1]
+    if len(_MASKS) > 16:
+        _MASKS.clear()
+    occ = occupancy(values)
+    _MASKS[id(values)] = (values, occ)
+    return occ
+
+
+@njit(cache=True)
+def run_kernel(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt, tab_s,
+               tab_bg, tab_vfe, tg, nf, ni, hf, hi, keys, st, out, max_pops):
     """Pop up to ``max_pops`` nodes (see module docstring); returns the status."""
     cap = nf.shape[0]
     max_exp = int(cfg[C_MAX_EXP])
@@ -416,8 +325,8 @@ def run(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, tan_gs, vg_s, tan_g
             if child >= cap:
                 st[3] = 2
                 return 2
-            f = evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, tan_gs, vg_s, tan_gt,
-                         nf, ni, node, a, child)
+            f = evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt,
+                         nf, ni, node, a, child, keys)
             if f == INF:
                 continue
             if not _hash_insert(keys, _key(cfg, nf[child, 0], nf[child, 1], ni[child, 0], nf[child, 2])):
