@@ -70,3 +70,21 @@ def test_sigma_a_is_infinite_through_prohibited_airspace(glide):
     x, _ = scn.frame.to_local(38.90, -77.10)
     segs = PathBuilder(float(x) / 0.3048, 0.0, 0.0, 5000.0).straight(60000.0, 1.0, 90.0).build("x").segments
     assert math.isinf(ev.sigma_a(segs))
+
+
+def test_compiled_sigmas_match_the_numpy_sampler(glide):
+    from aclm_planner.risk import H_CROSS_FT
+
+    scn = synthetic_scenario()
+    ev = RiskEvaluator(scn, glide.ground_speed_kt)
+    b = PathBuilder(30000.0, -20000.0, 200.0, 6500.0).straight(9000.0, 4.0, 90.0).arc(3000.0, 250.0, 4.5, 85.0)
+    segs = b.straight(7000.0, 5.0, 95.0).arc(3000.0, -60.0, 4.5, 85.0).build("x").segments
+    for dt in (0.05, 0.5):
+        smp = sample_uniform_time(segs, dt, glide.ground_speed_kt, ev.fine_step_ft)
+        lat, lon = ev.geodetic(smp.x_ft, smp.y_ft)
+        g_a, xi_n = ev.airspace_cost(lat, lon, smp.h_ft)
+        ref_a = math.inf if np.any(xi_n > 0.5) else trapezoid(g_a, smp.t_s)
+        eta = np.where(smp.h_ft >= H_CROSS_FT, 0.0, ev.population(lat, lon))
+        assert ev.sigma_a(segs, dt) == pytest.approx(ref_a, rel=1e-7, abs=1e-9)
+        assert ev.sigma_g(segs, dt) == pytest.approx(trapezoid(eta, smp.t_s), rel=1e-7, abs=1e-9)
+    assert ev.sigma_a(()) == 0.0 and ev.sigma_g(()) == 0.0

@@ -26,7 +26,7 @@ import numpy as np
 from numba import njit
 
 __all__ = ["grid_params", "frame_params", "grid_value", "grid_value_at", "grid_value_masked", "zero_between",
-           "occupancy", "local_to_geodetic", "BLOCK_SHIFT"]
+           "occupancy", "masks_for", "local_to_geodetic", "BLOCK_SHIFT"]
 
 BLOCK_SHIFT = 3  #: occupancy blocks of 2^3 = 8 grid steps per axis (~25 kB masks for the reference Xi grids)
 
@@ -208,3 +208,18 @@ def local_to_geodetic(fp: np.ndarray, x_m: float, y_m: float) -> tuple[float, fl
         b2 = b1
         b1 = b0
     return math.degrees(chi_c + b1 * s2), lon0 + math.degrees(dlam / n)
+
+
+_MASKS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def masks_for(values: np.ndarray) -> np.ndarray:
+    """:func:`occupancy` of a grid's values, computed once per array (grids are not mutated)."""
+    hit = _MASKS.get(id(values))
+    if hit is not None and hit[0] is values:
+        return hit[1]
+    if len(_MASKS) > 16:
+        _MASKS.clear()
+    occ = occupancy(values)
+    _MASKS[id(values)] = (values, occ)
+    return occ

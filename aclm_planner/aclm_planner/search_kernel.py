@@ -33,7 +33,7 @@ from numba import njit
 
 from aclm_planner import dubins_geom, kernel_lookup, search_costs
 from aclm_planner.dubins_geom import csc_length, shortest_csc
-from aclm_planner.kernel_lookup import occupancy
+from aclm_planner.kernel_lookup import masks_for
 from aclm_planner.numba_cache import invalidate_if_changed
 from aclm_planner.search_costs import *  # noqa: F403 - the cfg layout C_* and INF (search.py reads K.C_*)
 from aclm_planner.search_costs import (  # noqa: F401 - _cost, _lookahead: used by search.py
@@ -282,21 +282,6 @@ def run(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, tan_gs, vg_s, tan_g
     occ_co, occ_nf = masks_for(vals_co), masks_for(vals_nf)
     return run_kernel(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt,
                       tab_s, tab_bg, tab_vfe, tg, nf, ni, hf, hi, keys, st, out, max_pops)
-
-
-_MASKS: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-
-def masks_for(values: np.ndarray) -> np.ndarray:
-    """Block occupancy mask of a grid's values (computed once per array; grids are not mutated)."""
-    hit = _MASKS.get(id(values))
-    if hit is not None and hit[0] is values:
-        return hit[1]
-    if len(_MASKS) > 16:
-        _MASKS.clear()
-    occ = occupancy(values)
-    _MASKS[id(values)] = (values, occ)
-    return occ
 
 
 @njit(cache=True)
