@@ -121,3 +121,24 @@ def test_baseline_picks_minimum_risk_candidate(glide):
 
 def test_alt_match_band_is_three_feet():
     assert ALT_MATCH_FT == 3.0
+
+
+def test_compiled_two_leg_loss_matches_built_segments():
+    from aclm_planner.dubins import _Builder, _loss
+    from aclm_planner.dubins_kernel import two_leg_loss
+    from aclm_planner.glide import GlideModel, Wind
+    from aclm_planner.glide_tables import tables_for
+    from aclm_planner.problem import SiteProblem
+
+    g = GlideModel("c182_paper", Wind(7.0, 290.0))
+    r = g.turn_radius_ft
+    p = SiteProblem(1000.0, -2000.0, 9000.0, 37.0, 25000.0, 30000.0, 900.0, 330.0, 28000.0, 36000.0, 10.0, g,
+                    float(g.gamma_ref_deg(0.0)), float(g.gamma_bg_deg(0.0)), False, r)
+    bld = _Builder(p)
+    tab = tables_for(g)
+    ex, ey, ec, _ = bld.end
+    for mx, my, mc in ((9000.0, 4000.0, 80.0), (-5000.0, 15000.0, 200.0), (20000.0, 20000.0, 330.0)):
+        segs = bld.two_leg(mx, my, mc)
+        ok, loss = two_leg_loss(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft, mx, my, mc, ex, ey, ec, r, tab.tab_ref, tab.tg)
+        assert ok and segs is not None
+        assert abs(loss - _loss(segs)) < 1e-9

@@ -36,6 +36,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from aclm_planner.dubins_geom import WORDS, csc_word, shortest_csc
+from aclm_planner.dubins_kernel import two_leg_loss
 from aclm_planner.glide_tables import tables_for
 from aclm_planner.paths import FlightPath, PathBuilder, Segment
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_deg
@@ -174,33 +175,39 @@ def _sturn(p: SiteProblem, bld: _Builder, base: list[Segment], side: float) -> l
     my = st.y0_ft + 0.5 * st.length_ft * math.cos(c)
     n = c + side * math.pi / 2.0
     target = bld.target_loss
+    r, tab = p.turn_radius_ft, tables_for(p.glide)
+    tab_s = tab.tab_bg if p.limited else tab.tab_ref
+    ex, ey, ec, _ = bld.end
 
-    def err(x: float) -> tuple[float, list[Segment] | None]:
-        segs = bld.two_leg(mx + x * math.sin(n), my + x * math.cos(n), st.course0_deg)
-        return (math.inf, None) if segs is None else (_loss(segs) - target, segs)
+    def err(x: float) -> float:  # altitude error of the offset x (inf: no path); compiled, no segments built
+        ok, loss = two_leg_loss(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft, mx + x * math.sin(n), my + x * math.cos(n),
+                                st.course0_deg, ex, ey, ec, r, tab_s, tab.tg)
+        return loss - target if ok else math.inf
 
     lo, hi = 0.0, max(1000.0, 0.5 * st.length_ft)
-    e_hi, s_hi = err(hi)
+    e_hi = err(hi)
     while e_hi < 0 and hi < X_MAX_FT:
         lo, hi = hi, hi * 2.0
-        e_hi, s_hi = err(hi)
-    if e_hi < 0 or s_hi is None:
+        e_hi = err(hi)
+    if e_hi < 0 or math.isinf(e_hi):
         return None
-    best = s_hi if abs(e_hi) <= STURN_ACCEPT_FT else None
+    best = hi if abs(e_hi) <= STURN_ACCEPT_FT else None
     for _ in range(60):
         if abs(e_hi) <= ALT_MATCH_FT:
             break
         mid = 0.5 * (lo + hi)
-        e_mid, s_mid = err(mid)
-        if s_mid is not None and abs(e_mid) <= STURN_ACCEPT_FT:
-            best = s_mid
+        e_mid = err(mid)
+        if math.isfinite(e_mid) and abs(e_mid) <= STURN_ACCEPT_FT:
+            best = mid
             if abs(e_mid) <= ALT_MATCH_FT:
                 break
         if e_mid < 0:
             lo = mid
         else:
             hi, e_hi = mid, e_mid
-    return best
+    if best is None:
+        return None
+    return bld.two_leg(mx + best * math.sin(n), my + best * math.cos(n), st.course0_deg)
 
 
 def _loiter(p: SiteProblem, bld: _Builder, w: int, base: list[Segment], excess_ft: float) -> list[Segment] | None:
