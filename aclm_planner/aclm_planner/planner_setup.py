@@ -63,7 +63,10 @@ def warm_up_kernels(planner) -> None:
     also fills the planner's per-wind glide cache for calm air.
     """
     from aclm_planner.dubins import min_risk_dubins
+    from aclm_planner.dubins_kernel import two_leg_loss
     from aclm_planner.glide import Wind
+    from aclm_planner.glide_tables import tables_for
+    from aclm_planner.paths import PathBuilder
     from aclm_planner.risk import RiskEvaluator
 
     glide = planner.glide(Wind(0.0, 0.0))
@@ -78,3 +81,8 @@ def warm_up_kernels(planner) -> None:
     res = min_risk_dubins(p, lambda segs: ev.sigma_a(segs, 1.0))
     if res.path is not None:
         ev.metrics(res.path.manoeuvre().segments)
+    # compiled paths the tiny case may not reach: the S-turn trial and the risk integrals
+    tab = tables_for(glide)
+    two_leg_loss(0.0, 0.0, 0.0, 4000.0, 3 * r, 3 * r, 90.0, 0.0, 8 * r, 0.0, r, tab.tab_ref, tab.tg)
+    ev.metrics(PathBuilder(0.0, 0.0, 0.0, 4000.0).straight(r, 4.0, glide.v_ref_kt).arc(r, 90.0, 4.5, glide.v_ref_kt)
+               .build("warm-up").segments)
