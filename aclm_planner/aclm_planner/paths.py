@@ -150,27 +150,12 @@ def densify(segments: tuple[Segment, ...] | list[Segment], step_ft: float
     Returns ``(x_ft, y_ft, course_deg (unwrapped per segment), h_ft, airspeed_kt, ds_ft)``,
     arrays (N,), where ``ds_ft[i]`` is the horizontal distance from point i-1 to i (0 for i=0).
     """
-    xs, ys, cs, hs, vs, ds = [], [], [], [], [], []
-    for k, seg in enumerate(segments):
-        n = max(1, int(math.ceil(seg.length_ft / step_ft)))
-        s = np.linspace(0.0, seg.length_ft, n + 1)
-        if k > 0:
-            s = s[1:]
-        x, y, c, h = seg.at(s)
-        xs.append(x)
-        ys.append(y)
-        cs.append(c)
-        hs.append(h)
-        vs.append(np.full(len(s), seg.airspeed_kt))
-        d = np.full(len(s), seg.length_ft / n)
-        if k == 0:
-            d[0] = 0.0
-        ds.append(d)
-    if not xs:
+    if not len(segments):
         z = np.zeros(0)
         return z, z, z, z, z, z
-    return (np.concatenate(xs), np.concatenate(ys), np.concatenate(cs), np.concatenate(hs),
-            np.concatenate(vs), np.concatenate(ds))
+    from aclm_planner.risk_kernel import densify_packed, pack_segments  # compiled, same formulas as Segment.at
+
+    return densify_packed(pack_segments(segments), float(step_ft))
 
 
 @dataclass(frozen=True)

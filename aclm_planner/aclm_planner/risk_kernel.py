@@ -7,8 +7,9 @@ Same numbers as the numpy reference path of :mod:`aclm_planner.risk` (``paths.de
 
 1. :func:`pack_segments` - a path's segments as a float64 (n, 9) array: kind (0 straight,
    1 arc), x0_ft, y0_ft, course0_deg, length_ft, turn_deg, h0_ft, gamma_deg, airspeed_kt.
-2. :func:`dense_points` - points every <= ``step_ft`` on each segment (``Segment.at``'s
-   formulas; end points once), with the mid-step course and the slower airspeed of each
+2. :func:`densify_packed` - points every <= ``step_ft`` on each segment (``Segment.at``'s
+   formulas; end points once; it is :func:`aclm_planner.paths.densify`), and
+   :func:`dense_points` - the same with the mid-step course and the slower airspeed of each
    step: the inputs of the ground-speed call, which stays the glide model's own numpy
    ``ground_speed_kt`` (any wind model).
 3. :func:`cumulative_time` - t (s) at every dense point from ds / V_g.
@@ -34,7 +35,7 @@ from aclm_planner.numba_cache import invalidate_if_changed
 
 invalidate_if_changed(__file__, [kernel_lookup.__file__])
 
-__all__ = ["pack_segments", "dense_points", "cumulative_time", "airspace_integral", "ground_integral"]
+__all__ = ["pack_segments", "densify_packed", "dense_points", "cumulative_time", "airspace_integral", "ground_integral"]
 
 _FT = 0.3048
 
@@ -49,27 +50,22 @@ def pack_segments(segments) -> np.ndarray:
 
 
 @njit(cache=True)
-def dense_points(segs: np.ndarray, step_ft: float):
-    """(x_ft, y_ft, h_ft, ds_ft, course_mid_deg in [0, 360), airspeed_min_kt), arrays (N,).
-
-    ``ds_ft[i]`` is the distance from point i-1 to i (0 for i = 0); the course is the mean of
-    the step's two end courses (unwrapped within a segment), the airspeed the lower one.
-    """
+def densify_packed(segs: np.ndarray, step_ft: float):
+    """:func:`aclm_planner.paths.densify` of packed segments: (x_ft, y_ft, course_deg (unwrapped per
+    segment), h_ft, airspeed_kt, ds_ft), arrays (N,), points every <= ``step_ft``, ends once."""
     m = segs.shape[0]
     total = 0
     for q in range(m):
         total += max(1, int(math.ceil(segs[q, 4] / step_ft))) + (1 if q == 0 else 0)
     x = np.empty(total)
     y = np.empty(total)
+    c = np.empty(total)
     h = np.empty(total)
+    v = np.empty(total)
     ds = np.empty(total)
-    cm = np.empty(total)
-    vm = np.empty(total)
     p = 0
-    c_prev = 0.0
-    v_prev = 0.0
     for q in range(m):
-        kind, x0, y0, c0d, length, turn, h0, gam, v = segs[q]
+        kind, x0, y0, c0d, length, turn, h0, gam, spd = segs[q]
         n = max(1, int(math.ceil(length / step_ft)))
         step = length / n
         c0 = math.radians(c0d)
@@ -91,24 +87,31 @@ def dense_points(segs: np.ndarray, step_ft: float):
                 b = c0 + turned - side * math.pi / 2.0
                 x[p] = cx + r * math.sin(b)
                 y[p] = cy + r * math.cos(b)
-                c = c0d + math.degrees(turned)
+                c[p] = c0d + math.degrees(turned)
             else:
                 x[p] = x0 + s * math.sin(c0)
                 y[p] = y0 + s * math.cos(c0)
-                c = c0d
+                c[p] = c0d
             h[p] = h0 - s * tg
-            if p == 0:
-                ds[p] = 0.0
-                cm[p] = c
-                vm[p] = v
-            else:
-                ds[p] = step
-                cm[p] = 0.5 * (c + c_prev)
-                vm[p] = min(v, v_prev)
-            cm[p] = cm[p] % 360.0
-            c_prev = c
-            v_prev = v
+            v[p] = spd
+            ds[p] = 0.0 if p == 0 else step
             p += 1
+    return x, y, c, h, v, ds
+
+
+@njit(cache=True)
+def dense_points(segs: np.ndarray, step_ft: float):
+    """(x_ft, y_ft, h_ft, ds_ft, course_mid_deg in [0, 360), airspeed_min_kt), arrays (N,).
+
+    :func:`densify_packed`'s points, with the mean of each step's two end courses (unwrapped
+    within a segment) and the lower of its airspeeds: the ground-speed inputs of the sampler.
+    """
+    x, y, c, h, v, ds = densify_packed(segs, step_ft)
+    cm = np.empty(x.shape[0])
+    vm = np.empty(x.shape[0])
+    for i in range(x.shape[0]):
+        cm[i] = (c[i] if i == 0 else 0.5 * (c[i] + c[i - 1])) % 360.0
+        vm[i] = v[i] if i == 0 else min(v[i], v[i - 1])
     return x, y, h, ds, cm, vm
 
 
