@@ -88,3 +88,13 @@ def test_compiled_sigmas_match_the_numpy_sampler(glide):
         assert ev.sigma_a(segs, dt) == pytest.approx(ref_a, rel=1e-7, abs=1e-9)
         assert ev.sigma_g(segs, dt) == pytest.approx(trapezoid(eta, smp.t_s), rel=1e-7, abs=1e-9)
     assert ev.sigma_a(()) == 0.0 and ev.sigma_g(()) == 0.0
+
+
+def test_compiled_wind_triangle_matches_the_glide_model(glide):
+    from aclm_planner.risk_kernel import wind_triangle_speed
+
+    c = np.linspace(0.0, 359.0, 200)
+    v = np.full(200, 85.0)
+    vg, ok = wind_triangle_speed(c, v, 7.0, 290.0)
+    assert ok and np.allclose(vg, glide.ground_speed_kt(c, v), rtol=0, atol=1e-12)
+    assert not wind_triangle_speed(c, np.full(200, 5.0), 7.0, 290.0)[1]  # crosswind >= airspeed: numpy raises

@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aclm_planner import risk_kernel as RK
+from aclm_planner.glide import GlideModel
 from aclm_planner.kernel_lookup import frame_params, grid_params, masks_for
 from aclm_planner.paths import FT_PER_S_PER_KT, Segment
 
@@ -117,18 +118,29 @@ class RiskEvaluator:
         self._packed = _packed(scenario)
         self._last: tuple[tuple, tuple] | None = None  # (segments, profile) of the last path
 
+    def _ground_speed(self, course_deg: np.ndarray, airspeed_kt: np.ndarray) -> np.ndarray:
+        """Ground speed (kt): the glide model's wind triangle compiled when it is the standard one."""
+        owner = getattr(self.ground_speed_kt, "__self__", None)
+        wind = getattr(owner, "wind", None)
+        if getattr(self.ground_speed_kt, "__func__", None) is _STANDARD_GS and wind is not None:
+            vg, ok = RK.wind_triangle_speed(course_deg, airspeed_kt, float(wind.speed_kt), float(wind.from_deg))
+            if ok:
+                return vg
+        return np.asarray(self.ground_speed_kt(course_deg, airspeed_kt), dtype=float)
+
     def profile(self, segments: tuple[Segment, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(t_s, x_ft, y_ft, h_ft) at the dense points of ``segments`` (the sampler's time profile)."""
-        segments = tuple(segments)
-        if self._last is not None and self._last[0] == segments:
+        if self._last is not None and self._last[0] is segments:  # sigma_a then sigma_g of one path
             return self._last[1]
+        key = segments
+        segments = tuple(segments)
         x, y, h, ds, cm, vm = RK.dense_points(RK.pack_segments(segments), float(self.fine_step_ft))
         if len(x) and len(segments):
-            vg = np.asarray(self.ground_speed_kt(cm, vm), dtype=float) * FT_PER_S_PER_KT
+            vg = self._ground_speed(cm, vm) * FT_PER_S_PER_KT
             t = RK.cumulative_time(ds, np.ascontiguousarray(vg))
         else:
             t = x = y = h = np.zeros(0)
-        self._last = (segments, (t, x, y, h))
+        self._last = (key, (t, x, y, h))
         return t, x, y, h
 
     # -- point costs -------------------------------------------------------------------------
@@ -193,6 +205,7 @@ class _Packed:
 
 
 _PACKED: dict[int, tuple[object, _Packed]] = {}
+_STANDARD_GS = GlideModel.ground_speed_kt  # _GlideBase's wind triangle (GlideModel, ReferenceGlideTables)
 
 
 def _packed(scenario) -> _Packed:

@@ -35,7 +35,8 @@ from aclm_planner.numba_cache import invalidate_if_changed
 
 invalidate_if_changed(__file__, [kernel_lookup.__file__])
 
-__all__ = ["pack_segments", "densify_packed", "dense_points", "cumulative_time", "airspace_integral", "ground_integral"]
+__all__ = ["pack_segments", "densify_packed", "dense_points", "wind_triangle_speed", "cumulative_time",
+           "airspace_integral", "ground_integral"]
 
 _FT = 0.3048
 
@@ -113,6 +114,28 @@ def dense_points(segs: np.ndarray, step_ft: float):
         cm[i] = (c[i] if i == 0 else 0.5 * (c[i] + c[i - 1])) % 360.0
         vm[i] = v[i] if i == 0 else min(v[i], v[i - 1])
     return x, y, h, ds, cm, vm
+
+
+@njit(cache=True)
+def wind_triangle_speed(course_deg: np.ndarray, airspeed_kt: np.ndarray, wind_kt: float, wind_from_deg: float):
+    """(ground speed kt (N,), valid) of :func:`aclm_planner.glide.wind_triangle`: V_g = sqrt(V^2 - W_x^2) - W_h.
+
+    ``valid`` is False where the numpy version raises (airspeed <= 0 or not finite, crosswind
+    >= airspeed, no ground speed); the caller then calls the glide model for its error.
+    """
+    n = course_deg.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        v = airspeed_kt[i]
+        b = math.radians(wind_from_deg - course_deg[i])
+        w_x = wind_kt * math.sin(b)
+        w_h = wind_kt * math.cos(b)
+        if not (math.isfinite(v) and v > 0) or abs(w_x) >= v:
+            return out, False
+        out[i] = math.sqrt(v * v - w_x * w_x) - w_h
+        if out[i] <= 0:
+            return out, False
+    return out, True
 
 
 @njit(cache=True)
