@@ -166,3 +166,31 @@ class ReferenceGlideTables(_GlideBase):
         if _both_scalar(course_start_deg, dchi_deg):
             return float(out[0])
         return out.reshape(np.broadcast(np.asarray(course_start_deg), np.asarray(dchi_deg)).shape)
+
+
+GLIDE_CHOICES = ("auto", "polar", "reference")
+
+
+def glide_factory_for(scenario_name: str, choice: str, airframe: str):
+    """The planner's ``glide_factory`` for a glide-model choice, or None for the polar model.
+
+    ``"auto"`` takes the reference tables for the ``ggs-reference`` scenario (the paper's own
+    glide data, read from the reference folder) and the airframe's polar otherwise.
+    """
+    if choice not in GLIDE_CHOICES:
+        raise ValueError(f"glide must be one of {GLIDE_CHOICES}, got {choice!r}")
+    if choice == "polar" or (choice == "auto" and scenario_name != "ggs-reference"):
+        return None
+    from aclm_airspace.scenario import reference_dir
+
+    return _ReferenceFactory(str(reference_dir()), airframe)
+
+
+class _ReferenceFactory:
+    """Picklable ``wind -> ReferenceGlideTables`` (benchmark workers are spawned processes)."""
+
+    def __init__(self, directory: str, airframe: str):
+        self.directory, self.airframe = directory, airframe
+
+    def __call__(self, wind):
+        return ReferenceGlideTables(self.directory, wind, self.airframe)

@@ -78,7 +78,7 @@ def result_summary(res) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from aclm_airspace.scenario import ScenarioError, load_scenario, reference_dir
+    from aclm_airspace.scenario import ScenarioError, load_scenario
     from aclm_planner.aircraft import AirframeError
     from aclm_planner.planner import Planner
 
@@ -87,13 +87,9 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, OSError, ValueError) as exc:
         print(f"aclm-plan: cannot load scenario {args.scenario!r}: {exc}", file=sys.stderr)
         return 2
-    use_ref = args.glide == "reference" or (args.glide == "auto" and args.scenario == "ggs-reference")
-    factory = None
-    if use_ref:
-        from aclm_planner.glide_reference import ReferenceGlideTables
+    from aclm_planner.glide_reference import glide_factory_for
 
-        ref = reference_dir()
-        factory = lambda wind: ReferenceGlideTables(ref, wind, args.airframe)  # noqa: E731
+    factory = glide_factory_for(args.scenario, args.glide, args.airframe)
     try:
         planner = Planner(scn, args.airframe, args.campaign, glide_factory=factory)
     except (AirframeError, OSError, ValueError) as exc:

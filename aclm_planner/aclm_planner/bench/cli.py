@@ -39,6 +39,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--deadline", type=float, default=60.0,
                    help="planner deadline per case, s (default generous: the search's 20000-pop limit ends it)")
     p.add_argument("--airframe", default="c182_paper", help="airframe name or YAML path")
+    p.add_argument("--glide", choices=("auto", "polar", "reference"), default="auto",
+                   help="glide model: polar or the paper's reference tables (auto: reference for ggs-reference)")
     p.add_argument("--wind-kt", type=float, default=7.0, help="wind speed, kt")
     p.add_argument("--wind-from-deg", type=float, default=290.0, help="wind direction FROM, deg true")
     p.add_argument("--min-clearance-ft", type=float, default=None,
@@ -54,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         print("aclm-bench: --cases must be >= 1", file=sys.stderr)
         return 2
     try:
-        config = BenchConfig(campaign=args.campaign, scenario=args.scenario, airframe=args.airframe,
+        config = BenchConfig(campaign=args.campaign, scenario=args.scenario, airframe=args.airframe, glide=args.glide,
                              wind_kt=args.wind_kt, wind_from_deg=args.wind_from_deg % 360.0, deadline_s=args.deadline,
                              seed=args.seed, workers=args.workers, min_nofly_distance_ft=args.min_clearance_ft)
     except ValueError as exc:

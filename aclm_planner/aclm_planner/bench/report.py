@@ -56,7 +56,8 @@ def _stat_cells(stats: dict | tuple | None, scale: float = 1.0, digits: int = 2)
 def _header(s: dict) -> list[str]:
     wind = s.get("wind", {})
     lines = [f"# ACLM benchmark: {s.get('campaign', '?')} campaign", "",
-             f"- scenario: `{s.get('scenario', '?')}`; airframe: `{s.get('airframe', '?')}`; "
+             f"- scenario: `{s.get('scenario', '?')}`; airframe: `{s.get('airframe', '?')}` "
+             f"({s.get('glide_model', '?')}); "
              f"wind {fmt(wind.get('speed_kt'), 1)} kt from {fmt(wind.get('from_deg'), 0)} deg; "
              f"deadline {fmt(s.get('deadline_s'), 1)} s",
              f"- cases: {s.get('cases')}; seed {s.get('seed')}; workers {s.get('workers')}; "

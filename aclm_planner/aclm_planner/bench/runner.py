@@ -49,6 +49,7 @@ class BenchConfig:
     campaign: str = "airspace"
     scenario: str = "dc"
     airframe: str = "c182_paper"
+    glide: str = "auto"  # auto = the paper's reference glide tables on ggs-reference, the polar elsewhere
     wind_kt: float = 7.0
     wind_from_deg: float = 290.0
     deadline_s: float = 60.0
@@ -72,10 +73,12 @@ def _wind(config: BenchConfig) -> Any:
 def build_planner(config: BenchConfig, scenario: Any = None, warm: bool = True) -> tuple[Any, Any]:
     """(scenario, Planner) for ``config``, JIT-warmed unless ``warm`` is False; loads the scenario if not given."""
     from aclm_airspace.scenario import load_scenario
+    from aclm_planner.glide_reference import glide_factory_for
     from aclm_planner.planner import Planner
 
     scn = scenario if scenario is not None else load_scenario(config.scenario)
-    return scn, Planner(scn, airframe=config.airframe, campaign=config.campaign, warm=warm)
+    factory = glide_factory_for(config.scenario, config.glide, config.airframe)
+    return scn, Planner(scn, airframe=config.airframe, campaign=config.campaign, warm=warm, glide_factory=factory)
 
 
 def case_filter(config: BenchConfig, scenario: Any, planner: Any = None) -> ScenarioCaseFilter:
@@ -226,10 +229,14 @@ def run_campaign(config: BenchConfig, n_cases: int, out_dir: str | Path, progres
     records = run_cases(sampled.states, config, scenario, progress, planner if in_process else None)
     wall = time.perf_counter() - t0
     write_cases_csv(records, out / "cases.csv")
+    from aclm_planner.glide_reference import glide_factory_for
+
     summary = campaign_summary(records, config.campaign)
     summary.update(
         scenario=config.scenario, scenario_name=getattr(scenario, "name", config.scenario),
         campaign=config.campaign, airframe=config.airframe,
+        glide_model=("reference tables" if glide_factory_for(config.scenario, config.glide, config.airframe)
+                     else "polar"),
         wind={"speed_kt": config.wind_kt, "from_deg": config.wind_from_deg}, seed=config.seed,
         workers=config.workers, deadline_s=config.deadline_s, min_nofly_distance_ft=clearance,
         sampling=sampled.protocol(), sampling_time_s=t_sampled - t0, wall_time_s=wall,
