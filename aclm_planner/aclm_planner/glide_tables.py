@@ -86,11 +86,18 @@ class GlideTables:
 
     def airspeed(self, chi: float, gamma: float) -> float:
         """Airspeed (kt) of a straight at ``gamma``: piecewise linear through (gamma_bg, v_bg),
-        (gamma_ref, v_ref), (gamma_FE, v_FE) of the course; extrapolated outside."""
+        (gamma_ref, v_ref), (gamma_FE, v_FE) of the course; extrapolated outside.
+
+        Within ``GAMMA_EDGE_TOL_DEG`` outside the band the airspeed is the band's edge speed
+        (v_bg or v_FE): the validator accepts glide angles that close to the band (the same
+        0.05 deg), and such an angle is flown at the edge speed with a height error of at most
+        5 ft per NM, which the guidance absorbs. Farther outside, the extrapolated speed leaves
+        [v_bg, v_FE] so that the validator rejects the segment.
+        """
         g_bg, g_ref, g_fe = self.bg(chi), self.ref(chi), self.fe(chi)
-        if abs(gamma - g_bg) < 1e-9:
+        if g_bg - GAMMA_EDGE_TOL_DEG <= gamma <= g_bg + 1e-9:
             return float(self.v_bg_kt)
-        if abs(gamma - g_fe) < 1e-9:
+        if g_fe - 1e-9 <= gamma <= g_fe + GAMMA_EDGE_TOL_DEG:
             return float(self.v_fe_kt)
         if gamma <= g_ref:
             lo, hi, v_lo, v_hi = g_bg, g_ref, self.v_bg_kt, self.v_ref_kt
@@ -99,6 +106,11 @@ class GlideTables:
         if hi - lo < 1e-9:
             return float(v_lo)
         return float(v_lo + (v_hi - v_lo) * (gamma - lo) / (hi - lo))
+
+
+#: Glide angles this close outside [gamma_bg, gamma_FE] are flown at the edge speed (equal to
+#: the validator's ``GAMMA_TOL_DEG``).
+GAMMA_EDGE_TOL_DEG = 0.05
 
 
 def tables_for(glide) -> GlideTables:
