@@ -216,7 +216,8 @@ class PlannerNode(LifecycleNode):
         try:
             payload = result.to_message(plan_id=plan_id, provisional=provisional)
             payload["emergency_id"] = emergency_id
-            self.plan_pub.publish(encode(payload))  # encode re-validates the whole payload
+            if self.context.ok():
+                self.plan_pub.publish(encode(payload))  # encode re-validates the whole payload
             self._plans_published += 1
         except (MessageError, ValueError) as exc:  # the contract is a safety net: report, never publish garbage
             self.get_logger().error(f"plan {plan_id} broke the message contract: {exc}")
@@ -227,7 +228,8 @@ class PlannerNode(LifecycleNode):
                         **extra: Any) -> None:
         payload = make("plan_status", stamp_s=time.time(), emergency_id=emergency_id, phase=phase,
                        error_code=int(code), error_name=code.name, error_msg=message[:2000], **extra)
-        self.status_pub.publish(encode(payload))
+        if self.context.ok():  # a worker finishing after shutdown has nobody left to tell
+            self.status_pub.publish(encode(payload))
 
 
 def main(args: list[str] | None = None) -> None:
