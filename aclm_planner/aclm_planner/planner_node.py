@@ -19,8 +19,8 @@ import threading
 import time
 from typing import Any
 
+from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
-from rclpy.qos_event import SubscriptionEventCallbacks
 from std_msgs.msg import String
 
 from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
