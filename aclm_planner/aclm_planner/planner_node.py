@@ -27,28 +27,23 @@ from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.node_support import Diagnostics, WarnOnce, declare, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.node_inputs import StateInputError, planning_inputs
+from aclm_planner.node_parameters import declare_planning_parameters
 
 
 class PlannerNode(LifecycleNode):
     def __init__(self, **node_kwargs: Any) -> None:
         """``node_kwargs`` go to rclpy's Node (``context``, ``namespace``, ``parameter_overrides``)."""
         super().__init__("planner", **node_kwargs)
-        self.scenario_name = declare(self, "scenario", "dc",
-                                     "Scenario: 'dc' (embedded), 'ggs-reference' or a manifest/compiled path")
-        self.airframe_name = declare(self, "airframe", "c182_jsbsim",
-                                     "Airframe file name (data/airframes) or path; the demo flies c182_jsbsim")
+        common = declare_planning_parameters(
+            self, "Airframe file name (data/airframes) or path; the demo flies c182_jsbsim")
+        self.scenario_name, self.airframe_name = common.scenario, common.airframe
+        self.default_wind_kt, self.default_wind_from_deg = common.default_wind_kt, common.default_wind_from_deg
         self.campaign = declare(self, "campaign", "airspace", "Risk weights: 'airspace' or 'joint'")
         self.deadline_s = declare(self, "deadline_s", 3.0, "Planning deadline per emergency, seconds",
                                   min_value=0.0, max_value=60.0)
         self.stale_state_s = declare(self, "stale_state_s", 2.0,
                                      "A state older than this (seconds) is stale: warn, and do not plan from it",
                                      min_value=0.1, max_value=120.0)
-        self.default_wind_kt = declare(self, "default_wind_speed_kt", 0.0,
-                                       "Wind used when the state carries no wind estimate, knots",
-                                       min_value=0.0, max_value=60.0)
-        self.default_wind_from_deg = declare(self, "default_wind_from_deg", 0.0,
-                                             "Direction that wind blows FROM, degrees true", min_value=0.0,
-                                             max_value=360.0)
         self.autostart = declare(self, "autostart", True, "Configure and activate at start-up")
         if self.campaign not in ("airspace", "joint"):
             raise ValueError(f"parameter campaign must be 'airspace' or 'joint', got {self.campaign!r}")

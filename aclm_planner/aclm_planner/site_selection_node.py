@@ -17,6 +17,7 @@ from aclm_msgs_json import MessageError, decode, encode
 from aclm_msgs_json.node_support import Diagnostics, WarnOnce, declare, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.node_inputs import StateInputError, planning_inputs
+from aclm_planner.node_parameters import declare_planning_parameters
 from aclm_planner.site_messages import ranked_sites_payload
 
 
@@ -24,19 +25,12 @@ class SiteSelectionNode(Node):
     def __init__(self, **node_kwargs: Any) -> None:
         """``node_kwargs`` go to rclpy's Node (``context``, ``namespace``, ``parameter_overrides``)."""
         super().__init__("site_selection", **node_kwargs)
-        self.scenario_name = declare(self, "scenario", "dc",
-                                     "Scenario: 'dc' (embedded), 'ggs-reference' or a manifest/compiled path")
-        self.airframe_name = declare(self, "airframe", "c182_jsbsim",
-                                     "Airframe whose glide performance decides reachability")
+        common = declare_planning_parameters(self, "Airframe whose glide performance decides reachability")
+        self.scenario_name, self.airframe_name = common.scenario, common.airframe
+        self.default_wind_kt, self.default_wind_from_deg = common.default_wind_kt, common.default_wind_from_deg
         self.throttle_s = declare(self, "throttle_period_s", 2.0,
                                   "Re-rank on aircraft/state at most this often, seconds", min_value=0.0,
                                   max_value=600.0)
-        self.default_wind_kt = declare(self, "default_wind_speed_kt", 0.0,
-                                       "Wind used when the state carries no wind estimate, knots",
-                                       min_value=0.0, max_value=60.0)
-        self.default_wind_from_deg = declare(self, "default_wind_from_deg", 0.0,
-                                             "Direction that wind blows FROM, degrees true", min_value=0.0,
-                                             max_value=360.0)
         from aclm_airspace.scenario import load_scenario
         from aclm_planner.aircraft import load_airframe
         from aclm_planner.sites import load_runway_ends
