@@ -30,7 +30,7 @@ RUN mkdir -p ros2_ws/src && cd ros2_ws/src \
     && ln -s ../../aclm_msgs_json . && ln -s ../../aclm_airspace . && ln -s ../../aclm_planner . \
     && cd .. && . /opt/ros/jazzy/setup.sh && colcon build --symlink-install
 
-RUN echo 'source /opt/ros/jazzy/setup.bash && source /opt/aclm/ros2_ws/install/setup.bash' >> /root/.bashrc
+RUN echo 'source /opt/ros/jazzy/setup.bash && source /opt/aclm/ros2_ws/install/setup.bash' >> /etc/bash.bashrc
 SHELL ["/bin/bash", "-c"]
 ENTRYPOINT ["/bin/bash", "-c", "source /opt/ros/jazzy/setup.bash && source /opt/aclm/ros2_ws/install/setup.bash && exec \"$@\"", "--"]
 CMD ["ros2", "launch", "/opt/aclm/launch_scripts/aclm.launch.py"]

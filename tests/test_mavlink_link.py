@@ -107,7 +107,11 @@ def test_link__invalid_plan_is_not_sent(gcs_for):
     assert "MISSION_COUNT" not in seen and vp.mission == []
 
 
+#: RFC 5737 documentation address: the guard must refuse it before any socket is opened.
+OFF_LOOPBACK_HOST = "192.0.2.1"
+
+
 def test_open_link__refuses_non_loopback_when_asked():
     assert endpoint_host("udpout:127.0.0.1:14550") == "127.0.0.1"
     with pytest.raises(ValueError):
-        open_link("udpout:10.1.2.3:14550", loopback_only=True)
+        open_link(f"udpout:{OFF_LOOPBACK_HOST}:14550", loopback_only=True)
