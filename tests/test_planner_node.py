@@ -72,6 +72,17 @@ def test_state_outside_region_is_a_precise_error_status(harness):
     assert failed["error_code"] == PlanErrorCode.STATE_OUTSIDE_REGION and "outside" in failed["error_msg"]
 
 
+def test_stale_state_is_refused_with_its_age(harness):
+    h = harness
+    pub = h.publisher("emergency", RELIABLE_QOS)
+    old = encode(make("emergency", stamp_s=time.time(), emergency_id="eo-stale", kind="engine_out",
+                      state=dict(stamp_s=time.time() - 30.0, **STATE)))
+    pub.publish(old)
+    assert h.spin_until(lambda: any(s["phase"] == "failed" for s in _statuses(h, "eo-stale")), 10)
+    failed = next(s for s in _statuses(h, "eo-stale") if s["phase"] == "failed")
+    assert failed["error_code"] == PlanErrorCode.STALE_STATE and "s old" in failed["error_msg"]
+
+
 def test_second_emergency_supersedes_the_first(harness):
     h = harness
     pub = h.publisher("emergency", RELIABLE_QOS)

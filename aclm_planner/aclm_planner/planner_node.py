@@ -65,6 +65,7 @@ class PlannerNode(LifecycleNode):
                                  event_callbacks=SubscriptionEventCallbacks(deadline=self._on_state_deadline))
         self.create_subscription(String, "emergency", self._on_emergency, RELIABLE_QOS)
         self._publish_status("unconfigured", PlanErrorCode.NOT_READY, "node created, not configured")
+        self.create_timer(1.0, self._check_state_stream)
         if self.autostart:
             # One-shot timer so the executor is spinning (and status is visible) while we warm up.
             self._autostart_timer = self.create_timer(0.05, self._autostart)
@@ -129,6 +130,12 @@ class PlannerNode(LifecycleNode):
             self._latest_state = payload
             self._latest_state_wall = time.monotonic()
 
+    def _check_state_stream(self) -> None:
+        with self._lock:
+            last = self._latest_state_wall
+        if last > 0.0 and time.monotonic() - last > self.stale_state_s:
+            self.diag.set("warn", f"aircraft/state stale: nothing new for {time.monotonic() - last:.1f} s")
+
     def _on_state_deadline(self, event: Any) -> None:
         self.diag.set("warn", "aircraft/state deadline missed: state stream stale or absent",
                       missed_deadlines=event.total_count)
@@ -149,6 +156,14 @@ class PlannerNode(LifecycleNode):
             latest = self._latest_state
         if latest is not None and latest["stamp_s"] > state["stamp_s"]:
             state = {k: v for k, v in latest.items() if k not in ("schema", "source", "seq")}
+        age_s = time.time() - float(state["stamp_s"])
+        if age_s > self.stale_state_s:
+            # An aircraft gliding at ~90 kt moves ~46 m and sinks ~8 ft per second: a plan from an
+            # old state starts somewhere the aircraft no longer is.
+            self._publish_status("failed", PlanErrorCode.STALE_STATE,
+                                 f"newest state is {age_s:.1f} s old (stale_state_s = {self.stale_state_s:.1f} s):"
+                                 " not planning from it", emergency_id)
+            return
         try:
             inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
         except StateInputError as exc:
