@@ -27,7 +27,7 @@ from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.node_support import Diagnostics, WarnOnce, declare, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.node_inputs import StateInputError, planning_inputs
-from aclm_planner.node_parameters import declare_planning_parameters
+from aclm_planner.node_parameters import StateStream, declare_planning_parameters
 
 
 class PlannerNode(LifecycleNode):
@@ -51,11 +51,10 @@ class PlannerNode(LifecycleNode):
         self.planner: Any = None
         self.scenario: Any = None
         self._active = False
-        self._latest_state: dict | None = None
-        self._latest_state_wall = 0.0
         self._lock = threading.Lock()
         self._job: tuple[str, threading.Event] | None = None
         self._warn_once = WarnOnce(self)
+        self._states = StateStream(self._warn_once)
         self._plans_published = 0
 
         self.diag = Diagnostics(self)
@@ -118,21 +117,10 @@ class PlannerNode(LifecycleNode):
 
     # ------------------------------------------------------------------ inputs
     def _on_state(self, msg: String) -> None:
-        try:
-            payload = decode(msg, expect="aircraft_state")
-        except MessageError as exc:
-            self._warn_once("bad_state", f"ignoring malformed aircraft/state: {exc}")
-            return
-        with self._lock:
-            if self._latest_state is not None and payload["stamp_s"] < self._latest_state["stamp_s"]:
-                self._warn_once("ooo_state", "ignoring out-of-order aircraft/state (older stamp than the last)")
-                return
-            self._latest_state = payload
-            self._latest_state_wall = time.monotonic()
+        self._states.accept(msg)
 
     def _check_state_stream(self) -> None:
-        with self._lock:
-            last = self._latest_state_wall
+        _, last = self._states.latest()
         if last > 0.0 and time.monotonic() - last > self.stale_state_s:
             self.diag.set("warn", f"aircraft/state stale: nothing new for {time.monotonic() - last:.1f} s")
 
@@ -152,8 +140,7 @@ class PlannerNode(LifecycleNode):
             self._publish_status("failed", PlanErrorCode.NOT_READY, "planner not active yet", emergency_id)
             return
         state = payload["state"]
-        with self._lock:
-            latest = self._latest_state
+        latest, _ = self._states.latest()
         if latest is not None and latest["stamp_s"] > state["stamp_s"]:
             state = {k: v for k, v in latest.items() if k not in ("schema", "source", "seq")}
         age_s = time.time() - float(state["stamp_s"])

@@ -17,7 +17,7 @@ from aclm_msgs_json import MessageError, decode, encode
 from aclm_msgs_json.node_support import Diagnostics, WarnOnce, declare, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.node_inputs import StateInputError, planning_inputs
-from aclm_planner.node_parameters import declare_planning_parameters
+from aclm_planner.node_parameters import StateStream, declare_planning_parameters
 from aclm_planner.site_messages import ranked_sites_payload
 
 
@@ -40,25 +40,19 @@ class SiteSelectionNode(Node):
         self.airframe = load_airframe(self.airframe_name)
         self.runways = load_runway_ends(self.scenario.sites, self.scenario.region)
         self.pub = self.create_publisher(String, "sites/ranked", LATCHED_QOS)
+        self._warn_once = WarnOnce(self)
+        self._states = StateStream(self._warn_once)
         self.create_subscription(String, "aircraft/state", self._on_state, STATE_QOS)
         self.create_subscription(String, "emergency", self._on_emergency, RELIABLE_QOS)
         self._last_rank_s = -1e9
-        self._last_stamp = -1.0
-        self._warn_once = WarnOnce(self)
         self.rankings = 0
         self.diag.set("ok", f"{len(self.runways)} runway ends loaded", scenario=self.scenario_name)
         self.get_logger().info(f"{len(self.runways)} runway ends in scenario {self.scenario_name!r}")
 
     def _on_state(self, msg: String) -> None:
-        try:
-            payload = decode(msg, expect="aircraft_state")
-        except MessageError as exc:
-            self._warn_once("bad_state", f"ignoring malformed aircraft/state: {exc}")
+        payload = self._states.accept(msg)
+        if payload is None:
             return
-        if payload["stamp_s"] < self._last_stamp:
-            self._warn_once("ooo", "ignoring out-of-order aircraft/state")
-            return
-        self._last_stamp = payload["stamp_s"]
         now = time.monotonic()
         if now - self._last_rank_s < self.throttle_s:
             return
