@@ -115,6 +115,8 @@ class PlanResult:
     expansions: int = 0
     search_status: list[tuple[str, str, int]] = field(default_factory=list)
     wind: object | None = None
+    #: (s since the call, method, objective) of each plan that became the best (anytime trace)
+    trace: list[tuple[float, str, float]] = field(default_factory=list)
 
     @property
     def valid(self) -> bool:

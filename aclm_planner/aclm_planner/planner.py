@@ -29,6 +29,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
 from aclm_planner.aircraft import load_airframe
@@ -40,9 +41,43 @@ from aclm_planner.search import GradientSearch, SearchOptions
 from aclm_planner.selection import SiteSelectionError, rank_sites
 from aclm_planner.validate import validate_plan
 
-__all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState"]
+__all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState", "AnytimeOptions", "SINGLE_SHOT"]
 
 SELECT_DT_S = 0.5  #: time step of the risk used to choose among Dubins candidates (final figures use 0.05 s)
+
+
+@dataclass(frozen=True)
+class AnytimeOptions:
+    """How the planner uses its time after the first search plan (anytime search).
+
+    budget_pops : search pops (all runs of the call) after which no further improvement is
+        sought once a search plan exists - the deterministic budget: the same state gives the
+        same plan on any machine load, unless the wall-clock cap below ends it first.
+    budget_s : wall-clock cap of the improvement, s after the call (and never past the
+        deadline); before any search plan exists the search may use the whole deadline.
+    continue_after_goal : keep popping the same search tree for later, lower-risk goals.
+    max_goals_per_run : goals taken from one search tree at most.
+    portfolio : further SearchOptions run at the same site, in order, while the budget lasts
+        (and, if the first run failed, to find a search plan at all).
+    """
+
+    budget_pops: int = 40000
+    budget_s: float = 3.0
+    continue_after_goal: bool = True
+    max_goals_per_run: int = 64
+    portfolio: tuple[SearchOptions, ...] = ()
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.budget_s) and self.budget_s > 0):
+            raise ValueError(f"AnytimeOptions.budget_s must be > 0 s, got {self.budget_s!r}")
+        if self.budget_pops < 1:
+            raise ValueError(f"AnytimeOptions.budget_pops must be >= 1, got {self.budget_pops!r}")
+        if self.max_goals_per_run < 1:
+            raise ValueError(f"AnytimeOptions.max_goals_per_run must be >= 1, got {self.max_goals_per_run!r}")
+
+
+#: One search, first goal only: the method as published (no anytime improvement).
+SINGLE_SHOT = AnytimeOptions(budget_pops=1, budget_s=1e9, continue_after_goal=False)
 
 
 class AircraftState(tuple):
@@ -72,13 +107,14 @@ class Planner:
 
     def __init__(self, scenario, airframe="c182_paper", campaign: str = "airspace", *, runways=None,
                  glide_factory: Callable | None = None, search_options: SearchOptions | None = None,
-                 selection_options=None, warm: bool = True):
+                 selection_options=None, anytime: AnytimeOptions | None = None, warm: bool = True):
         self.scenario = scenario
         self.airframe = load_airframe(airframe) if isinstance(airframe, str) else airframe
         self.campaign = campaign
         self.search = GradientSearch(scenario, campaign, search_options)
         self.glide_factory = glide_factory or (lambda wind: GlideModel(self.airframe, wind))
         self.selection_options = selection_options
+        self.anytime = anytime or AnytimeOptions()
         self.runways = list(runways) if runways is not None else _default_runways(scenario)
         self._glides: dict[tuple[float, float], object] = {}
         self.ready = False
@@ -156,32 +192,66 @@ class Planner:
                                       chosen=baseline, baseline=baseline, site=best,
                                       method_reason="provisional: the Dubins baseline while the search runs",
                                       planning_time_s=time.perf_counter() - t0, wind=wind))
-        statuses, expansions, found, found_k = [], 0, None, -1
-        stop_reason = ""
+        improve = _Improver(self, start, glide, ev, t0, on_provisional, baseline)
+        statuses, expansions, stop_reason = [], 0, ""
+        found, found_k = None, -1
+        variants = (self.search.options, *self.anytime.portfolio)
+        budget_end = t0 + min(float(deadline_s), self.anytime.budget_s)
         for k, site in enumerate(ranking.ranked):
             problem = build_problem(self.scenario.frame, start, site, glide)
-            run = self.search.start(problem)
-            while run.advance(self.search.options.chunk_pops) == 0:
-                if should_cancel is not None and should_cancel():
-                    stop_reason = "cancelled"
+            for m, opts in enumerate(variants):
+                if m > 0 and improve.search is not None and improve.spent(budget_end):
                     break
-                if time.perf_counter() >= deadline:
-                    stop_reason = "deadline"
+                run = self.search.start(problem, opts)
+                status, reason = self._drive(run, improve, site, problem, deadline, budget_end, should_cancel)
+                expansions += run.expansions
+                label = site.label if m == 0 else f"{site.label} (variant {m})"
+                statuses.append((label, status if run.goals == [] else f"{len(run.goals)} goals", run.expansions))
+                if reason:
+                    stop_reason = reason
                     break
-            expansions += run.expansions
-            name = {1: "goal", 2: "iteration_limit", 3: "open_list_exhausted"}.get(run.status, stop_reason)
-            statuses.append((site.label, name, run.expansions))
-            if run.status == 1:
-                found, found_k = self._candidate("search", run.path(), site, problem, start, glide, ev,
-                                                 f"gradient-guided search, {run.expansions} expansions"), k
+            if improve.search is not None:
+                found, found_k = improve.search, k
                 break
             if stop_reason:
                 break
         if stop_reason == "cancelled":
             return PlanResult(None, PlanErrorCode.CANCELED, "planning cancelled", baseline=baseline, site=best,
                               expansions=expansions, search_status=statuses)
-        return self._decide(ranking, best, baseline, found, found_k, statuses, expansions, stop_reason, start,
-                            glide, ev)
+        if found is None and improve.invalid is not None:
+            found = improve.invalid
+        res = self._decide(ranking, best, baseline, found, found_k, statuses, expansions, stop_reason, start,
+                           glide, ev)
+        res.trace = improve.trace
+        return res
+
+    def _drive(self, run, improve, site, problem, deadline, budget_end, should_cancel) -> tuple[str, str]:
+        """Run one search to completion, the budget or the deadline; hand every goal to ``improve``.
+
+        Returns (final status name, stop reason: "" | "deadline" | "cancelled"). After a goal the
+        run resumes (anytime) while the final-plan budget lasts; before any search plan exists
+        the search may use the whole deadline.
+        """
+        chunk, goals_left = self.search.options.chunk_pops, self.anytime.max_goals_per_run
+        done_before = improve.pops
+        while True:
+            status = run.advance(chunk)
+            improve.pops = done_before + run.expansions
+            if status == 1:
+                improve.offer(run, site, problem)
+                goals_left -= 1
+                if not (self.anytime.continue_after_goal and goals_left > 0 and not improve.spent(budget_end)
+                        and run.resume()):
+                    return "goal", ""
+                continue
+            if status != 0:
+                return {2: "iteration_limit", 3: "open_list_exhausted"}[status], ""
+            if should_cancel is not None and should_cancel():
+                return "cancelled", "cancelled"
+            if time.perf_counter() >= deadline:
+                return "deadline", "deadline"
+            if improve.search is not None and improve.spent(budget_end):
+                return "budget", ""
 
     def _decide(self, ranking, best, baseline, found, found_k, statuses, expansions, stop_reason, start, glide, ev):
         obj = self.campaign
@@ -241,6 +311,61 @@ class Planner:
                                gamma_fe_deg=glide.gamma_fe_deg, scenario=self.scenario)
         wps = path_waypoints(path, self.scenario.frame, glide.ground_speed_kt)
         return CandidatePath(method, path, risk, report, reason, site.label, wps)
+
+
+class _Improver:
+    """The best search candidate of one ``plan()`` call; publishes every strictly better valid plan.
+
+    A goal is scored on the campaign objective first (one compiled risk integral); only a goal
+    that beats the best search plan so far is built into a full candidate and validated. A
+    valid one that also beats every plan published so far (the Dubins baseline included) goes
+    to ``on_provisional`` at once. ``trace`` lists (seconds since the call, method, objective)
+    of each plan that became the best, for the budget curve of the benchmark.
+    """
+
+    def __init__(self, planner, start, glide, ev, t0, on_provisional, baseline):
+        self.planner, self.start, self.glide, self.ev = planner, start, glide, ev
+        self.t0, self.on_provisional, self.baseline = t0, on_provisional, baseline
+        obj = planner.campaign
+        base_ok = baseline is not None and baseline.valid and math.isfinite(baseline.risk.objective(obj))
+        self.published = baseline.risk.objective(obj) if base_ok else math.inf
+        self.trace: list[tuple[float, str, float]] = []
+        if base_ok:
+            self.trace.append((time.perf_counter() - t0, "dubins", self.published))
+        self.search: CandidatePath | None = None
+        self.search_obj = math.inf
+        self.invalid: CandidatePath | None = None
+        self.goals = 0
+        self.pops = 0  # search pops so far, all runs
+
+    def spent(self, budget_end: float) -> bool:
+        """The improvement budget is used up: pops (deterministic) or the wall-clock cap."""
+        return self.pops >= self.planner.anytime.budget_pops or time.perf_counter() >= budget_end
+
+    def offer(self, run, site, problem) -> None:
+        self.goals += 1
+        path = run.path()
+        obj = self.ev.objective(path.manoeuvre().segments, self.planner.campaign)
+        if not obj < self.search_obj:
+            return
+        cand = self.planner._candidate("search", path, site, problem, self.start, self.glide, self.ev,
+                                       f"gradient-guided search, goal {len(run.goals)} after {run.expansions} "
+                                       "expansions")
+        if not cand.valid:
+            if self.invalid is None:
+                self.invalid = cand
+            return
+        self.search, self.search_obj = cand, obj
+        if obj < self.published:
+            self.published = obj
+            self.trace.append((time.perf_counter() - self.t0, "search", obj))
+            if self.on_provisional is not None:
+                outcome = PlanOutcome.BEST_SITE if site.rank in (None, 1) else PlanOutcome.ALTERNATE_SITE
+                why = f"provisional: search plan {obj:.2f} s, better than every earlier plan"
+                self.on_provisional(PlanResult(outcome, PlanErrorCode.NONE, why, chosen=cand,
+                                               alternative=self.baseline, baseline=self.baseline, search=cand,
+                                               site=site, method_reason=why,
+                                               planning_time_s=time.perf_counter() - self.t0, wind=self.glide.wind))
 
 
 def _inf_risk():

@@ -78,18 +78,63 @@ NM_FT = 1852.0 / 0.3048
 FT_PER_DEG_LAT = 111_000.0 / 0.3048
 
 
-@dataclass
+ALTITUDE_WEIGHTS = {"linear": K.WA_LINEAR, "square": K.WA_SQUARE, "off": K.WA_OFF}
+WA_CONDITIONS = ("airspace_cost", "traffic")
+WEIGHT_SWITCHES = ("campaign", "per_node")
+LOOKAHEAD_DIVES = ("paper", "code")
+FINAL_REANGLES = ("middle", "window", "none")
+
+
+@dataclass(frozen=True)
 class SearchOptions:
-    """Tunables: ``max_expansions`` (MAX_ITER), ``step_ft`` (leg integration step, None = auto),
-    ``cell_ft`` (duplicate cell), ``chunk_pops`` (pops between deadline checks),
-    ``lookahead_dive_step_deg`` (5 = [P])."""
+    """Tunables of one search run; each paper-vs-code choice of the module docstring is one field.
+
+    max_expansions : pops before the run gives up (MAX_ITER, 20000).
+    step_ft : leg integration step, ft (None = a quarter of the finest Xi node spacing).
+    cell_ft : duplicate cell, ft (None = 1296 ft, the reference hexagon's area).
+    chunk_pops : pops between deadline checks.
+    lookahead_dive : "paper" (gamma_bg + 0/5/10 deg) or "code" (gamma_bg + thirds up to 10 deg).
+    lookahead_dive_step_deg : the "paper" dive step (5 deg).
+    alt_bin_ft : altitude bin of the duplicate test, ft (None = Delta h_disc / 2 = 765 ft; the code's
+        tolerance corresponds to bins of 1530 ft).
+    altitude_weight : shape of w_a: "linear" ([P]), "square" (code) or "off" (w_a = 1).
+    altitude_weight_condition : w_a applies if "airspace_cost" g_a(s_N) > 0 ([P]) or "traffic"
+        kappa(s_N) > 0 (code).
+    weight_switch : "campaign" (one weight vector, [P]) or "per_node" (code: the airspace vector
+        wherever h_p = 0).
+    crossing_height_ft : threshold-crossing height the final glide aims at (50 ft; the code 0).
+    final_reangle : "middle" (the final-turn straight re-angled so the final glide is mid-window),
+        "window" (re-angled only to reach the window) or "none" (the code: the goal test fails).
+    """
 
     max_expansions: int = 20000
     step_ft: float | None = None
     cell_ft: float | None = None
     chunk_pops: int = 500
+    lookahead_dive: str = "paper"
     lookahead_dive_step_deg: float = 5.0
     alt_bin_ft: float | None = None
+    altitude_weight: str = "linear"
+    altitude_weight_condition: str = "airspace_cost"
+    weight_switch: str = "campaign"
+    crossing_height_ft: float = TCH_FT
+    final_reangle: str = "middle"
+
+    def __post_init__(self) -> None:
+        for name, allowed in (("altitude_weight", tuple(ALTITUDE_WEIGHTS)),
+                              ("altitude_weight_condition", WA_CONDITIONS), ("weight_switch", WEIGHT_SWITCHES),
+                              ("lookahead_dive", LOOKAHEAD_DIVES), ("final_reangle", FINAL_REANGLES)):
+            if getattr(self, name) not in allowed:
+                raise ValueError(f"SearchOptions.{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if not (isinstance(self.max_expansions, int) and self.max_expansions >= 1):
+            raise ValueError(f"SearchOptions.max_expansions must be an int >= 1, got {self.max_expansions!r}")
+        if not (0.0 <= self.crossing_height_ft <= TCH_FT):
+            raise ValueError(f"SearchOptions.crossing_height_ft must be in 0..{TCH_FT:g} ft (the validator's "
+                             f"band), got {self.crossing_height_ft!r}")
+        for name in ("step_ft", "cell_ft", "alt_bin_ft"):
+            v = getattr(self, name)
+            if v is not None and not (math.isfinite(v) and v > 0):
+                raise ValueError(f"SearchOptions.{name} must be > 0 ft or None, got {v!r}")
 
 
 def _dummy_grid() -> tuple[np.ndarray, np.ndarray]:
@@ -125,10 +170,13 @@ class PackedAirspace:
                         spacing.append(d * FT_PER_DEG_LAT * s)
         self.auto_step_ft = max(25.0, 0.25 * min(spacing)) if spacing else 100.0
 
-    def cost(self, x_ft: float, y_ft: float, h_ft: float) -> tuple[float, float]:
-        """(g_a, Xi_n) at one local point, through the kernel's own look-ups."""
+    def cost(self, x_ft: float, y_ft: float, h_ft: float, weights=None) -> tuple[float, float]:
+        """(g_a, Xi_n) at one local point, through the kernel's own look-ups.
+
+        ``weights`` (w_kappa, w_u, w_n) default to the scenario's; (1, 0, 0) gives kappa.
+        """
         cfg = np.zeros(K.C_N)
-        cfg[K.C_WK], cfg[K.C_WU], cfg[K.C_WN] = self.weights
+        cfg[K.C_WK], cfg[K.C_WU], cfg[K.C_WN] = self.weights if weights is None else weights
         return K._cost(cfg, self.grids, self.vals[0], self.vals[1], self.vals[2], self.fp, x_ft, y_ft, h_ft)
 
 
@@ -155,7 +203,8 @@ class SearchRun:
         cfg[K.C_HN], cfg[K.C_XN], cfg[K.C_YN], cfg[K.C_CHIN] = p.hN_ft, p.xN_ft, p.yN_ft, p.chiN_deg
         cfg[K.C_NX], cfg[K.C_NY] = math.sin(math.radians(p.chiN_deg)), math.cos(math.radians(p.chiN_deg))
         # the final glide aims at the threshold-crossing point (threshold, z + TCH), not at z
-        cfg[K.C_XT], cfg[K.C_YT], cfg[K.C_ZT], cfg[K.C_H0] = p.xt_ft, p.yt_ft, p.zt_ft + TCH_FT, p.h0_ft
+        self.tch_ft = float(opts.crossing_height_ft)
+        cfg[K.C_XT], cfg[K.C_YT], cfg[K.C_ZT], cfg[K.C_H0] = p.xt_ft, p.yt_ft, p.zt_ft + self.tch_ft, p.h0_ft
         d_opt = max(p.h0_ft - p.hN_ft, 1.0) / math.tan(math.radians(gamma_t))
         dmin0 = float(shortest_csc(p.x0_ft, p.y0_ft, p.chi0_deg, p.xN_ft, p.yN_ft, p.chiN_deg, r)[1])
         if math.hypot(p.x0_ft - p.xN_ft, p.y0_ft - p.yN_ft) < 3 * r:
@@ -163,14 +212,20 @@ class SearchRun:
         cfg[K.C_DOPT], cfg[K.C_DL], cfg[K.C_DU] = d_opt, 0.5 * NM_FT, 0.5 * (d_opt + dmin0)
         cfg[K.C_TAN_GOPT_SITE] = math.tan(math.radians(p.gamma_opt_site_deg))
         cfg[K.C_CMIN], cfg[K.C_CMAX] = self._course_normaliser(d_opt)
-        g_n, _ = packed.cost(p.xN_ft, p.yN_ft, p.hN_ft)
+        traffic_only = (1.0, 0.0, 0.0) if opts.altitude_weight_condition == "traffic" else None
+        g_n, _ = packed.cost(p.xN_ft, p.yN_ft, p.hN_ft, traffic_only)
         g_0, xi0 = packed.cost(p.x0_ft, p.y0_ft, p.h0_ft)
         self.start_xi_nofly = float(xi0)
         cfg[K.C_GN_POS], cfg[K.C_G0_POS] = float(g_n > 0), float(g_0 > 0)
         cfg[K.C_W1:K.C_WA + 1] = weights
         cfg[K.C_STEP] = opts.step_ft or packed.auto_step_ft
         cfg[K.C_LOOK], cfg[K.C_GBG_SITE] = 10.0 * lmin, p.gamma_bg_site_deg
-        cfg[K.C_LOOK_DG] = opts.lookahead_dive_step_deg
+        cfg[K.C_LOOK_DG] = (opts.lookahead_dive_step_deg if opts.lookahead_dive == "paper"
+                            else (10.0 - p.gamma_bg_site_deg) / 3.0)
+        cfg[K.C_WA_MODE] = ALTITUDE_WEIGHTS[opts.altitude_weight]
+        cfg[K.C_PER_NODE] = float(opts.weight_switch == "per_node" and w_gp > 0)
+        cfg[K.C_AW1:K.C_AWA + 1] = CAMPAIGN_WEIGHTS["airspace"]
+        cfg[K.C_REANGLE] = float(opts.final_reangle != "none")
         cfg[K.C_CELL] = opts.cell_ft or lmin / 2.0 * math.sqrt(1.5 * math.sqrt(3.0))
         cfg[K.C_WK], cfg[K.C_WU], cfg[K.C_WN] = packed.weights
         cfg[K.C_JOINT] = float(w_gp > 0)
@@ -209,6 +264,7 @@ class SearchRun:
         self.st[0] = 1
         K._push(self.hf, self.hi, self.st, 0.0, 0)
         self.status = 0
+        self.goals: list[tuple[int, np.ndarray]] = []  # (goal node, its final-turn record), in pop order
 
     def _course_normaliser(self, d_opt: float) -> tuple[float, float]:
         p = self.problem
@@ -228,30 +284,47 @@ class SearchRun:
         return int(self.st[2])
 
     def advance(self, max_pops: int) -> int:
-        """Pop up to ``max_pops`` nodes; return the status (0 running, 1 goal, 2 limit, 3 exhausted)."""
+        """Pop up to ``max_pops`` nodes; return the status (0 running, 1 goal, 2 limit, 3 exhausted).
+
+        Each goal found is appended to :attr:`goals`; :meth:`resume` continues the same search
+        after a goal (the anytime mode), so later goals come from the same tree.
+        """
         if self.status != 0:
             return self.status
         pk = self.packed
         self.status = int(K.run(self.cfg, pk.grids, pk.vals[0], pk.vals[1], pk.vals[2], pk.vals[3], pk.fp,
                                 self.tan_gs, self.vg_s, self.tan_gt, self.tab_s, self.tab_bg, self.tab_vfe, self.tg,
                                 self.nf, self.ni, self.hf, self.hi, self.keys, self.st, self.out, int(max_pops)))
+        if self.status == 1:
+            self.goals.append((int(self.st[4]), self.out.copy()))
         return self.status
 
-    def node_chain(self) -> list[int]:
-        """Node ids root..goal of the solution."""
-        chain, n = [], int(self.st[4])
+    def resume(self) -> bool:
+        """After a goal, let :meth:`advance` look for the next one; False if the run is spent
+        (pop limit reached or open list empty), and the status stays as it was."""
+        if self.status != 1 or self.st[2] >= self.opts.max_expansions or self.st[1] == 0:
+            return False
+        self.status = 0
+        self.st[3] = 0
+        return True
+
+    def node_chain(self, goal: int = -1) -> list[int]:
+        """Node ids root..goal of the ``goal``-th solution (default: the latest)."""
+        chain, n = [], self.goals[goal][0]
         while n >= 0:
             chain.append(n)
             n = int(self.ni[n, 1])
         return chain[::-1]
 
-    def path(self) -> FlightPath:
-        """The solution as a FlightPath: fly-by legs, final-turn Dubins, final approach."""
-        if self.status != 1:
+    def path(self, goal: int = -1) -> FlightPath:
+        """The ``goal``-th solution (default: the latest) as a FlightPath: fly-by legs, final-turn
+        Dubins, final approach."""
+        if not self.goals:
             raise RuntimeError(f"no solution (status {STATUS_NAMES.get(self.status)})")
         p, g = self.problem, self.problem.glide
         r = p.turn_radius_ft
-        chain = self.node_chain()
+        chain = self.node_chain(goal)
+        o = self.goals[goal][1]
         b = PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
         prev_len, prev_dc, prev_course = 0.0, 0.0, p.chi0_deg
         for idx in chain[1:]:
@@ -267,12 +340,11 @@ class SearchRun:
             prev_course = (p.chi0_deg + 15.0 * int(self.ni[idx, 0])) % 360.0
             b.c = prev_course  # snap the lattice course (round-off)
             prev_len, prev_dc = float(self.nf[idx, 3]), dc
-        o = self.out
         pulled = float(o[0])
         gam = p.straight_gamma_deg(prev_course)
         b.straight(max(0.0, prev_len - prev_dc - pulled), gam, airspeed_for_gamma_kt(g, prev_course, gam), "leg")
         final_gamma = self._final_connection(b, o)
-        final_approach(p, b)
+        final_approach(p, b, self.tch_ft)
         meta = {"nodes": len(chain), "final_turn_pull_back_ft": pulled,
                 "final_turn_straight_gamma_deg": final_gamma, "final_turn_e_shift_ft": float(o[1]),
                 "expansions": self.expansions, "vertices": [(float(self.nf[i, 0]), float(self.nf[i, 1]),
@@ -294,12 +366,12 @@ class SearchRun:
         d1, ls, d2, psi, g_k = float(o[3]), float(o[4]), float(o[5]), float(o[6]), float(o[14])
         saved = (len(b.segments), b.x, b.y, b.c, b.h)
         csc_segments(p, b, d1, ls, d2, psi, straight_gamma=g_k)
-        if ls <= 1.0:
+        if ls <= 1.0 or self.opts.final_reangle != "middle":
             return g_k
         t = tables_for(p.glide)
         dist = max(p.final_distance_ft(b.x, b.y), 1.0)
         mid = 0.5 * (t.bg(p.chiN_deg) + t.fe(p.chiN_deg))
-        h_target = p.zt_ft + TCH_FT + dist * math.tan(math.radians(mid))
+        h_target = p.zt_ft + self.tch_ft + dist * math.tan(math.radians(mid))
         tan_new = math.tan(math.radians(g_k)) + (b.h - h_target) / ls
         g_new = min(max(math.degrees(math.atan(tan_new)), t.bg(psi)), t.fe(psi))
         del b.segments[saved[0]:]
@@ -308,13 +380,13 @@ class SearchRun:
         return g_new
 
 
-def final_approach(p: SiteProblem, b: PathBuilder) -> PathBuilder:
-    """Mark E (the current point) and append the straight final E -> threshold, descending to the
-    threshold-crossing height ``TCH_FT`` (50 ft) above the threshold elevation (not to z)."""
+def final_approach(p: SiteProblem, b: PathBuilder, crossing_height_ft: float = TCH_FT) -> PathBuilder:
+    """Mark E (the current point) and append the straight final E -> threshold, descending to
+    ``crossing_height_ft`` (default ``TCH_FT`` = 50 ft) above the threshold elevation."""
     b.mark_approach()
     d = p.final_distance_ft(b.x, b.y)
     if d > 1.0:
-        gamma = math.degrees(math.atan2(b.h - (p.zt_ft + TCH_FT), d))
+        gamma = math.degrees(math.atan2(b.h - (p.zt_ft + crossing_height_ft), d))
         b.straight(d, gamma, airspeed_for_gamma_kt(p.glide, b.c, gamma), "final")
     return b
 
@@ -335,5 +407,6 @@ class GradientSearch:
         self.options = options or SearchOptions()
         self.packed = PackedAirspace(scenario)
 
-    def start(self, problem: SiteProblem) -> SearchRun:
-        return SearchRun(self.packed, problem, self.weights, self.w_gp, self.options)
+    def start(self, problem: SiteProblem, options: SearchOptions | None = None) -> SearchRun:
+        """A new run to ``problem`` with this search's options, or ``options`` (same packed airspace)."""
+        return SearchRun(self.packed, problem, self.weights, self.w_gp, options or self.options)

@@ -30,13 +30,18 @@ __all__ = ["C_R", "C_LMIN", "C_ADAPT_FLOOR", "C_ADAPT_SLOPE", "C_DH_DISC", "C_RI
            "C_CMAX", "C_GN_POS", "C_G0_POS", "C_W1", "C_W2", "C_WCHI", "C_WP", "C_WA", "C_STEP", "C_LOOK",
            "C_GBG_SITE", "C_CELL", "C_WK", "C_WU", "C_WN", "C_JOINT", "C_ETAW", "C_HCROSS", "C_SUPP", "C_WA_LO",
            "C_WA_HI", "C_EMAX", "C_GBG_N", "C_GVFE_N", "C_CHI0", "C_DF", "C_X0", "C_Y0", "C_SEP_STEP", "C_MAX_EXP",
-           "C_LOOK_DG", "C_N", "INF"]
+           "C_LOOK_DG", "C_WA_MODE", "C_PER_NODE", "C_AW1", "C_AW2", "C_AWCHI", "C_AWP", "C_AWA", "C_REANGLE",
+           "C_N", "INF", "WA_LINEAR", "WA_SQUARE", "WA_OFF"]
 
 (C_R, C_LMIN, C_ADAPT_FLOOR, C_ADAPT_SLOPE, C_DH_DISC, C_RID, C_HN, C_XN, C_YN, C_CHIN, C_NX, C_NY,
  C_XT, C_YT, C_ZT, C_H0, C_DOPT, C_DL, C_DU, C_TAN_GOPT_SITE, C_CMIN, C_CMAX, C_GN_POS, C_G0_POS,
  C_W1, C_W2, C_WCHI, C_WP, C_WA, C_STEP, C_LOOK, C_GBG_SITE, C_CELL, C_WK, C_WU, C_WN, C_JOINT,
  C_ETAW, C_HCROSS, C_SUPP, C_WA_LO, C_WA_HI, C_EMAX, C_GBG_N, C_GVFE_N, C_CHI0, C_DF, C_X0, C_Y0,
- C_SEP_STEP, C_MAX_EXP, C_LOOK_DG, C_N) = range(53)
+ C_SEP_STEP, C_MAX_EXP, C_LOOK_DG, C_WA_MODE, C_PER_NODE, C_AW1, C_AW2, C_AWCHI, C_AWP, C_AWA, C_REANGLE,
+ C_N) = range(61)
+
+#: ``cfg[C_WA_MODE]`` values: the altitude weight's shape (see :func:`_wa`)
+WA_LINEAR, WA_SQUARE, WA_OFF = 0.0, 1.0, 2.0
 
 INF = math.inf
 _FT = 0.3048
@@ -93,15 +98,20 @@ def _cost_ll_m(cfg, grids, vals_tr, vals_co, vals_nf, occ_co, occ_nf, lat, lon, 
 
 @njit(cache=True, inline="always")
 def _wa(cfg, h):
-    """Altitude weight w_a (linear, [P] Eq. w_a) if g_a(s_N) > 0, else 1."""
-    if cfg[C_GN_POS] < 0.5:
+    """Altitude weight w_a if the fix has a cost (``C_GN_POS``), else 1.
+
+    ``C_WA_MODE``: WA_LINEAR ([P] Eq. w_a), WA_SQUARE (the authors' code) or WA_OFF (w_a = 1:
+    exposure counts at every altitude, as sigma_a counts it).
+    """
+    if cfg[C_GN_POS] < 0.5 or cfg[C_WA_MODE] == WA_OFF:
         return 1.0
     dh = h - cfg[C_HN]
     if dh >= cfg[C_WA_HI]:
         return 1.0
     if dh < cfg[C_WA_LO]:
         return 0.0
-    return (dh - cfg[C_WA_LO]) / (cfg[C_WA_HI] - cfg[C_WA_LO])
+    u = (dh - cfg[C_WA_LO]) / (cfg[C_WA_HI] - cfg[C_WA_LO])
+    return u * u if cfg[C_WA_MODE] == WA_SQUARE else u
 
 
 @njit(cache=True, inline="always")

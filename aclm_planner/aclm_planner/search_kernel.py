@@ -174,7 +174,7 @@ def final_turn(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
     dist = math.hypot(cfg[C_XT] - ex, cfg[C_YT] - ey)
     lo = cfg[C_ZT] + dist * math.tan(math.radians(cfg[C_GBG_N]))
     hi = cfg[C_ZT] + dist * math.tan(math.radians(cfg[C_GVFE_N]))
-    if (he < lo or he > hi) and ls > 1.0:
+    if (he < lo or he > hi) and ls > 1.0 and cfg[C_REANGLE] > 0.5:
         # re-angle the turn's straight within [gamma_bg, gamma_FE] of its course to land in the window
         target = min(max(he, lo + 0.5), hi - 0.5)
         t_new = math.tan(math.radians(g_s)) + (he - target) / ls
@@ -263,7 +263,10 @@ def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp
     nf[child, 4], nf[child, 6], nf[child, 7] = g, ga, ha
     if ha == INF:
         return INF
-    big_h = (cfg[C_W1] * hd1 + cfg[C_W2] * hd2 + cfg[C_WCHI] * hchi + cfg[C_WP] * hp + cfg[C_WA] * ha)
+    if cfg[C_PER_NODE] > 0.5 and hp == 0.0:  # the code's per-node switch: airspace weights where h_p = 0
+        big_h = (cfg[C_AW1] * hd1 + cfg[C_AW2] * hd2 + cfg[C_AWCHI] * hchi + cfg[C_AWP] * hp + cfg[C_AWA] * ha)
+    else:
+        big_h = (cfg[C_W1] * hd1 + cfg[C_W2] * hd2 + cfg[C_WCHI] * hchi + cfg[C_WP] * hp + cfg[C_WA] * ha)
     sigma = 1.0
     if cfg[C_G0_POS] > 0.5 and cfg[C_H0] - h < cfg[C_SUPP]:
         sigma = 0.0

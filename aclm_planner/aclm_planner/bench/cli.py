@@ -12,6 +12,8 @@ bad arguments or an unusable scenario, airframe or output directory.
 from __future__ import annotations
 
 import argparse
+from dataclasses import fields
+from typing import Any
 import os
 import sys
 from pathlib import Path
@@ -45,8 +47,32 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--wind-from-deg", type=float, default=290.0, help="wind direction FROM, deg true")
     p.add_argument("--min-clearance-ft", type=float, default=None,
                    help="clearance from prohibited areas for a state to be used, ft (default: one turn radius)")
+    p.add_argument("--search-option", action="append", default=[], metavar="NAME=VALUE",
+                   help="a SearchOptions field, e.g. altitude_weight=square (repeatable)")
+    p.add_argument("--budget-pops", type=int, default=40000,
+                   help="anytime budget per case in search pops (0 = one search, first goal only)")
+    p.add_argument("--budget", type=float, default=3.0, help="anytime wall-clock cap per case, s")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
+
+
+def parse_search_options(items: list[str]) -> tuple[tuple[str, Any], ...]:
+    """``["altitude_weight=square", "alt_bin_ft=1530"]`` -> typed (name, value) pairs; ValueError names a bad item."""
+    from aclm_planner.search import SearchOptions
+
+    types = {f.name: f.type for f in fields(SearchOptions)}
+    out = []
+    for item in items:
+        name, sep, raw = item.partition("=")
+        if not sep or name not in types:
+            raise ValueError(f"--search-option {item!r}: expected NAME=VALUE with NAME one of {', '.join(types)}")
+        kind = str(types[name])
+        try:
+            value: Any = raw if "str" in kind else (int(raw) if kind.startswith("int") else float(raw))
+        except ValueError as exc:
+            raise ValueError(f"--search-option {item!r}: {exc}") from None
+        out.append((name, value))
+    return tuple(out)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -58,7 +84,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         config = BenchConfig(campaign=args.campaign, scenario=args.scenario, airframe=args.airframe, glide=args.glide,
                              wind_kt=args.wind_kt, wind_from_deg=args.wind_from_deg % 360.0, deadline_s=args.deadline,
-                             seed=args.seed, workers=args.workers, min_nofly_distance_ft=args.min_clearance_ft)
+                             seed=args.seed, workers=args.workers, min_nofly_distance_ft=args.min_clearance_ft,
+                             search_options=parse_search_options(args.search_option),
+                             budget_pops=args.budget_pops if args.budget_pops > 0 else None, budget_s=args.budget)
     except ValueError as exc:
         print(f"aclm-bench: {exc}", file=sys.stderr)
         return 2

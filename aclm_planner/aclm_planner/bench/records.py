@@ -49,6 +49,8 @@ class CaseRecord(InitialState):
     runtime_ms: float = NAN  #: wall time of planner.plan() in the worker (selection + search + Dubins + validation)
     planner_time_ms: float = NAN  #: the planner's own planning_time_s, ms
     expansions: int = 0  #: search node expansions (all sites tried)
+    first_plan_ms: float = NAN  #: time to the first validated plan (the provisional one), planner clock
+    trace: str = ""  #: anytime trace "ms:method:objective|..." of each plan that became the best
     valid: bool = False  #: the returned plan passed the independent validator
     failed_checks: str = ""  #: validator checks failed by a rejected path, "search: a,b; dubins: c"
     message: str = ""

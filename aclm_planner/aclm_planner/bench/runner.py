@@ -18,7 +18,7 @@ import platform
 import time
 import warnings
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -56,12 +56,36 @@ class BenchConfig:
     seed: int = 0
     workers: int = 1
     min_nofly_distance_ft: float | None = None
+    #: SearchOptions fields that differ from the defaults, as (name, value) pairs
+    search_options: tuple[tuple[str, Any], ...] = ()
+    #: anytime budget in search pops; None = one search, first goal only (the method as published)
+    budget_pops: int | None = 40000
+    #: anytime wall-clock cap, s (the planner node's deadline)
+    budget_s: float = 3.0
 
     def __post_init__(self) -> None:
         if self.campaign not in CAMPAIGNS:
             raise ValueError(f"campaign must be one of {CAMPAIGNS}, got {self.campaign!r}")
         if self.workers < 1 or self.seed < 0 or not self.deadline_s > 0:
             raise ValueError("workers >= 1, seed >= 0 and deadline_s > 0 are required")
+        if self.budget_pops is not None and not self.budget_pops >= 1:
+            raise ValueError(f"budget_pops must be >= 1 or None, got {self.budget_pops!r}")
+        if not self.budget_s > 0:
+            raise ValueError(f"budget_s must be > 0 s, got {self.budget_s!r}")
+        self.planner_options()  # raises ValueError naming a bad search option
+
+    def planner_options(self) -> dict[str, Any]:
+        """Planner keyword arguments (search_options, anytime) of this configuration."""
+        from aclm_planner.planner import SINGLE_SHOT, AnytimeOptions
+        from aclm_planner.search import SearchOptions
+
+        names = {f.name for f in fields(SearchOptions)}
+        for name, _ in self.search_options:
+            if name not in names:
+                raise ValueError(f"unknown search option {name!r}; known: {', '.join(sorted(names))}")
+        anytime = (SINGLE_SHOT if self.budget_pops is None
+                   else AnytimeOptions(budget_pops=self.budget_pops, budget_s=self.budget_s))
+        return {"search_options": SearchOptions(**dict(self.search_options)), "anytime": anytime}
 
 
 def _wind(config: BenchConfig) -> Any:
@@ -78,7 +102,8 @@ def build_planner(config: BenchConfig, scenario: Any = None, warm: bool = True) 
 
     scn = scenario if scenario is not None else load_scenario(config.scenario)
     factory = glide_factory_for(config.scenario, config.glide, config.airframe)
-    return scn, Planner(scn, airframe=config.airframe, campaign=config.campaign, warm=warm, glide_factory=factory)
+    return scn, Planner(scn, airframe=config.airframe, campaign=config.campaign, warm=warm, glide_factory=factory,
+                        **config.planner_options())
 
 
 def case_filter(config: BenchConfig, scenario: Any, planner: Any = None) -> ScenarioCaseFilter:
