@@ -42,7 +42,7 @@ def halton_cases(n: int, scenario, planner, glide, max_tries: int = 5000):
         crs = 360.0 * u[3]
         if float(np.min(scenario.nofly.distance_m(lat, lon, alt))) < 3000.0 * 0.3048:
             continue
-        if not rank_sites(lat, lon, alt, glide, planner.runways).ranked:
+        if not rank_sites(lat, lon, alt, glide, planner.runways, course_deg=crs).ranked:
             continue
         out.append((lat, lon, alt, crs))
     return out

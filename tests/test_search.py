@@ -51,7 +51,7 @@ def setup():
     scn.traffic.values[:] = 0.0
     glide = GlideModel("c182_paper", Wind(7.0, 290.0))
     state = (38.84782705, -76.98221300, 7403.84, 1.5)
-    site = rank_sites(*state[:3], glide, [RUNWAY]).ranked[0]
+    site = rank_sites(*state[:3], glide, [RUNWAY], course_deg=state[3]).ranked[0]
     return scn, glide, state, build_problem(scn.frame, state, site, glide)
 
 

@@ -39,7 +39,7 @@ def reference_case(reference_dir):
 @pytest.mark.reference
 def test_rank_sites__reproduces_reference_ranking(reference_case):
     glide, ends = reference_case
-    ranking = rank_sites(*S0, glide, ends, options=CODE_COMPATIBLE)
+    ranking = rank_sites(*S0, glide, ends, course_deg=1.5, options=CODE_COMPATIBLE)
     assert len(ranking.ranked) == 18 and not ranking.unreachable  # all pass the code's test
     for site, (label, hdg, slope, hw, utility) in zip(ranking.ranked, TOP5):
         assert (site.label, site.runway.heading_deg) == (label, hdg)
@@ -56,10 +56,10 @@ def test_rank_sites__reproduces_reference_ranking(reference_case):
 @pytest.mark.reference
 def test_rank_sites__paper_weights_halve_the_dimension_term(reference_case):
     glide, ends = reference_case
-    code = rank_sites(*S0, glide, ends, options=CODE_COMPATIBLE).ranked
-    paper = rank_sites(*S0, glide, ends, options=SelectionOptions(weights=PAPER_OPTIONS.weights,
+    code = rank_sites(*S0, glide, ends, course_deg=1.5, options=CODE_COMPATIBLE).ranked
+    paper = rank_sites(*S0, glide, ends, course_deg=1.5, options=SelectionOptions(weights=PAPER_OPTIONS.weights,
                                                                    ranking_fix_gamma="ref_course0",
-                                                                   reach_gamma="bg_course0", margin_ft=0.0)).ranked
+                                                                   reach="bg_course0", margin_ft=0.0)).ranked
     by_label = {s.label: s for s in paper}
     for site in code:
         other = by_label[site.label]
@@ -77,7 +77,7 @@ def _end(label: str, lat: float, lon: float, heading: float, **kw) -> RunwayEnd:
 def test_rank_sites__zero_wind_guard_gives_finite_utilities():
     glide = GlideModel("c182_paper", Wind(0.0, 0.0))
     ends = [_end("AAA 01", 38.80, -77.00, 10.0), _end("BBB 19", 38.90, -77.05, 190.0)]
-    ranking = rank_sites(38.85, -77.02, 6000.0, glide, ends)
+    ranking = rank_sites(38.85, -77.02, 6000.0, glide, ends, course_deg=0.0)
     assert len(ranking.ranked) == 2
     assert all(math.isfinite(s.utility) and s.terms["U_w"] == 0.0 for s in ranking.ranked)
 
@@ -85,22 +85,24 @@ def test_rank_sites__zero_wind_guard_gives_finite_utilities():
 def test_rank_sites__unreachable_reason_and_no_reachable_message():
     glide = GlideModel("c182_paper", BENCH_WIND)
     far = _end("FAR 09", 38.85, -76.50, 90.0)  # ~23 NM east
-    ranking = rank_sites(38.85, -77.00, 3000.0, glide, [far])
+    ranking = rank_sites(38.85, -77.00, 3000.0, glide, [far], course_deg=90.0)
     assert not ranking.ranked
     site = ranking.unreachable[0]
     need = -site.altitude_excess_ft
-    assert need > 0 and site.reason == f"needs {10 * math.ceil(need / 10):.0f} ft more"
+    assert need > 0 and site.reason.startswith(f"needs {10 * math.ceil(need / 10):.0f} ft more (straight glide")
     with pytest.raises(NoReachableSite, match=r"no reachable site: nearest FAR 09 needs \d+ ft more"):
         ranking.best()
-    # the margin is pi R tan(gamma_T) by default
-    assert site.margin_ft == pytest.approx(math.pi * 3000 * math.tan(math.radians(4.55)))
+    # the "straight" test keeps the margin pi R tan(gamma_T) by default
+    straight = rank_sites(38.85, -77.00, 3000.0, glide, [far], course_deg=90.0,
+                          options=SelectionOptions(reach="straight")).unreachable[0]
+    assert straight.margin_ft == pytest.approx(math.pi * 3000 * math.tan(math.radians(4.55)))
 
 
 def test_rank_sites__headwind_prefers_into_wind_end():
     glide = GlideModel("c182_paper", Wind(10.0, 270.0))
     west = _end("RWY 27", 38.85, -77.00, 270.0)
     east = _end("RWY 09", 38.85, -77.00, 90.0)
-    ranking = rank_sites(38.95, -77.00, 6000.0, glide, [east, west])
+    ranking = rank_sites(38.95, -77.00, 6000.0, glide, [east, west], course_deg=180.0)
     assert ranking.ranked[0].label == "RWY 27"
     assert ranking.ranked[0].headwind_kt == pytest.approx(10.0) and ranking.ranked[1].headwind_kt == pytest.approx(-10)
 
@@ -112,11 +114,30 @@ def test_rank_sites__headwind_prefers_into_wind_end():
 def test_rank_sites__bad_state_raises(state, error):
     glide = GlideModel("c182_paper", BENCH_WIND)
     with pytest.raises(error):
-        rank_sites(*state, glide, [_end("AAA 01", 38.80, -77.00, 10.0)], region=DEFAULT_DC_REGION)
+        rank_sites(*state, glide, [_end("AAA 01", 38.80, -77.00, 10.0)], course_deg=0.0, region=DEFAULT_DC_REGION)
+
+
+def test_rank_sites__course_decides_dubins_reach():
+    """Straight at a runway on its final course vs pointing away: the 180-deg turn costs altitude."""
+    glide = GlideModel("c182_paper", Wind(0.0, 0.0))
+    rwy = _end("RWY 36", 38.80, -77.00, 0.0)
+    s_toward = rank_sites(38.65, -77.00, 6500.0, glide, [rwy], course_deg=0.0)
+    s_away = rank_sites(38.65, -77.00, 6500.0, glide, [rwy], course_deg=180.0)
+    a, b = (s_toward.ranked + s_toward.unreachable)[0], (s_away.ranked + s_away.unreachable)[0]
+    turn_loss = a.altitude_excess_ft - b.altitude_excess_ft
+    # a half circle (pi R) at the turn table's ~4.4 deg, give or take the Dubins geometry
+    assert 500.0 < turn_loss < 1100.0
+    assert a.reach_test.startswith("Dubins") and b.reach_test.startswith("Dubins")
+
+
+def test_rank_sites__course_must_be_finite():
+    glide = GlideModel("c182_paper", BENCH_WIND)
+    with pytest.raises(InvalidState, match="course"):
+        rank_sites(38.85, -77.0, 5000.0, glide, [_end("AAA 01", 38.80, -77.00, 10.0)], course_deg=float("nan"))
 
 
 def test_rank_sites__empty_site_list():
-    ranking = rank_sites(38.85, -77.0, 5000.0, GlideModel("c182_paper", BENCH_WIND), [])
+    ranking = rank_sites(38.85, -77.0, 5000.0, GlideModel("c182_paper", BENCH_WIND), [], course_deg=0.0)
     with pytest.raises(NoReachableSite, match="no runway"):
         ranking.best()
 
@@ -148,6 +169,24 @@ def test_sites_cli__bad_input(capsys, args, code, text):
 @pytest.mark.reference
 def test_sites_cli__reference_scenario(capsys, reference_dir):
     code = main(["--lat", str(S0[0]), "--lon", str(S0[1]), "--alt-ft", str(S0[2]), "--course-deg", "1.5",
-                 "--wind", "7@290", "--scenario", "ggs-reference", "--reference-dir", str(reference_dir)])
+                 "--wind", "7@290", "--scenario", "ggs-reference", "--reference-dir", str(reference_dir),
+                 "--code-compatible"])
     out = capsys.readouterr().out
-    assert code == 0 and "KDCA 33" in out and "0.8053" in out
+    assert code == 0 and "KDCA 33" in out and "0.8053" in out and "NOT the planner's" in out
+
+
+@pytest.mark.reference
+def test_sites_cli__reference_scenario_ranks_as_the_planner(capsys, reference_dir):
+    from aclm_planner.glide_reference import glide_factory_for
+    from aclm_planner.planner import Planner
+    from aclm_airspace.scenario import load_scenario
+
+    argv = ["--lat", str(S0[0]), "--lon", str(S0[1]), "--alt-ft", str(S0[2]), "--course-deg", "1.5",
+            "--wind", "7@290", "--scenario", "ggs-reference", "--reference-dir", str(reference_dir), "--json"]
+    assert main(argv) == 0
+    cli = json.loads(capsys.readouterr().out)
+    planner = Planner(load_scenario("ggs-reference"), glide_factory=glide_factory_for("ggs-reference", "auto",
+                                                                                     "c182_paper"), warm=False)
+    ranking = rank_sites(*S0, planner.glide(BENCH_WIND), planner.runways, course_deg=1.5,
+                         region=planner.scenario.region)
+    assert [r["site"] for r in cli["sites"] if r["reachable"]] == [s.label for s in ranking.ranked]

@@ -41,7 +41,8 @@ from aclm_planner.glide_tables import tables_for
 from aclm_planner.paths import FlightPath, PathBuilder, Segment
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_deg
 
-__all__ = ["DubinsResult", "min_risk_dubins", "csc_segments", "append_final_approach", "ALT_MATCH_FT"]
+__all__ = ["DubinsResult", "min_risk_dubins", "csc_segments", "append_final_approach", "dubins_end", "dubins_reach",
+           "ALT_MATCH_FT"]
 
 ALT_MATCH_FT = 3.0  #: |err| band of "as built"
 STURN_ACCEPT_FT = 5.0  #: S-turn acceptance band
@@ -91,28 +92,64 @@ def _loss(segs: list[Segment]) -> float:
     return segs[0].h0_ft - segs[-1].h1_ft if segs else 0.0
 
 
+def dubins_end(p: SiteProblem) -> tuple[float, float, float, float]:
+    """End pose of the Dubins baseline: (x_ft, y_ft, h_ft, goal extension ft), heading chi_N.
+
+    The approach fix, moved back along chi_t + 180 in steps of 0.1 R while the start is closer
+    than 2R to it (ALGORITHM.md 7.2 step 2), its altitude raised along gamma_opt(chi_t); then
+    clipped into the final-glide window [gamma_bg, gamma_FE](chi_t) to the threshold (the
+    search's goal-test window): h_N = z + d_f tan gamma_bg^site uses the bearing s_0 -> threshold
+    and can give a final shallower than best glide (a tailwind bearing, a headwind runway).
+    """
+    ex, ey, eh = p.xN_ft, p.yN_ft, p.hN_ft
+    back = math.radians(p.chiN_deg + 180.0)
+    step = 0.1 * p.turn_radius_ft
+    g_t = p.straight_gamma_deg(p.chiN_deg)
+    moved = 0.0
+    while math.hypot(ex - p.x0_ft, ey - p.y0_ft) < 2.0 * p.turn_radius_ft and moved < 40 * step:
+        ex += step * math.sin(back)
+        ey += step * math.cos(back)
+        eh += step * _tan(g_t)
+        moved += step
+    d = max(p.final_distance_ft(ex, ey), 1.0)
+    lo = p.zt_ft + d * _tan(tables_for(p.glide).bg(p.chiN_deg)) + 1.0
+    hi = p.zt_ft + d * _tan(tables_for(p.glide).fe(p.chiN_deg)) - 1.0
+    return ex, ey, min(max(eh, lo), max(hi, lo)), moved
+
+
+def dubins_reach(p: SiteProblem) -> tuple[float, str]:
+    """Altitude to spare (ft; < 0: short) at the Dubins end pose, and the CSC word that gives it.
+
+    The least-loss word of the four, flown with its straight at best glide gamma_bg of its
+    course and its arcs at the turn table: if that word arrives at or above the end altitude
+    of :func:`dubins_end`, the baseline reaches the site (slope reduction within
+    [gamma_bg, gamma_FE] or S-turns absorb the rest); if no word does, no CSC path at the
+    aircraft's shallowest glide does. ``(-inf, "")`` when no word exists.
+    """
+    ex, ey, eh, _ = dubins_end(p)
+    tab, r = tables_for(p.glide), p.turn_radius_ft
+    best, best_word = -math.inf, ""
+    for w in range(4):
+        ok, d1, ls, d2, psi = csc_word(p.x0_ft, p.y0_ft, p.chi0_deg, ex, ey, p.chiN_deg, r, w)
+        if not ok:
+            continue
+        loss = ls * _tan(tab.bg(psi))
+        if abs(d1) > 1e-9:
+            loss += r * math.radians(abs(d1)) * _tan(tab.turn(p.chi0_deg, d1))
+        if abs(d2) > 1e-9:
+            loss += r * math.radians(abs(d2)) * _tan(tab.turn(psi, d2))
+        spare = p.h0_ft - eh - loss
+        if spare > best:
+            best, best_word = spare, WORDS[w]
+    return best, best_word
+
+
 class _Builder:
     """Builds candidate manoeuvres from s_0 to the (possibly extended) end pose."""
 
     def __init__(self, p: SiteProblem):
         self.p = p
-        ex, ey, eh = p.xN_ft, p.yN_ft, p.hN_ft
-        back = math.radians(p.chiN_deg + 180.0)
-        step = 0.1 * p.turn_radius_ft
-        g_t = p.straight_gamma_deg(p.chiN_deg)
-        moved = 0.0
-        while math.hypot(ex - p.x0_ft, ey - p.y0_ft) < 2.0 * p.turn_radius_ft and moved < 40 * step:
-            ex += step * math.sin(back)
-            ey += step * math.cos(back)
-            eh += step * _tan(g_t)
-            moved += step
-        # the final glide from the end to the threshold must lie in [gamma_bg, gamma_FE](chi_t), the
-        # window of the search's goal test: h_N from gamma_bg at the bearing s_0 -> threshold can fall
-        # outside it (a tailwind bearing, a headwind runway), so the end altitude is clipped into it
-        d = max(p.final_distance_ft(ex, ey), 1.0)
-        lo = p.zt_ft + d * _tan(tables_for(p.glide).bg(p.chiN_deg)) + 1.0
-        hi = p.zt_ft + d * _tan(tables_for(p.glide).fe(p.chiN_deg)) - 1.0
-        eh = min(max(eh, lo), max(hi, lo))
+        ex, ey, eh, moved = dubins_end(p)
         self.end = (ex, ey, p.chiN_deg, eh)
         self.moved_ft = moved
         self.target_loss = p.h0_ft - eh

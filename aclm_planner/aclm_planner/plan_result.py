@@ -117,6 +117,8 @@ class PlanResult:
     wind: object | None = None
     #: (s since the call, method, objective) of each plan that became the best (anytime trace)
     trace: list[tuple[float, str, float]] = field(default_factory=list)
+    #: (label, reason) of every site the ranking found unreachable
+    dropped: list[tuple[str, str]] = field(default_factory=list)
 
     @property
     def valid(self) -> bool:

@@ -178,18 +178,23 @@ class Planner:
                               f"(Xi_n = {xi0:.2f}); no plan")
         try:
             kwargs = {"options": self.selection_options} if self.selection_options is not None else {}
-            ranking = rank_sites(lat, lon, alt, glide, self.runways, region=reg, **kwargs)
+            ranking = rank_sites(lat, lon, alt, glide, self.runways, course_deg=crs, region=reg, **kwargs)
         except SiteSelectionError as exc:
             return PlanResult(None, exc.error_code, str(exc))
+        dropped = [(s.label, s.reason) for s in ranking.unreachable]
         if not ranking.ranked:
-            return PlanResult(PlanOutcome.UNREACHABLE, PlanErrorCode.NO_REACHABLE_SITE, ranking.message)
+            return PlanResult(PlanOutcome.UNREACHABLE, PlanErrorCode.NO_REACHABLE_SITE,
+                              f"{ranking.message}; every site: " + "; ".join(f"{lab} {why}" for lab, why in dropped),
+                              dropped=dropped)
         ev = RiskEvaluator(self.scenario, glide.ground_speed_kt)
         start = (lat, lon, alt, crs)
         best = ranking.ranked[0]
-        baseline = self._dubins(best, start, glide, ev)
+        baseline, base_k = self._first_dubins(ranking.ranked, start, glide, ev)
         if baseline is not None and baseline.valid and on_provisional is not None:
-            on_provisional(PlanResult(PlanOutcome.BEST_SITE, PlanErrorCode.NONE, "provisional Dubins baseline",
-                                      chosen=baseline, baseline=baseline, site=best,
+            base_site = ranking.ranked[base_k]
+            on_provisional(PlanResult(PlanOutcome.BEST_SITE if base_k == 0 else PlanOutcome.ALTERNATE_SITE,
+                                      PlanErrorCode.NONE, "provisional Dubins baseline",
+                                      chosen=baseline, baseline=baseline, site=base_site,
                                       method_reason="provisional: the Dubins baseline while the search runs",
                                       planning_time_s=time.perf_counter() - t0, wind=wind))
         improve = _Improver(self, start, glide, ev, t0, on_provisional, baseline)
@@ -220,10 +225,27 @@ class Planner:
                               expansions=expansions, search_status=statuses)
         if found is None and improve.invalid is not None:
             found = improve.invalid
-        res = self._decide(ranking, best, baseline, found, found_k, statuses, expansions, stop_reason, start,
+        res = self._decide(ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start,
                            glide, ev)
-        res.trace = improve.trace
+        res.trace, res.dropped = improve.trace, dropped
         return res
+
+    def _first_dubins(self, ranked, start, glide, ev) -> tuple[CandidatePath | None, int]:
+        """The Dubins baseline at the best site, or at the first ranked site where it is valid.
+
+        Every ranked site is reachable (the ranking's Dubins test), so a baseline that fails at
+        the best site (prohibited airspace on every word, or refused by the validator) moves
+        on down the ranking rather than giving up on a reachable runway. Returns (candidate,
+        its index in ``ranked``); the best site's (possibly invalid) candidate if none is valid.
+        """
+        first = self._dubins(ranked[0], start, glide, ev)
+        if first is not None and first.valid:
+            return first, 0
+        for k, site in enumerate(ranked[1:], start=1):
+            cand = self._dubins(site, start, glide, ev)
+            if cand is not None and cand.valid:
+                return cand, k
+        return first, 0
 
     def _drive(self, run, improve, site, problem, deadline, budget_end, should_cancel) -> tuple[str, str]:
         """Run one search to completion, the budget or the deadline; hand every goal to ``improve``.
@@ -253,44 +275,52 @@ class Planner:
             if improve.search is not None and improve.spent(budget_end):
                 return "budget", ""
 
-    def _decide(self, ranking, best, baseline, found, found_k, statuses, expansions, stop_reason, start, glide, ev):
+    def _decide(self, ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start, glide, ev):
         obj = self.campaign
-        site = ranking.ranked[found_k] if found is not None else best
-        dub = baseline if found_k <= 0 else self._dubins(site, start, glide, ev)
-        cands = [c for c in (found, dub) if c is not None and c.valid and math.isfinite(c.risk.objective(obj))]
+        ranked = ranking.ranked
         trail = "; ".join(f"{lab}: {st} after {n} expansions" for lab, st, n in statuses)
-        if found is not None and cands:
+        if found is not None and found.valid:
+            site = ranked[found_k]
+            dub = baseline if found_k == base_k else self._dubins(site, start, glide, ev)
+            cands = [c for c in (found, dub) if c is not None and c.valid and math.isfinite(c.risk.objective(obj))]
             chosen = min(cands, key=lambda c: (c.risk.objective(obj), c.method != "search"))
             other = next((c for c in cands if c is not chosen), None)
             outcome = PlanOutcome.BEST_SITE if found_k == 0 else PlanOutcome.ALTERNATE_SITE
-            why = (f"{chosen.method} has the lower {'sigma_t' if obj == 'joint' else 'sigma_a'} "
-                   f"({chosen.risk.objective(obj):.2f} s vs "
+            name = "sigma_t" if obj == "joint" else "sigma_a"
+            why = (f"{chosen.method} has the lower {name} ({chosen.risk.objective(obj):.2f} s vs "
                    f"{other.risk.objective(obj):.2f} s)" if other else f"only valid candidate: {chosen.method}")
-            if not found.valid:
-                why += f"; search path rejected by the validator ({', '.join(found.validity.failed())})"
             return PlanResult(outcome, PlanErrorCode.NONE, f"{site.label}: {why}", chosen=chosen, alternative=other,
                               baseline=dub, search=found, site=site, method_reason=why, expansions=expansions,
                               search_status=statuses)
-        # the search failed (limit, exhausted, deadline) or its path was invalid: Dubins fallback to the best site
+        # no valid search path (limit, exhausted, deadline, or refused by the validator): Dubins fallback
         why = f"search failed ({trail or stop_reason})"
+        if found is not None:
+            why += f"; its path was rejected by the validator ({', '.join(found.validity.failed())})"
+        base_site = ranked[base_k]
         if baseline is not None and baseline.valid and math.isfinite(baseline.risk.objective(obj)):
-            return PlanResult(PlanOutcome.DUBINS_FALLBACK, PlanErrorCode.NONE, f"{best.label}: Dubins fallback; {why}",
-                              chosen=baseline, baseline=baseline, search=found, site=best,
-                              method_reason=f"Dubins fallback: {why}", expansions=expansions, search_status=statuses)
+            return PlanResult(PlanOutcome.DUBINS_FALLBACK, PlanErrorCode.NONE,
+                              f"{base_site.label}: Dubins fallback; {why}", chosen=baseline, baseline=baseline,
+                              search=found, site=base_site, method_reason=f"Dubins fallback: {why}",
+                              expansions=expansions, search_status=statuses)
         dub_msg = baseline.reason if baseline is not None else "no Dubins solution"
-        if baseline is not None and not math.isinf(baseline.risk.sigma_a_s) and not baseline.valid:
-            code, outcome = PlanErrorCode.VALIDATION_FAILED, PlanOutcome.OPEN_LIST_EXHAUSTED
-            dub_msg += f" (invalid: {', '.join(baseline.validity.failed())})"
-        elif baseline is not None and math.isinf(baseline.risk.sigma_a_s) or "prohibited" in dub_msg:
-            code, outcome = PlanErrorCode.NO_VALID_PATH, PlanOutcome.NEAR_PROHIBITED
-        elif stop_reason == "deadline":
+        all_prohibited = baseline is not None and math.isinf(baseline.risk.sigma_a_s)
+        refused = baseline is not None and not all_prohibited and not baseline.valid
+        if refused:
+            dub_msg += f" (refused by the validator: {', '.join(baseline.validity.failed())})"
+        if stop_reason == "deadline":
             code, outcome = PlanErrorCode.TIMEOUT, PlanOutcome.UNREACHABLE
+        elif all_prohibited or "prohibited" in dub_msg:
+            code, outcome = PlanErrorCode.NO_VALID_PATH, PlanOutcome.NEAR_PROHIBITED
         elif statuses and all(st == "open_list_exhausted" for _, st, _ in statuses):
             code, outcome = PlanErrorCode.OPEN_LIST_EXHAUSTED, PlanOutcome.OPEN_LIST_EXHAUSTED
+        elif refused:
+            code, outcome = PlanErrorCode.VALIDATION_FAILED, PlanOutcome.UNREACHABLE
         else:
             code, outcome = PlanErrorCode.NO_VALID_PATH, PlanOutcome.UNREACHABLE
-        return PlanResult(outcome, code, f"no valid plan: {why}; Dubins: {dub_msg}", baseline=baseline, search=found,
-                          site=best, expansions=expansions, search_status=statuses)
+        tried = ", ".join(s.label for s in ranked)
+        return PlanResult(outcome, code, f"no valid plan to any of the {len(ranked)} reachable sites ({tried}): "
+                          f"{why}; Dubins: {dub_msg}", baseline=baseline, search=found, site=base_site,
+                          expansions=expansions, search_status=statuses)
 
     def _dubins(self, site, start, glide, ev) -> CandidatePath | None:
         from aclm_planner.dubins import min_risk_dubins

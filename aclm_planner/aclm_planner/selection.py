@@ -4,10 +4,15 @@ For each runway end (site) seen from the state s_0 = (lat, lon, h_0):
 
 * approach fix s_N 1 NM out on the extended centreline at h_N (:mod:`aclm_planner.approach`);
 * slope gamma_{0->N} = atan((h_0 - h_N) / d_gc(s_0, s_N)), deg;
-* reachable iff h_0 - h_N >= d_gc tan(gamma_req) + margin_ft, with gamma_req the best-glide
-  angle gamma_bg at the bearing s_0 -> threshold (the shallowest glide the wind allows).
-  Default margin pi R tan(gamma_T) (about 750 ft for the C182): the altitude of a
-  180-deg alignment turn that a straight-line slope does not include;
+* reachable iff a path reaches it (``reach="dubins"``, the default, the one test of the
+  whole planner - :mod:`aclm_planner.planner` plans to exactly the sites ranked here):
+  the least-loss CSC Dubins word from (s_0, current course) to the Dubins end pose, straights
+  at best glide and arcs at the turn table, arrives at or above the end altitude
+  (:func:`aclm_planner.dubins.dubins_reach`, computed in an azimuthal-equidistant plane about
+  s_0). A straight glide at the shallowest best-glide angle of any course is a necessary
+  condition and is tested first (cheap; it never drops a reachable site). The code's test
+  (``reach="bg_course0"``) and a straight-line slope with a margin (``reach="straight"``)
+  remain for comparison;
 * headwind v_hw = W cos(chi_t - psi_w), kt (negative = tailwind).
 
 Utility (terms normalised by their maxima over all sites, reachable or not):
@@ -29,6 +34,9 @@ from typing import Any
 
 from aclm_msgs_json.error_codes import PlanErrorCode
 from aclm_planner.approach import WGS84, ApproachFix, approach_fix
+from aclm_planner.dubins import dubins_reach
+from aclm_planner.glide_tables import tables_for
+from aclm_planner.problem import SiteProblem
 from aclm_planner.sites import RunwayEnd
 from aclm_planner.units import FT_TO_M
 
@@ -36,6 +44,7 @@ __all__ = ["UtilityWeights", "SelectionOptions", "RankedSite", "SiteRanking", "r
            "PAPER_WEIGHTS", "CODE_WEIGHTS", "PAPER_OPTIONS", "CODE_COMPATIBLE", "SiteSelectionError",
            "InvalidState", "StateOutsideRegion", "NoReachableSite", "MAX_ALTITUDE_FT"]
 
+REACH_TESTS = ("dubins", "straight", "bg_course0")
 MAX_ALTITUDE_FT = 45000.0  #: highest state altitude accepted (ft MSL); a C182 glide starts far lower
 
 
@@ -83,19 +92,28 @@ class SelectionOptions:
 
     ranking_fix_gamma : "bg_bearing" (h_N from gamma_bg at the bearing s_0 -> threshold, as
         planned) or "ref_course0" (the code's gamma_opt at course 0)
-    reach_gamma : "bg_bearing" (gamma_bg at that bearing) or "bg_course0" (the code)
-    margin_ft : altitude margin of the reachability test, ft; None = pi R tan(gamma_T)
+    reach : "dubins" (a Dubins path at best glide reaches the fix; the default), "straight"
+        (straight-line slope at gamma_bg of the bearing plus ``margin_ft``) or "bg_course0"
+        (the code: slope at gamma_bg of course 0, no margin)
+    margin_ft : altitude margin of the "straight" test, ft; None = pi R tan(gamma_T)
     """
 
     weights: UtilityWeights = PAPER_WEIGHTS
     ranking_fix_gamma: str = "bg_bearing"
-    reach_gamma: str = "bg_bearing"
+    reach: str = "dubins"
     margin_ft: float | None = None
+
+    def __post_init__(self) -> None:
+        if self.reach not in REACH_TESTS:
+            raise ValueError(f"SelectionOptions.reach must be one of {REACH_TESTS}, got {self.reach!r}")
+        if self.ranking_fix_gamma not in ("bg_bearing", "ref_course0"):
+            raise ValueError(f"SelectionOptions.ranking_fix_gamma must be 'bg_bearing' or 'ref_course0', "
+                             f"got {self.ranking_fix_gamma!r}")
 
 
 PAPER_OPTIONS = SelectionOptions()
 CODE_COMPATIBLE = SelectionOptions(weights=CODE_WEIGHTS, ranking_fix_gamma="ref_course0",
-                                   reach_gamma="bg_course0", margin_ft=0.0)
+                                   reach="bg_course0", margin_ft=0.0)
 
 
 @dataclass(frozen=True)
@@ -112,7 +130,7 @@ class RankedSite:
     gamma_fe_deg: float  # at the bearing: above it the plan must lose height (loiter/S-turns)
     required_gamma_deg: float
     margin_ft: float
-    altitude_excess_ft: float  # h_0 - h_N - d tan(gamma_req) - margin: < 0 means short
+    altitude_excess_ft: float  # altitude to spare by the reach test (ft): < 0 means short
     reachable: bool
     headwind_kt: float
     crosswind_kt: float
@@ -120,6 +138,7 @@ class RankedSite:
     contributions: dict[str, float] = field(default_factory=dict)
     utility: float = float("nan")
     rank: int | None = None
+    reach_test: str = ""  # how reachability was decided, e.g. "Dubins LSR at best glide"
 
     @property
     def label(self) -> str:
@@ -130,7 +149,9 @@ class RankedSite:
         """Empty if reachable, else e.g. "needs 2300 ft more"."""
         if self.reachable:
             return ""
-        return f"needs {_round_ft(-self.altitude_excess_ft):.0f} ft more"
+        if not math.isfinite(self.altitude_excess_ft):
+            return f"no path ({self.reach_test})"
+        return f"needs {_round_ft(-self.altitude_excess_ft):.0f} ft more ({self.reach_test})"
 
 
 def _round_ft(x: float) -> float:
@@ -174,13 +195,35 @@ def _validate_state(lat_deg: float, lon_deg: float, alt_ft: float, region: Any) 
             f"{region.lon_min_deg}..{region.lon_max_deg} E")
 
 
+def _aeqd_problem(lat_deg, lon_deg, alt_ft, course_deg, rw, fix, glide, bearing, g_bg, drop, distance_ft):
+    """The site's SiteProblem in an azimuthal-equidistant plane about s_0 (ft; courses in that plane).
+
+    Radial geodesics from s_0 are straight lines in this plane, so the fix lies at its true
+    distance and azimuth; the runway heading is turned by the meridian convergence between
+    s_0 and the fix (the back azimuth there), about 0.4 deg at 30 NM in D.C.
+    """
+    az, baz, d_m = WGS84.inv(lon_deg, lat_deg, fix.lon_deg, fix.lat_deg)
+    d = d_m / FT_TO_M
+    xn, yn = d * math.sin(math.radians(az)), d * math.cos(math.radians(az))
+    chin = (rw.heading_deg - ((baz + 180.0) - az)) % 360.0
+    d_f = WGS84.inv(fix.lon_deg, fix.lat_deg, rw.lon_deg, rw.lat_deg)[2] / FT_TO_M
+    xt, yt = xn + d_f * math.sin(math.radians(chin)), yn + d_f * math.cos(math.radians(chin))
+    g_opt = float(glide.gamma_ref_deg(bearing))
+    slope = math.degrees(math.atan2(drop, distance_ft))
+    limited = slope < g_opt
+    return SiteProblem(0.0, 0.0, alt_ft, float(course_deg) % 360.0, xn, yn, fix.alt_ft, chin, xt, yt,
+                       rw.elevation_ft, glide, max(slope, 0.5) if limited else g_opt, float(g_bg), bool(limited),
+                       float(glide.turn_radius_ft))
+
+
 def rank_sites(lat_deg: float, lon_deg: float, alt_ft: float, glide: Any, runways: Sequence[RunwayEnd], *,
-               options: SelectionOptions = PAPER_OPTIONS, region: Any = None) -> SiteRanking:
+               course_deg: float, options: SelectionOptions = PAPER_OPTIONS, region: Any = None) -> SiteRanking:
     """Score and rank runway ends from the state s_0.
 
     Parameters
     ----------
     lat_deg, lon_deg, alt_ft : state s_0, WGS84 deg and ft MSL
+    course_deg : current ground course, deg true (the Dubins reach test starts on it)
     glide : GlideModel or ReferenceGlideTables (with the wind)
     runways : candidate runway ends
     options : SelectionOptions (PAPER_OPTIONS by default; CODE_COMPATIBLE reproduces the code)
@@ -190,9 +233,15 @@ def rank_sites(lat_deg: float, lon_deg: float, alt_ft: float, glide: Any, runway
     ``ranking.ranked`` or call ``ranking.best()``.
     """
     _validate_state(lat_deg, lon_deg, alt_ft, region)
+    if not (isinstance(course_deg, (int, float)) and math.isfinite(course_deg)):
+        raise InvalidState(f"course must be a finite number of degrees, got {course_deg!r}")
     margin = options.margin_ft
     if margin is None:
         margin = math.pi * glide.turn_radius_ft * math.tan(math.radians(glide.gamma_turn_nominal_deg))
+    if options.reach != "straight":
+        margin = 0.0
+    tab = tables_for(glide)
+    tan_bg_min = math.tan(math.radians(float(min(tab.tab_bg))))  # shallowest best glide of any course
     wind = glide.wind
     sites = []
     for rw in runways:
@@ -207,14 +256,23 @@ def rank_sites(lat_deg: float, lon_deg: float, alt_ft: float, glide: Any, runway
             rank_alt = fix.alt_ft
         distance_ft = max(WGS84.inv(lon_deg, lat_deg, fix.lon_deg, fix.lat_deg)[2] / FT_TO_M, 1.0)
         drop = alt_ft - rank_alt
-        required = glide.gamma_bg_deg(0.0) if options.reach_gamma == "bg_course0" else g_bg
+        required = glide.gamma_bg_deg(0.0) if options.reach == "bg_course0" else g_bg
         excess = drop - distance_ft * math.tan(math.radians(required)) - margin
+        test = {"straight": f"straight glide at {required:.2f} deg + {margin:.0f} ft",
+                "bg_course0": "the code's slope test"}.get(options.reach, "")
+        if options.reach == "dubins":
+            excess = drop - distance_ft * tan_bg_min
+            test = "straight glide at the shallowest best glide"
+            if excess >= 0.0:  # the necessary condition holds: decide with the Dubins path
+                excess, word = dubins_reach(_aeqd_problem(lat_deg, lon_deg, alt_ft, course_deg, rw, fix, glide,
+                                                          bearing, g_bg, drop, distance_ft))
+                test = f"Dubins {word} at best glide" if word else "no Dubins word"
         beta = math.radians(rw.heading_deg - wind.from_deg)
         sites.append(RankedSite(
             runway=rw, fix=fix, ranking_fix_alt_ft=rank_alt, bearing_deg=bearing, distance_ft=distance_ft,
             slope_deg=math.degrees(math.atan2(drop, distance_ft)), gamma_bg_deg=g_bg,
             gamma_fe_deg=glide.gamma_fe_deg(bearing), required_gamma_deg=required, margin_ft=margin,
-            altitude_excess_ft=excess, reachable=excess >= 0.0,
+            altitude_excess_ft=excess, reachable=excess >= 0.0, reach_test=test,
             headwind_kt=wind.speed_kt * math.cos(beta), crosswind_kt=-wind.speed_kt * math.sin(beta)))
     if not sites:
         return SiteRanking([], [])

@@ -77,7 +77,7 @@ class SiteSelectionNode(Node):
             inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
             glide = GlideModel(self.airframe, inputs.wind)
             ranking = rank_sites(inputs.state.lat_deg, inputs.state.lon_deg, inputs.state.alt_ft, glide,
-                                 self.runways, region=self.scenario.region)
+                                 self.runways, course_deg=inputs.state.course_deg, region=self.scenario.region)
         except (StateInputError, GlideModelError, InvalidState, StateOutsideRegion) as exc:
             self._warn_once(f"rank:{type(exc).__name__}", f"cannot rank sites: {exc}")
             self.diag.set("warn", f"cannot rank sites: {exc}")

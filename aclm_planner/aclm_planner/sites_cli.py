@@ -53,8 +53,12 @@ def _setup(args: argparse.Namespace, wind: Wind) -> tuple[Any, list, Any, Any, s
         folder = _reference_dir(args.reference_dir)
         sites_file = Path(args.scenario) if args.scenario.endswith(".bin") else folder / "landing_sites.bin"
         glide = GlideModel.from_reference(folder, wind, args.airframe)
-        return (glide, load_reference_runway_ends(sites_file), None, CODE_COMPATIBLE,
-                f"reference sites {sites_file}, reference glide tables, code-compatible ranking")
+        if args.code_compatible:
+            return (glide, load_reference_runway_ends(sites_file), None, CODE_COMPATIBLE,
+                    f"reference sites {sites_file}, reference glide tables, the authors' code's ranking "
+                    "(NOT the planner's: aclm-plan plans to the sites of the default ranking)")
+        return (glide, load_reference_runway_ends(sites_file), None, PAPER_OPTIONS,
+                f"reference sites {sites_file}, reference glide tables, the planner's ranking")
     scenario = _load_scenario(args.scenario)
     glide = GlideModel(args.airframe, wind)
     if scenario is None:
@@ -98,7 +102,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--lon", type=float, required=True, help="state longitude, deg WGS84")
     parser.add_argument("--alt-ft", type=float, required=True, help="state altitude, ft MSL")
     parser.add_argument("--course-deg", type=float, required=True,
-                        help="current ground course, deg true (reported; the ranking does not use it, as in [P])")
+                        help="current ground course, deg true (the Dubins reachability test starts on it)")
+    parser.add_argument("--code-compatible", action="store_true",
+                        help="ggs-reference: the authors' code's ranking and reach test instead of the planner's")
     parser.add_argument("--wind", default="0@0", help="steady wind KT@DEG (from), default 0@0")
     parser.add_argument("--scenario", default="dc", help="dc | ggs-reference | PATH (default dc)")
     parser.add_argument("--airframe", default="c182_paper", help="airframe name or YAML path")
@@ -111,7 +117,8 @@ def main(argv: list[str] | None = None) -> int:
             raise SiteSelectionError(f"course {args.course_deg} deg is not a course")
         wind = Wind.parse(args.wind)
         glide, runways, region, options, description = _setup(args, wind)
-        ranking = rank_sites(args.lat, args.lon, args.alt_ft, glide, runways, options=options, region=region)
+        ranking = rank_sites(args.lat, args.lon, args.alt_ft, glide, runways, course_deg=args.course_deg % 360.0,
+                             options=options, region=region)
     except (GlideModelError, SiteSelectionError, SiteDataError, ValueError) as exc:
         print(f"aclm-sites: error: {exc}", file=sys.stderr)
         return 1

@@ -123,7 +123,8 @@ def case_filter(config: BenchConfig, scenario: Any, planner: Any = None) -> Scen
     kwargs = {"options": planner.selection_options} if planner.selection_options is not None else {}
 
     def reachable(lat: float, lon: float, alt_ft: float, course_deg: float) -> bool:
-        return bool(rank_sites(lat, lon, alt_ft, glide, runways, region=region, **kwargs).ranked)
+        return bool(rank_sites(lat, lon, alt_ft, glide, runways, course_deg=course_deg, region=region,
+                               **kwargs).ranked)
 
     clearance = config.min_nofly_distance_ft
     if clearance is None:

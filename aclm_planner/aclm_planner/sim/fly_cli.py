@@ -56,7 +56,7 @@ def _uniform_states(n: int, seed: int, scenario: Any, planner: Any, wind: Any) -
         crs = rng.uniform(0.0, 360.0)
         if float(scenario.nofly.distance_m([lat], [lon], [alt])[0]) < glide.turn_radius_ft * 0.3048:
             continue
-        if rank_sites(lat, lon, alt, glide, planner.runways, region=reg).ranked:
+        if rank_sites(lat, lon, alt, glide, planner.runways, course_deg=crs, region=reg).ranked:
             out.append((len(out), lat, lon, alt, crs))
     if len(out) < n:
         raise RuntimeError(f"only {len(out)} of {n} reachable states found")
