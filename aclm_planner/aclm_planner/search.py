@@ -105,6 +105,8 @@ class SearchOptions:
     crossing_height_ft : threshold-crossing height the final glide aims at (50 ft; the code 0).
     final_reangle : "middle" (the final-turn straight re-angled so the final glide is mid-window),
         "window" (re-angled only to reach the window) or "none" (the code: the goal test fails).
+    heuristic_scale : factor on every heuristic weight (sigma H), 1 = the campaign's weights; < 1
+        lets the exposure g lead, > 1 the heuristics (a portfolio member, not a method change).
     """
 
     max_expansions: int = 20000
@@ -119,6 +121,7 @@ class SearchOptions:
     weight_switch: str = "campaign"
     crossing_height_ft: float = TCH_FT
     final_reangle: str = "middle"
+    heuristic_scale: float = 1.0
 
     def __post_init__(self) -> None:
         for name, allowed in (("altitude_weight", tuple(ALTITUDE_WEIGHTS)),
@@ -131,6 +134,8 @@ class SearchOptions:
         if not (0.0 <= self.crossing_height_ft <= TCH_FT):
             raise ValueError(f"SearchOptions.crossing_height_ft must be in 0..{TCH_FT:g} ft (the validator's "
                              f"band), got {self.crossing_height_ft!r}")
+        if not (math.isfinite(self.heuristic_scale) and self.heuristic_scale >= 0):
+            raise ValueError(f"SearchOptions.heuristic_scale must be >= 0, got {self.heuristic_scale!r}")
         for name in ("step_ft", "cell_ft", "alt_bin_ft"):
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v > 0):
@@ -217,14 +222,14 @@ class SearchRun:
         g_0, xi0 = packed.cost(p.x0_ft, p.y0_ft, p.h0_ft)
         self.start_xi_nofly = float(xi0)
         cfg[K.C_GN_POS], cfg[K.C_G0_POS] = float(g_n > 0), float(g_0 > 0)
-        cfg[K.C_W1:K.C_WA + 1] = weights
+        cfg[K.C_W1:K.C_WA + 1] = np.asarray(weights, dtype=float) * opts.heuristic_scale
         cfg[K.C_STEP] = opts.step_ft or packed.auto_step_ft
         cfg[K.C_LOOK], cfg[K.C_GBG_SITE] = 10.0 * lmin, p.gamma_bg_site_deg
         cfg[K.C_LOOK_DG] = (opts.lookahead_dive_step_deg if opts.lookahead_dive == "paper"
                             else (10.0 - p.gamma_bg_site_deg) / 3.0)
         cfg[K.C_WA_MODE] = ALTITUDE_WEIGHTS[opts.altitude_weight]
         cfg[K.C_PER_NODE] = float(opts.weight_switch == "per_node" and w_gp > 0)
-        cfg[K.C_AW1:K.C_AWA + 1] = CAMPAIGN_WEIGHTS["airspace"]
+        cfg[K.C_AW1:K.C_AWA + 1] = np.asarray(CAMPAIGN_WEIGHTS["airspace"]) * opts.heuristic_scale
         cfg[K.C_REANGLE] = float(opts.final_reangle != "none")
         cfg[K.C_CELL] = opts.cell_ft or lmin / 2.0 * math.sqrt(1.5 * math.sqrt(3.0))
         cfg[K.C_WK], cfg[K.C_WU], cfg[K.C_WN] = packed.weights

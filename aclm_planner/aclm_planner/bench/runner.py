@@ -18,7 +18,7 @@ import platform
 import time
 import warnings
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, fields, replace
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Any
@@ -62,6 +62,9 @@ class BenchConfig:
     budget_pops: int | None = 40000
     #: anytime wall-clock cap, s (the planner node's deadline)
     budget_s: float = 3.0
+    #: anytime portfolio: one tuple of (name, value) SearchOptions overrides per extra run;
+    #: None = the planner's default portfolio
+    portfolio: tuple[tuple[tuple[str, Any], ...], ...] | None = None
 
     def __post_init__(self) -> None:
         if self.campaign not in CAMPAIGNS:
@@ -83,9 +86,15 @@ class BenchConfig:
         for name, _ in self.search_options:
             if name not in names:
                 raise ValueError(f"unknown search option {name!r}; known: {', '.join(sorted(names))}")
-        anytime = (SINGLE_SHOT if self.budget_pops is None
-                   else AnytimeOptions(budget_pops=self.budget_pops, budget_s=self.budget_s))
-        return {"search_options": SearchOptions(**dict(self.search_options)), "anytime": anytime}
+        base = SearchOptions(**dict(self.search_options))
+        if self.budget_pops is None:
+            anytime = SINGLE_SHOT
+        elif self.portfolio is None:
+            anytime = AnytimeOptions(budget_pops=self.budget_pops, budget_s=self.budget_s)
+        else:
+            anytime = AnytimeOptions(budget_pops=self.budget_pops, budget_s=self.budget_s,
+                                     portfolio=tuple(replace(base, **dict(m)) for m in self.portfolio))
+        return {"search_options": base, "anytime": anytime}
 
 
 def _wind(config: BenchConfig) -> Any:
