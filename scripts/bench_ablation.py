@@ -27,9 +27,9 @@ from aclm_planner.bench.runner import BenchConfig, run_campaign
 
 #: (label, SearchOptions overrides, what it is)
 VARIANTS = (
-    ("defaults", (), "this project's choices"),
+    ("defaults", (), "this project's choices (w_a off since issue 11)"),
     ("w_a square", (("altitude_weight", "square"),), "code: w_a squared"),
-    ("w_a off", (("altitude_weight", "off"),), "ours: no altitude weight (sigma_a's own weighting)"),
+    ("w_a linear", (("altitude_weight", "linear"),), "paper: w_a linear (the default before issue 11)"),
     ("w_a if kappa", (("altitude_weight_condition", "traffic"),), "code: w_a applies if kappa(s_N) > 0"),
     ("weights per node", (("weight_switch", "per_node"),), "code: airspace weights where h_p = 0"),
     ("dive thirds", (("lookahead_dive", "code"),), "code: look-ahead dives in thirds up to 10 deg"),

@@ -33,7 +33,29 @@ def _rec(i: int, search: float | None, dubins: float | None, rank: int = 0, runt
                       search_sigma_t=search if s_ok else nan, dubins_ok=d_ok, dubins_sigma_a=dubins if d_ok else nan,
                       dubins_sigma_g=2.0 if d_ok else nan, dubins_sigma_t=dubins if d_ok else nan,
                       runtime_ms=runtime, planner_time_ms=runtime * 0.9, expansions=100 * i, valid=valid if method
-                      else False, message="synthetic")
+                      else False, message="synthetic", first_plan_ms=runtime * 0.2,
+                      trace=_trace(runtime, dubins, search))
+
+
+def _trace(runtime: float, dubins: float | None, search: float | None) -> str:
+    """Dubins first at 0.2 runtime, then the search at 0.9 runtime if it is better."""
+    items = [] if dubins is None else [f"{runtime * 0.2:.1f}:dubins:{dubins:.6g}"]
+    if search is not None and (dubins is None or search < dubins):
+        items.append(f"{runtime * 0.9:.1f}:search:{search:.6g}")
+    return "|".join(items)
+
+
+def test_budget_curve__best_so_far_at_each_budget():
+    from aclm_planner.bench.stats import budget_curve
+
+    recs = [_rec(0, 1.0, 4.0, runtime=100.0), _rec(1, 5.0, 2.0, runtime=100.0), _rec(2, 3.0, None, runtime=100.0)]
+    by_b = {c["budget_ms"]: c for c in budget_curve(recs, (10.0, 30.0, 100.0))}
+    # at 10 ms: no plan yet anywhere; at 30 ms the two Dubins plans (4, 2); at 100 ms the search plans too
+    assert by_b[10.0]["without_plan"] == 3 and by_b[10.0]["mean"] is None
+    assert by_b[30.0]["without_plan"] == 1 and by_b[30.0]["mean"] == pytest.approx(3.0)
+    assert by_b[30.0]["mean_ratio_to_final"] == pytest.approx((4.0 + 1.0) / 2)
+    assert by_b[100.0]["mean"] == pytest.approx((1.0 + 2.0 + 3.0) / 3) and by_b[100.0]["mean_ratio_to_final"] == 1.0
+    assert by_b[100.0]["search_share"] == pytest.approx(2 / 3)
 
 
 @pytest.fixture()

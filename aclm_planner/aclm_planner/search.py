@@ -16,8 +16,12 @@ greedy best-first with the goal test on pop, at most ``max_expansions`` (20000) 
 
 Paper-vs-code choices (ALGORITHM.md 11.1 numbering):
 
-1. w_a **linear** in (dh - 1000)/500 as [P] (the code squares it).
-2. w_a applies when **g_a(s_N) > 0** as [P] (code: kappa(s_N) > 0).
+1. w_a **off** by default (``altitude_weight="off"``: w_a = 1, exposure counts at every altitude,
+   as sigma_a counts it). [P]'s linear ramp in (dh - 1000)/500 and the code's square remain
+   options. Measured alone on the same 200 seeded cases (docs/benchmarks/ablation/): the search
+   plan's mean sigma_a falls from 5.61 to 4.82 s (ggs-reference) and from 2.54 to 1.94 s (dc);
+   w_a = 0 near the fix made the search blind to the arrival flows it then flies through.
+2. w_a applies when **g_a(s_N) > 0** as [P] (code: kappa(s_N) > 0; only with a ramp).
 3. g is the sum of per-leg integrals each weighted by w_a at the leg's start (**code**):
    [P]'s w_a(s) times the whole history makes g shrink to 0 as the path descends, which is
    not a path cost; the code is clearly right here.
@@ -97,7 +101,8 @@ class SearchOptions:
     lookahead_dive_step_deg : the "paper" dive step (5 deg).
     alt_bin_ft : altitude bin of the duplicate test, ft (None = Delta h_disc / 2 = 765 ft; the code's
         tolerance corresponds to bins of 1530 ft).
-    altitude_weight : shape of w_a: "linear" ([P]), "square" (code) or "off" (w_a = 1).
+    altitude_weight : shape of w_a: "off" (w_a = 1, the default, measured best), "linear" ([P])
+        or "square" (code).
     altitude_weight_condition : w_a applies if "airspace_cost" g_a(s_N) > 0 ([P]) or "traffic"
         kappa(s_N) > 0 (code).
     weight_switch : "campaign" (one weight vector, [P]) or "per_node" (code: the airspace vector
@@ -116,7 +121,7 @@ class SearchOptions:
     lookahead_dive: str = "paper"
     lookahead_dive_step_deg: float = 5.0
     alt_bin_ft: float | None = None
-    altitude_weight: str = "linear"
+    altitude_weight: str = "off"
     altitude_weight_condition: str = "airspace_cost"
     weight_switch: str = "campaign"
     crossing_height_ft: float = TCH_FT

@@ -186,10 +186,35 @@ def render_report(summary: dict, plots: list[str] | None = None) -> str:
     """Markdown report of one campaign ``summary`` with the paper's numbers; ``plots``: PNG file names."""
     p = paper_campaign(summary.get("campaign", "airspace"))
     lines = _header(summary) + _outcomes(summary, p) + _comparison(summary, p) + _risk(summary, p)
-    lines += _runtime(summary, p) + _sites(summary, p)
+    lines += _runtime(summary, p) + _anytime(summary) + _sites(summary, p)
     if plots:
         lines += ["## Plots", ""] + [f"![{Path(name).stem}]({Path(name).name})" for name in plots] + [""]
     return "\n".join(lines)
+
+
+def _anytime(summary: dict) -> list[str]:
+    """Time to the first validated plan and the anytime curve (best objective against time budget)."""
+    lines = ["## First plan and anytime improvement", ""]
+    fp, bfp = summary.get("first_plan_ms") or {}, summary.get("best_site_first_plan_ms") or {}
+    if fp.get("median") is not None:
+        lines += [f"Time to the first validated plan (the provisional Dubins baseline, planner clock): median "
+                  f"{fp['median']:.1f} ms, p95 {fp['p95']:.1f} ms, p99 {fp.get('p99') or float('nan'):.1f} ms "
+                  f"over {fp.get('n', '?')} cases; best-site cases median {bfp.get('median') or float('nan'):.1f} ms, "
+                  f"p99 {bfp.get('p99') or float('nan'):.1f} ms.", ""]
+    curve = summary.get("budget_curve") or []
+    if curve:
+        lines += [f"Best {summary.get('objective', 'objective')} reached within each time budget (from each case's "
+                  "trace of plans that became the best; a run with a smaller budget delivers exactly the best "
+                  "plan of the trace before that budget, the search being deterministic):", "",
+                  "| budget | cases with a plan | mean (s) | median (s) | search plan share | mean best / final |",
+                  "|---:|---:|---:|---:|---:|---:|"]
+        for c in curve:
+            def f(v, fmt="{:.3f}"):
+                return "–" if v is None else fmt.format(v)
+            lines.append(f"| {c['budget_ms']:g} ms | {c['cases'] - c['without_plan']} / {c['cases']} | {f(c['mean'])} | "
+                         f"{f(c['median'])} | {f(c['search_share'], '{:.0%}')} | {f(c['mean_ratio_to_final'])} |")
+        lines.append("")
+    return lines
 
 
 def write_report(summary: dict, out_dir: str | Path, plots: list[str] | None = None) -> Path:

@@ -55,11 +55,13 @@ def describe(values: list[float] | np.ndarray) -> dict:
 
 
 def runtime_stats(values_ms: list[float] | np.ndarray) -> dict:
-    """:func:`describe` plus ``p95`` of runtimes (ms)."""
+    """:func:`describe` plus ``p95``, ``p99`` and ``n`` of runtimes (ms)."""
     out = describe(values_ms)
     arr = np.asarray(values_ms, dtype=float)
     arr = arr[np.isfinite(arr)]
     out["p95"] = float(np.percentile(arr, 95)) if arr.size else None
+    out["p99"] = float(np.percentile(arr, 99)) if arr.size else None
+    out["n"] = int(arr.size)
     return out
 
 
@@ -111,6 +113,49 @@ def _check_names(failed: str) -> list[str]:
     return out
 
 
+BUDGETS_MS = (10.0, 30.0, 100.0, 300.0, 1000.0, 3000.0)  #: time budgets of the anytime curve
+
+
+def parse_trace(trace: str) -> list[tuple[float, str, float]]:
+    """``"12.3:dubins:4.5|40.1:search:3.2"`` -> [(12.3, "dubins", 4.5), (40.1, "search", 3.2)] (ms, method, s)."""
+    out = []
+    for item in filter(None, trace.split("|")):
+        t, method, obj = item.split(":")
+        out.append((float(t), method, float(obj)))
+    return out
+
+
+def budget_curve(records: list[CaseRecord], budgets_ms: tuple[float, ...] = BUDGETS_MS) -> list[dict]:
+    """Best objective reached within each time budget, from the per-case anytime traces.
+
+    Over the cases whose trace is non-empty: at budget B a case's figure is the lowest
+    objective of its trace at t <= B (no plan yet: excluded from the mean, counted in
+    ``without_plan``); ``mean_ratio_to_final`` is the mean of (best at B) / (final best), on the
+    cases with a plan at B and a final objective > 0 (0/0 counts as 1).
+    """
+    traced = [(r, parse_trace(r.trace)) for r in records if r.trace]
+    out = []
+    for b in budgets_ms:
+        vals, ratios, without, search = [], [], 0, 0
+        for _, tr in traced:
+            seen = [(m, o) for t, m, o in tr if t <= b]
+            if not seen:
+                without += 1
+                continue
+            m, o = seen[-1]
+            final = tr[-1][2]
+            vals.append(o)
+            search += m == "search"
+            ratios.append(1.0 if o == final else (o / final if final > 0 else math.inf))
+        finite = [v for v in vals if math.isfinite(v)]
+        out.append({"budget_ms": b, "cases": len(traced), "without_plan": without,
+                    "mean": float(np.mean(finite)) if finite else None,
+                    "median": float(np.median(finite)) if finite else None,
+                    "search_share": search / len(vals) if vals else None,
+                    "mean_ratio_to_final": float(np.mean(ratios)) if ratios else None})
+    return out
+
+
 def campaign_summary(records: list[CaseRecord], campaign: str) -> dict:
     """Every figure of summary.json that is computed from the records (see module docstring)."""
     metric = objective_metric(campaign)
@@ -153,4 +198,7 @@ def campaign_summary(records: list[CaseRecord], campaign: str) -> dict:
         "risk": _risk_tables(records),
         "landing_sites": dict(site_counts.most_common()),
         "landing_runways": dict(runway_counts.most_common()),
+        "first_plan_ms": runtime_stats([r.first_plan_ms for r in records if math.isfinite(r.first_plan_ms)]),
+        "best_site_first_plan_ms": runtime_stats([r.first_plan_ms for r in best if math.isfinite(r.first_plan_ms)]),
+        "budget_curve": budget_curve(records),
     }
