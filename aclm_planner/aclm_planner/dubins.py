@@ -92,7 +92,7 @@ def _loss(segs: list[Segment]) -> float:
     return segs[0].h0_ft - segs[-1].h1_ft if segs else 0.0
 
 
-def dubins_end(p: SiteProblem) -> tuple[float, float, float, float]:
+def dubins_end(p: SiteProblem, extra_ft: float = 0.0) -> tuple[float, float, float, float]:
     """End pose of the Dubins baseline: (x_ft, y_ft, h_ft, goal extension ft), heading chi_N.
 
     The approach fix, moved back along chi_t + 180 in steps of 0.1 R while the start is closer
@@ -100,12 +100,14 @@ def dubins_end(p: SiteProblem) -> tuple[float, float, float, float]:
     clipped into the final-glide window [gamma_bg, gamma_FE](chi_t) to the threshold (the
     search's goal-test window): h_N = z + d_f tan gamma_bg^site uses the bearing s_0 -> threshold
     and can give a final shallower than best glide (a tailwind bearing, a headwind runway).
+    ``extra_ft`` moves the end that much further out first (a longer straight-in final).
     """
-    ex, ey, eh = p.xN_ft, p.yN_ft, p.hN_ft
     back = math.radians(p.chiN_deg + 180.0)
     step = 0.1 * p.turn_radius_ft
     g_t = p.straight_gamma_deg(p.chiN_deg)
-    moved = 0.0
+    moved = float(extra_ft)  # an extension asked for by the caller (see min_risk_dubins)
+    ex, ey = p.xN_ft + moved * math.sin(back), p.yN_ft + moved * math.cos(back)
+    eh = p.hN_ft + moved * _tan(g_t)
     while math.hypot(ex - p.x0_ft, ey - p.y0_ft) < 2.0 * p.turn_radius_ft and moved < 40 * step:
         ex += step * math.sin(back)
         ey += step * math.cos(back)
@@ -147,9 +149,9 @@ def dubins_reach(p: SiteProblem) -> tuple[float, str]:
 class _Builder:
     """Builds candidate manoeuvres from s_0 to the (possibly extended) end pose."""
 
-    def __init__(self, p: SiteProblem):
+    def __init__(self, p: SiteProblem, extra_ft: float = 0.0):
         self.p = p
-        ex, ey, eh, moved = dubins_end(p)
+        ex, ey, eh, moved = dubins_end(p, extra_ft)
         self.end = (ex, ey, p.chiN_deg, eh)
         self.moved_ft = moved
         self.target_loss = p.h0_ft - eh
@@ -268,12 +270,8 @@ def _loiter(p: SiteProblem, bld: _Builder, w: int, base: list[Segment], excess_f
     return None
 
 
-def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], float]) -> DubinsResult:
-    """The minimum-risk Dubins path from s_0 to s_N (with final approach), or why there is none.
-
-    ``risk_fn(segments) -> float`` scores a manoeuvre (lower is better; inf = prohibited).
-    """
-    bld = _Builder(p)
+def _candidates(p: SiteProblem, bld: _Builder, risk_fn, label: str = "") -> tuple[list, list[str]]:
+    """Every CSC candidate (and its altitude-matching variants) to ``bld``'s end, scored by ``risk_fn``."""
     cands: list[tuple[str, float, list[Segment]]] = []
     notes: list[str] = []
     for w in range(4):
@@ -296,7 +294,28 @@ def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], flo
         if not ok:
             notes.append(f"{WORDS[w]}: altitude error {err:+.0f} ft not recoverable")
         for lab, segs in ok:
-            cands.append((lab, float(risk_fn(tuple(segs))), segs))
+            cands.append((lab + (f" {label}" if label else ""), float(risk_fn(tuple(segs))), segs))
+    return cands, notes
+
+
+def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], float]) -> DubinsResult:
+    """The minimum-risk Dubins path from s_0 to s_N (with final approach), or why there is none.
+
+    ``risk_fn(segments) -> float`` scores a manoeuvre (lower is better; inf = prohibited).
+    """
+    bld = _Builder(p)
+    cands, notes = _candidates(p, bld, risk_fn)
+    # nothing flyable to the fix (typically too high and too close to burn the excess in a CSC):
+    # move the end out along the extended centreline, 0.1 R at a time, up to the validator's
+    # furthest approach start (d_f + 2R + 700 ft before the threshold)
+    k_max = int(2.0 * p.turn_radius_ft // (0.1 * p.turn_radius_ft))
+    for k in range(1, k_max + 1):
+        if cands:
+            break
+        bld = _Builder(p, extra_ft=k * 0.1 * p.turn_radius_ft)
+        cands, more = _candidates(p, bld, risk_fn, label=f"+{bld.moved_ft:.0f} ft final")
+        if cands:
+            notes = more
     if not cands:
         return DubinsResult(None, "no Dubins solution: " + "; ".join(notes))
     finite = [c for c in cands if math.isfinite(c[1])]

@@ -110,6 +110,9 @@ class SearchOptions:
     crossing_height_ft : threshold-crossing height the final glide aims at (50 ft; the code 0).
     final_reangle : "middle" (the final-turn straight re-angled so the final glide is mid-window),
         "window" (re-angled only to reach the window) or "none" (the code: the goal test fails).
+    lookahead_prohibited : a look-ahead ray ending in prohibited airspace "prune"s the child (the
+        code, a hidden constraint 2.6 NM ahead) or "penalise"s it (that ray counts g_a = 1); the
+        leg's own samples stay a hard constraint either way.
     heuristic_scale : factor on every heuristic weight (sigma H), 1 = the campaign's weights; < 1
         lets the exposure g lead, > 1 the heuristics (a portfolio member, not a method change).
     """
@@ -127,11 +130,13 @@ class SearchOptions:
     crossing_height_ft: float = TCH_FT
     final_reangle: str = "middle"
     heuristic_scale: float = 1.0
+    lookahead_prohibited: str = "prune"
 
     def __post_init__(self) -> None:
         for name, allowed in (("altitude_weight", tuple(ALTITUDE_WEIGHTS)),
                               ("altitude_weight_condition", WA_CONDITIONS), ("weight_switch", WEIGHT_SWITCHES),
-                              ("lookahead_dive", LOOKAHEAD_DIVES), ("final_reangle", FINAL_REANGLES)):
+                              ("lookahead_dive", LOOKAHEAD_DIVES), ("final_reangle", FINAL_REANGLES),
+                              ("lookahead_prohibited", ("prune", "penalise"))):
             if getattr(self, name) not in allowed:
                 raise ValueError(f"SearchOptions.{name} must be one of {allowed}, got {getattr(self, name)!r}")
         if not (isinstance(self.max_expansions, int) and self.max_expansions >= 1):
@@ -236,6 +241,7 @@ class SearchRun:
         cfg[K.C_PER_NODE] = float(opts.weight_switch == "per_node" and w_gp > 0)
         cfg[K.C_AW1:K.C_AWA + 1] = np.asarray(CAMPAIGN_WEIGHTS["airspace"]) * opts.heuristic_scale
         cfg[K.C_REANGLE] = float(opts.final_reangle != "none")
+        cfg[K.C_LOOK_PRUNE] = float(opts.lookahead_prohibited == "prune")
         cfg[K.C_CELL] = opts.cell_ft or lmin / 2.0 * math.sqrt(1.5 * math.sqrt(3.0))
         cfg[K.C_WK], cfg[K.C_WU], cfg[K.C_WN] = packed.weights
         cfg[K.C_JOINT] = float(w_gp > 0)

@@ -31,14 +31,14 @@ __all__ = ["C_R", "C_LMIN", "C_ADAPT_FLOOR", "C_ADAPT_SLOPE", "C_DH_DISC", "C_RI
            "C_GBG_SITE", "C_CELL", "C_WK", "C_WU", "C_WN", "C_JOINT", "C_ETAW", "C_HCROSS", "C_SUPP", "C_WA_LO",
            "C_WA_HI", "C_EMAX", "C_GBG_N", "C_GVFE_N", "C_CHI0", "C_DF", "C_X0", "C_Y0", "C_SEP_STEP", "C_MAX_EXP",
            "C_LOOK_DG", "C_WA_MODE", "C_PER_NODE", "C_AW1", "C_AW2", "C_AWCHI", "C_AWP", "C_AWA", "C_REANGLE",
-           "C_N", "INF", "WA_LINEAR", "WA_SQUARE", "WA_OFF"]
+           "C_LOOK_PRUNE", "C_N", "INF", "WA_LINEAR", "WA_SQUARE", "WA_OFF"]
 
 (C_R, C_LMIN, C_ADAPT_FLOOR, C_ADAPT_SLOPE, C_DH_DISC, C_RID, C_HN, C_XN, C_YN, C_CHIN, C_NX, C_NY,
  C_XT, C_YT, C_ZT, C_H0, C_DOPT, C_DL, C_DU, C_TAN_GOPT_SITE, C_CMIN, C_CMAX, C_GN_POS, C_G0_POS,
  C_W1, C_W2, C_WCHI, C_WP, C_WA, C_STEP, C_LOOK, C_GBG_SITE, C_CELL, C_WK, C_WU, C_WN, C_JOINT,
  C_ETAW, C_HCROSS, C_SUPP, C_WA_LO, C_WA_HI, C_EMAX, C_GBG_N, C_GVFE_N, C_CHI0, C_DF, C_X0, C_Y0,
  C_SEP_STEP, C_MAX_EXP, C_LOOK_DG, C_WA_MODE, C_PER_NODE, C_AW1, C_AW2, C_AWCHI, C_AWP, C_AWA, C_REANGLE,
- C_N) = range(61)
+ C_LOOK_PRUNE, C_N) = range(62)
 
 #: ``cfg[C_WA_MODE]`` values: the altitude weight's shape (see :func:`_wa`)
 WA_LINEAR, WA_SQUARE, WA_OFF = 0.0, 1.0, 2.0
@@ -137,7 +137,8 @@ def _hchi(cfg, x, y, h, d):
 
 @njit(cache=True)
 def _lookahead(cfg, grids, vals_tr, vals_co, vals_nf, fp, x, y, h, chi):
-    """h_a: mean g_a over 5 x 3 rays at 10 l_min; inf if a ray ends in prohibited airspace."""
+    """h_a: mean g_a over 5 x 3 rays at 10 l_min; a ray ending in prohibited airspace (Xi_n > 0.5)
+    makes it inf if ``C_LOOK_PRUNE`` (the code), else that ray counts g_a = 1 (the worst cost)."""
     no = np.zeros((0, 0, 0), dtype=np.uint8)
     return _lookahead_m(cfg, grids, vals_tr, vals_co, vals_nf, no, no, fp, x, y, h, chi)
 
@@ -159,7 +160,9 @@ def _lookahead_m(cfg, grids, vals_tr, vals_co, vals_nf, occ_co, occ_nf, fp, x, y
             qh = h - dd * math.tan(math.radians(cfg[C_GBG_SITE] + cfg[C_LOOK_DG] * j))
             ga, xn = _cost_ll_m(cfg, grids, vals_tr, vals_co, vals_nf, occ_co, occ_nf, qlat, qlon, qh)
             if xn > 0.5:
-                return INF
+                if cfg[C_LOOK_PRUNE] > 0.5:
+                    return INF
+                ga = 1.0
             s += ga
     return w * s / 15.0
 
