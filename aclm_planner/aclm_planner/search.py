@@ -29,8 +29,9 @@ Paper-vs-code choices (ALGORITHM.md 11.1 numbering):
 5. **One weight vector per campaign** as [P]: airspace [0.2, 0.2, 0.1, 0, 0.5], joint
    [0.1, 0.1, 0.05, 0.5, 0.25] with w_gp = 0.0925 (the code switches per node).
 6. Look-ahead dive angles gamma_bg^site + {0, 5, 10} deg as [P] (code: thirds up to 10 deg).
-7. Prohibited zones are **hard constraints** as the code (legs, look-ahead, start check),
-   checked on every leg (the code skips legs with w_a = 0), plus the validator's exact test.
+7. Prohibited zones are **hard constraints** on legs and at the start, as the code, checked on
+   every leg (the code skips legs with w_a = 0), plus the validator's exact test; in the
+   look-ahead a prohibited ray is a cost (g_a = 1), not a prune (``lookahead_prohibited``).
 15. The path ends on s_N's centreline: the final-turn Dubins ends at E (on the final, at
    most d_f - 1500 ft past the fix), then a straight final that crosses the threshold at
    ``THRESHOLD_CROSSING_HEIGHT_FT`` = 50 ft (the reference glides to z itself, which leaves
@@ -110,9 +111,10 @@ class SearchOptions:
     crossing_height_ft : threshold-crossing height the final glide aims at (50 ft; the code 0).
     final_reangle : "middle" (the final-turn straight re-angled so the final glide is mid-window),
         "window" (re-angled only to reach the window) or "none" (the code: the goal test fails).
-    lookahead_prohibited : a look-ahead ray ending in prohibited airspace "prune"s the child (the
-        code, a hidden constraint 2.6 NM ahead) or "penalise"s it (that ray counts g_a = 1); the
-        leg's own samples stay a hard constraint either way.
+    lookahead_prohibited : a look-ahead ray ending in prohibited airspace "penalise"s the child
+        (that ray counts g_a = 1; the default, measured better) or "prune"s it (the code: a hidden
+        constraint 2.6 NM ahead that emptied the open list at the root near P-56); the leg's own
+        samples stay a hard constraint either way.
     heuristic_scale : factor on every heuristic weight (sigma H), 1 = the campaign's weights; < 1
         lets the exposure g lead, > 1 the heuristics (a portfolio member, not a method change).
     """
@@ -130,7 +132,7 @@ class SearchOptions:
     crossing_height_ft: float = TCH_FT
     final_reangle: str = "middle"
     heuristic_scale: float = 1.0
-    lookahead_prohibited: str = "prune"
+    lookahead_prohibited: str = "penalise"
 
     def __post_init__(self) -> None:
         for name, allowed in (("altitude_weight", tuple(ALTITUDE_WEIGHTS)),
