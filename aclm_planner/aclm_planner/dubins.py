@@ -119,14 +119,15 @@ def dubins_end(p: SiteProblem, extra_ft: float = 0.0) -> tuple[float, float, flo
     return ex, ey, min(max(eh, lo), max(hi, lo)), moved
 
 
-def dubins_reach(p: SiteProblem) -> tuple[float, str]:
+def dubins_reach(p: SiteProblem, straight: str = "bg") -> tuple[float, str]:
     """Altitude to spare (ft; < 0: short) at the Dubins end pose, and the CSC word that gives it.
 
     The least-loss word of the four, flown with its straight at best glide gamma_bg of its
     course and its arcs at the turn table: if that word arrives at or above the end altitude
     of :func:`dubins_end`, the baseline reaches the site (slope reduction within
     [gamma_bg, gamma_FE] or S-turns absorb the rest); if no word does, no CSC path at the
-    aircraft's shallowest glide does. ``(-inf, "")`` when no word exists.
+    aircraft's shallowest glide does. ``(-inf, "")`` when no word exists. ``straight="ref"``
+    flies the straights at gamma_opt instead (the search's nominal angle).
     """
     ex, ey, eh, _ = dubins_end(p)
     tab, r = tables_for(p.glide), p.turn_radius_ft
@@ -135,7 +136,7 @@ def dubins_reach(p: SiteProblem) -> tuple[float, str]:
         ok, d1, ls, d2, psi = csc_word(p.x0_ft, p.y0_ft, p.chi0_deg, ex, ey, p.chiN_deg, r, w)
         if not ok:
             continue
-        loss = ls * _tan(tab.bg(psi))
+        loss = ls * _tan(tab.bg(psi) if straight == "bg" else tab.ref(psi))
         if abs(d1) > 1e-9:
             loss += r * math.radians(abs(d1)) * _tan(tab.turn(p.chi0_deg, d1))
         if abs(d2) > 1e-9:

@@ -18,6 +18,9 @@ from aclm_planner.validate import RunwayGeometry
 __all__ = ["to_local", "local_course_deg", "build_problem", "runway_geometry", "warm_up_kernels"]
 
 FT_TO_M = 0.3048
+#: spare altitude (ft) of the least-loss Dubins path at gamma_opt below which a site is flown
+#: as limited reachability (straights at gamma_bg)
+LIMITED_MARGIN_FT = 300.0
 WGS84 = Geod(ellps="WGS84")
 
 
@@ -48,8 +51,18 @@ def build_problem(frame, start: tuple[float, float, float, float], site, glide) 
     limited = site.slope_deg < g_opt
     if limited:
         g_opt = max(float(site.slope_deg), 0.5)
-    return SiteProblem(x0, y0, alt, chi0, xn, yn, fix.alt_ft, chin, xt, yt, rw.elevation_ft, glide,
-                       g_opt, float(site.gamma_bg_deg), bool(limited), float(glide.turn_radius_ft))
+    p = SiteProblem(x0, y0, alt, chi0, xn, yn, fix.alt_ft, chin, xt, yt, rw.elevation_ft, glide,
+                    g_opt, float(site.gamma_bg_deg), bool(limited), float(glide.turn_radius_ft))
+    if not limited:
+        # course-aware limited reachability: the straight-line slope ignores the turns; if the
+        # least-loss Dubins path at gamma_opt arrives with less than LIMITED_MARGIN_FT to spare,
+        # straights are flown at best glide (the search otherwise arrives near the fix too low
+        # for the final-glide window: most search failures on marginal sites, issue 11)
+        from aclm_planner.dubins import dubins_reach
+
+        if dubins_reach(p, straight="ref")[0] < LIMITED_MARGIN_FT:
+            p.limited, p.gamma_opt_site_deg = True, float(site.gamma_bg_deg)
+    return p
 
 
 def runway_geometry(problem: SiteProblem) -> RunwayGeometry:
