@@ -29,11 +29,12 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
 from aclm_planner.aircraft import load_airframe
 from aclm_planner.glide import GlideModel, GlideModelError, Wind
+from aclm_planner.paths import FlightPath
 from aclm_planner.plan_result import CandidatePath, PlanResult, path_waypoints
 from aclm_planner.planner_setup import build_problem, runway_geometry, to_local
 from aclm_planner.risk import RiskEvaluator
@@ -50,22 +51,31 @@ SELECT_DT_S = 0.5  #: time step of the risk used to choose among Dubins candidat
 class AnytimeOptions:
     """How the planner uses its time after the first search plan (anytime search).
 
-    budget_pops : search pops (all runs of the call) after which no further improvement is
-        sought once a search plan exists - the deterministic budget: the same state gives the
+    budget_pops : search pops (all runs of the call) after the first valid search plan, after
+        which no further improvement is sought - the deterministic budget: the same state gives the
         same plan on any machine load, unless the wall-clock cap below ends it first.
     budget_s : wall-clock cap of the improvement, s after the call (and never past the
         deadline); before any search plan exists the search may use the whole deadline.
     continue_after_goal : keep popping the same search tree for later, lower-risk goals.
     max_goals_per_run : goals taken from one search tree at most.
     portfolio : further SearchOptions run at the same site, in order, while the budget lasts
-        (and, if the first run failed, to find a search plan at all).
+        (and, if the first run failed, to find a search plan at all); None = the primary options
+        with each of ``DEFAULT_PORTFOLIO_OVERRIDES``; () = none.
+    rescue : SearchOptions overrides of the primary options, each run at a site where the
+        primary (and portfolio) found no search plan, before the next site is tried; default:
+        the look-ahead's prohibited rays as prunes (the code) - the two settings fail on
+        different states.
+    tail_shortcuts : cut points of the local refinement of the best search plan (its tail from a
+        segment end replaced by the minimum-risk Dubins path from there); 0 = none.
     """
 
     budget_pops: int = 40000
     budget_s: float = 3.0
     continue_after_goal: bool = True
     max_goals_per_run: int = 64
-    portfolio: tuple[SearchOptions, ...] = ()
+    portfolio: tuple[SearchOptions, ...] | None = None
+    tail_shortcuts: int = 8
+    rescue: tuple[tuple[tuple[str, object], ...], ...] = ((("altitude_weight", "linear"),),)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.budget_s) and self.budget_s > 0):
@@ -76,8 +86,14 @@ class AnytimeOptions:
             raise ValueError(f"AnytimeOptions.max_goals_per_run must be >= 1, got {self.max_goals_per_run!r}")
 
 
+#: Default portfolio: the variants of the primary options that found the best plans where the
+#: primary did not (issue 11 measurements, docs/benchmarks/plan_quality.md)
+DEFAULT_PORTFOLIO_OVERRIDES: tuple[dict, ...] = ({"altitude_weight": "square"}, {"heuristic_scale": 0.5},
+                                                 {"lookahead_dive": "code"})
+
 #: One search, first goal only: the method as published (no anytime improvement).
-SINGLE_SHOT = AnytimeOptions(budget_pops=1, budget_s=1e9, continue_after_goal=False)
+SINGLE_SHOT = AnytimeOptions(budget_pops=1, budget_s=1e9, continue_after_goal=False, portfolio=(), tail_shortcuts=0,
+                             rescue=())
 
 
 class AircraftState(tuple):
@@ -115,6 +131,9 @@ class Planner:
         self.glide_factory = glide_factory or (lambda wind: GlideModel(self.airframe, wind))
         self.selection_options = selection_options
         self.anytime = anytime or AnytimeOptions()
+        pf = self.anytime.portfolio
+        self._portfolio = (tuple(replace(self.search.options, **o) for o in DEFAULT_PORTFOLIO_OVERRIDES)
+                           if pf is None else tuple(pf))
         self.runways = list(runways) if runways is not None else _default_runways(scenario)
         self._glides: dict[tuple[float, float], object] = {}
         self.ready = False
@@ -200,22 +219,28 @@ class Planner:
         improve = _Improver(self, start, glide, ev, t0, on_provisional, baseline)
         statuses, expansions, stop_reason = [], 0, ""
         found, found_k = None, -1
-        variants = (self.search.options, *self.anytime.portfolio)
+        primary = self.search.options
+        variants = (primary, *self._portfolio)
+        rescues = tuple(replace(primary, **dict(r)) for r in self.anytime.rescue)
         budget_end = t0 + min(float(deadline_s), self.anytime.budget_s)
         for k, site in enumerate(ranking.ranked):
             problem = build_problem(self.scenario.frame, start, site, glide)
-            for m, opts in enumerate(variants):
-                if m > 0 and improve.search is not None and improve.spent(budget_end):
-                    break
+            for m, opts in enumerate(variants + rescues):
+                if m >= len(variants) and improve.search is not None:
+                    break  # a rescue runs only while this site has no search plan
+                if 0 < m < len(variants) and improve.search is not None and improve.spent(budget_end):
+                    continue
                 run = self.search.start(problem, opts)
                 status, reason = self._drive(run, improve, site, problem, deadline, budget_end, should_cancel)
                 expansions += run.expansions
-                label = site.label if m == 0 else f"{site.label} (variant {m})"
+                label = site.label if m == 0 else f"{site.label} ({'variant' if m < len(variants) else 'rescue'} {m})"
                 statuses.append((label, status if run.goals == [] else f"{len(run.goals)} goals", run.expansions))
                 if reason:
                     stop_reason = reason
                     break
             if improve.search is not None:
+                if self.anytime.tail_shortcuts > 0 and not improve.spent(budget_end):
+                    improve.refine(site, problem, self.anytime.tail_shortcuts, budget_end)
                 found, found_k = improve.search, k
                 break
             if stop_reason:
@@ -262,8 +287,10 @@ class Planner:
             if status == 1:
                 improve.offer(run, site, problem)
                 goals_left -= 1
+                # each tree of the portfolio gets an equal share of the improvement budget
+                limit = run.expansions + self.anytime.budget_pops // (1 + len(self._portfolio))
                 if not (self.anytime.continue_after_goal and goals_left > 0 and not improve.spent(budget_end)
-                        and run.resume()):
+                        and run.resume(pop_limit=limit)):
                     return "goal", ""
                 continue
             if status != 0:
@@ -367,25 +394,70 @@ class _Improver:
         self.invalid: CandidatePath | None = None
         self.goals = 0
         self.pops = 0  # search pops so far, all runs
+        self.first_plan_pops: int | None = None  # pops when the first valid search plan was found
 
     def spent(self, budget_end: float) -> bool:
-        """The improvement budget is used up: pops (deterministic) or the wall-clock cap."""
-        return self.pops >= self.planner.anytime.budget_pops or time.perf_counter() >= budget_end
+        """The improvement budget is used up: pops since the first search plan (deterministic) or
+        the wall-clock cap."""
+        if self.first_plan_pops is None:
+            return time.perf_counter() >= budget_end
+        return (self.pops - self.first_plan_pops >= self.planner.anytime.budget_pops
+                or time.perf_counter() >= budget_end)
 
     def offer(self, run, site, problem) -> None:
         self.goals += 1
-        path = run.path()
+        self._consider(run.path(), site, problem,
+                       f"gradient-guided search, goal {len(run.goals)} after {run.expansions} expansions")
+
+    def refine(self, site, problem, n_cuts: int, budget_end: float) -> None:
+        """Tail shortcuts of the best search plan: keep its first segments, fly the rest as the
+        minimum-risk Dubins path from there (a local optimisation of the found path).
+
+        Cut points are segment ends in the second half of the manoeuvre (so at least half of the
+        plan stays the search's own; a cut nearer the start would make it a Dubins path from
+        almost s_0), ``n_cuts`` of them spread evenly; each variant is scored and validated like a
+        goal.
+        """
+        from aclm_planner.dubins import min_risk_dubins
+        from aclm_planner.paths import PathBuilder
+
+        best = self.search
+        segs = best.path.manoeuvre().segments
+        first = max(1, (len(segs) + 1) // 2)
+        if len(segs) - first < 1:
+            return
+        step = max(1, (len(segs) - first) // n_cuts)
+        obj = self.planner.campaign
+        for i in range(len(segs) - 1, first - 1, -step):
+            if time.perf_counter() >= budget_end:
+                return
+            x, y, c, h = segs[i - 1].end()
+            sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h)
+            tail = min_risk_dubins(sub, lambda ss: self.ev.objective(ss, obj, SELECT_DT_S)).path
+            if tail is None:
+                continue
+            b = PathBuilder(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft)
+            b.segments = list(segs[:i])
+            b.approach_index = i + tail.approach_index
+            b.segments += list(tail.segments)
+            b.x, b.y, b.c, b.h = tail.segments[-1].end()
+            meta = dict(best.path.meta, tail_shortcut_segment=i, tail=tail.meta.get("candidate", ""))
+            self._consider(FlightPath(tuple(b.segments), "search", b.approach_index, meta), site, problem,
+                           f"{best.reason}; tail from segment {i} by the minimum-risk Dubins "
+                           f"({tail.meta.get('candidate', '')})")
+
+    def _consider(self, path, site, problem, reason: str) -> None:
         obj = self.ev.objective(path.manoeuvre().segments, self.planner.campaign)
         if not obj < self.search_obj:
             return
-        cand = self.planner._candidate("search", path, site, problem, self.start, self.glide, self.ev,
-                                       f"gradient-guided search, goal {len(run.goals)} after {run.expansions} "
-                                       "expansions")
+        cand = self.planner._candidate("search", path, site, problem, self.start, self.glide, self.ev, reason)
         if not cand.valid:
             if self.invalid is None:
                 self.invalid = cand
             return
         self.search, self.search_obj = cand, obj
+        if self.first_plan_pops is None:
+            self.first_plan_pops = self.pops
         if obj < self.published:
             self.published = obj
             self.trace.append((time.perf_counter() - self.t0, "search", obj))

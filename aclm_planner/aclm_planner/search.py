@@ -317,10 +317,18 @@ class SearchRun:
             self.goals.append((int(self.st[4]), self.out.copy()))
         return self.status
 
-    def resume(self) -> bool:
+    def resume(self, pop_limit: int | None = None) -> bool:
         """After a goal, let :meth:`advance` look for the next one; False if the run is spent
-        (pop limit reached or open list empty), and the status stays as it was."""
-        if self.status != 1 or self.st[2] >= self.opts.max_expansions or self.st[1] == 0:
+        (pop limit reached or open list empty), and the status stays as it was.
+
+        ``pop_limit`` raises the run's pop limit (``max_expansions`` is the failure criterion of a
+        search that has found nothing; an anytime search that has found a plan may go on).
+        """
+        if pop_limit is not None and pop_limit > self.cfg[K.C_MAX_EXP]:
+            # the node store holds 5 children per pop of max_expansions; the kernel stops (status
+            # 2) when it is full, so a raised limit stays safe
+            self.cfg[K.C_MAX_EXP] = float(pop_limit)
+        if self.status != 1 or self.st[2] >= self.cfg[K.C_MAX_EXP] or self.st[1] == 0:
             return False
         self.status = 0
         self.st[3] = 0
