@@ -6,14 +6,21 @@ on_provisional=None)``:
 1. Input checks (never an exception): NaN / non-finite state, state outside the scenario
    region, wind beyond the glide model, deadline <= 0 -> no plan, the matching
    ``PlanErrorCode``; a start with Xi_n(s_0) > 0 or inside a prohibited polyhedron ->
-   ``NEAR_PROHIBITED`` (-2); no reachable site -> ``UNREACHABLE`` (-1).
-2. Sites ranked by utility (:func:`aclm_planner.selection.rank_sites`).
-3. The minimum-risk Dubins baseline to the best site (milliseconds); if valid it is
-   handed to ``on_provisional(result)`` at once, so a plan exists within the deadline.
-4. The search, best site first, alternates in descending utility while it fails
-   (iteration limit or empty open list), polled in chunks for the deadline and
+   ``NEAR_PROHIBITED`` (-2).
+2. Sites ranked by utility (:func:`aclm_planner.selection.rank_sites`), whose reachability
+   test is the only one: the planner plans to exactly the ranked sites; none ranked ->
+   ``NO_REACHABLE_SITE`` with every site and its reason.
+3. The minimum-risk Dubins baseline to the best site (or the first ranked site where it is
+   valid), in milliseconds; if valid it is handed to ``on_provisional(result)`` at once.
+4. The anytime search (:class:`AnytimeOptions`), best site first: the primary search tree and
+   the portfolio's trees, each resumed after every goal for later, lower-risk goals; a rescue
+   tree where none found a plan; then tail shortcuts of the best plan. Every goal is scored
+   on the campaign objective and validated; each valid plan better than every earlier one
+   goes to ``on_provisional`` as it appears. The improvement budget is counted in search pops
+   (deterministic: the same state gives the same plan) with a wall-clock cap; alternates in
+   descending utility only where no tree found a plan. Polled in chunks for the deadline and
    ``should_cancel()``.
-5. Choice: the lower-risk **valid** candidate of {search path, Dubins path to the same
+5. Choice: the lower-risk **valid** candidate of {best search plan, Dubins path to the same
    site} on the campaign's objective (sigma_a; sigma_t in the joint campaign); ties go to
    the search. The other valid candidate is the ``alternative``.
 
@@ -67,6 +74,8 @@ class AnytimeOptions:
         different states.
     tail_shortcuts : cut points of the local refinement of the best search plan (its tail from a
         segment end replaced by the minimum-risk Dubins path from there); 0 = none.
+    shortcut_keep : fraction of the plan's manoeuvre segments a tail shortcut keeps at least
+        (0.5: the first half stays the search's own).
     """
 
     budget_pops: int = 40000
@@ -75,6 +84,7 @@ class AnytimeOptions:
     max_goals_per_run: int = 64
     portfolio: tuple[SearchOptions, ...] | None = None
     tail_shortcuts: int = 8
+    shortcut_keep: float = 0.5
     rescue: tuple[tuple[tuple[str, object], ...], ...] = ((("altitude_weight", "linear"),),)
 
     def __post_init__(self) -> None:
@@ -239,7 +249,7 @@ class Planner:
                     stop_reason = reason
                     break
             if improve.search is not None:
-                if self.anytime.tail_shortcuts > 0 and not improve.spent(budget_end):
+                if self.anytime.tail_shortcuts > 0 and time.perf_counter() < budget_end:  # not a pop budget
                     improve.refine(site, problem, self.anytime.tail_shortcuts, budget_end)
                 found, found_k = improve.search, k
                 break
@@ -413,17 +423,17 @@ class _Improver:
         """Tail shortcuts of the best search plan: keep its first segments, fly the rest as the
         minimum-risk Dubins path from there (a local optimisation of the found path).
 
-        Cut points are segment ends in the second half of the manoeuvre (so at least half of the
-        plan stays the search's own; a cut nearer the start would make it a Dubins path from
-        almost s_0), ``n_cuts`` of them spread evenly; each variant is scored and validated like a
-        goal.
+        Cut points are segment ends after the first ``shortcut_keep`` of the manoeuvre's segments
+        (so that much of the plan stays the search's own; a cut near the start would make it a
+        Dubins path from almost s_0), ``n_cuts`` of them spread evenly; each variant is scored and
+        validated like a goal.
         """
         from aclm_planner.dubins import min_risk_dubins
         from aclm_planner.paths import PathBuilder
 
         best = self.search
         segs = best.path.manoeuvre().segments
-        first = max(1, (len(segs) + 1) // 2)
+        first = max(1, math.ceil(len(segs) * self.planner.anytime.shortcut_keep))
         if len(segs) - first < 1:
             return
         step = max(1, (len(segs) - first) // n_cuts)
