@@ -53,8 +53,8 @@ def test_budget_curve__best_so_far_at_each_budget():
     # at 10 ms: no plan yet anywhere; at 30 ms the two Dubins plans (4, 2); at 100 ms the search plans too
     assert by_b[10.0]["without_plan"] == 3 and by_b[10.0]["mean"] is None
     assert by_b[30.0]["without_plan"] == 1 and by_b[30.0]["mean"] == pytest.approx(3.0)
-    assert by_b[30.0]["mean_ratio_to_final"] == pytest.approx((4.0 + 1.0) / 2)
-    assert by_b[100.0]["mean"] == pytest.approx((1.0 + 2.0 + 3.0) / 3) and by_b[100.0]["mean_ratio_to_final"] == 1.0
+    assert by_b[30.0]["at_final"] == pytest.approx(1 / 3)  # case 1's Dubins 2.0 is final; case 0 improves to 1.0
+    assert by_b[100.0]["mean"] == pytest.approx((1.0 + 2.0 + 3.0) / 3) and by_b[100.0]["at_final"] == 1.0
     assert by_b[100.0]["search_share"] == pytest.approx(2 / 3)
 
 

@@ -47,6 +47,7 @@ __all__ = ["DubinsResult", "min_risk_dubins", "csc_segments", "append_final_appr
 ALT_MATCH_FT = 3.0  #: |err| band of "as built"
 STURN_ACCEPT_FT = 5.0  #: S-turn acceptance band
 X_MAX_FT = 40.0 * 6076.1155  #: largest S-turn offset tried
+EXTENSION_FRACTIONS = (0.25, 0.5, 1.0, 1.5, 2.0)  #: end extensions tried (x R) when nothing meets the fix
 
 
 @dataclass
@@ -307,13 +308,12 @@ def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], flo
     bld = _Builder(p)
     cands, notes = _candidates(p, bld, risk_fn)
     # nothing flyable to the fix (typically too high and too close to burn the excess in a CSC):
-    # move the end out along the extended centreline, 0.1 R at a time, up to the validator's
-    # furthest approach start (d_f + 2R + 700 ft before the threshold)
-    k_max = int(2.0 * p.turn_radius_ft // (0.1 * p.turn_radius_ft))
-    for k in range(1, k_max + 1):
+    # move the end out along the extended centreline, up to the validator's furthest approach
+    # start (d_f + 2R + 700 ft before the threshold); five tries keep the failure case cheap
+    for frac in EXTENSION_FRACTIONS:
         if cands:
             break
-        bld = _Builder(p, extra_ft=k * 0.1 * p.turn_radius_ft)
+        bld = _Builder(p, extra_ft=frac * p.turn_radius_ft)
         cands, more = _candidates(p, bld, risk_fn, label=f"+{bld.moved_ft:.0f} ft final")
         if cands:
             notes = more

@@ -52,6 +52,9 @@ from aclm_planner.validate import validate_plan
 __all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState", "AnytimeOptions", "SINGLE_SHOT"]
 
 SELECT_DT_S = 0.5  #: time step of the risk used to choose among Dubins candidates (final figures use 0.05 s)
+#: dense step (ft) of the time profile of that choice (the final figures use 20 ft): the choice
+#: only ranks candidates, and the profile, not the integral, was most of the baseline's time
+SELECT_STEP_FT = 200.0
 
 
 @dataclass(frozen=True)
@@ -364,7 +367,7 @@ class Planner:
 
         problem = build_problem(self.scenario.frame, start, site, glide)
         obj = self.campaign
-        res = min_risk_dubins(problem, lambda segs: ev.objective(segs, obj, SELECT_DT_S))
+        res = min_risk_dubins(problem, lambda segs: ev.coarse(SELECT_STEP_FT).objective(segs, obj, SELECT_DT_S))
         if res.path is None:
             return None if not res.candidates else CandidatePath(
                 "dubins", None, _inf_risk(), _no_report(res.reason), res.reason, site.label)
@@ -443,7 +446,7 @@ class _Improver:
                 return
             x, y, c, h = segs[i - 1].end()
             sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h)
-            tail = min_risk_dubins(sub, lambda ss: self.ev.objective(ss, obj, SELECT_DT_S)).path
+            tail = min_risk_dubins(sub, lambda ss: self.ev.coarse(SELECT_STEP_FT).objective(ss, obj, SELECT_DT_S)).path
             if tail is None:
                 continue
             b = PathBuilder(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft)

@@ -118,6 +118,16 @@ class RiskEvaluator:
         self._packed = _packed(scenario)
         self._last: tuple[tuple, tuple] | None = None  # (segments, profile) of the last path
 
+    def coarse(self, step_ft: float = 200.0) -> RiskEvaluator:
+        """A twin whose time profile uses dense points every ``step_ft`` (cached): for ranking
+        candidate paths only - arcs of R = 3000 ft are then chords within 1.7 ft - never for the
+        reported figures."""
+        twin = getattr(self, "_coarse", None)
+        if twin is None or twin.fine_step_ft != step_ft:
+            twin = RiskEvaluator(self.scenario, self.ground_speed_kt, fine_step_ft=step_ft)
+            self._coarse = twin
+        return twin
+
     def _ground_speed(self, course_deg: np.ndarray, airspeed_kt: np.ndarray) -> np.ndarray:
         """Ground speed (kt): the glide model's wind triangle compiled when it is the standard one."""
         owner = getattr(self.ground_speed_kt, "__self__", None)

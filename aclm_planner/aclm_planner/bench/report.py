@@ -206,13 +206,13 @@ def _anytime(summary: dict) -> list[str]:
         lines += [f"Best {summary.get('objective', 'objective')} reached within each time budget (from each case's "
                   "trace of plans that became the best; a run with a smaller budget delivers exactly the best "
                   "plan of the trace before that budget, the search being deterministic):", "",
-                  "| budget | cases with a plan | mean (s) | median (s) | search plan share | mean best / final |",
+                  "| budget | cases with a plan | mean (s) | median (s) | search plan share | at final quality |",
                   "|---:|---:|---:|---:|---:|---:|"]
         for c in curve:
             def f(v, fmt="{:.3f}"):
                 return "–" if v is None else fmt.format(v)
             lines.append(f"| {c['budget_ms']:g} ms | {c['cases'] - c['without_plan']} / {c['cases']} | {f(c['mean'])} | "
-                         f"{f(c['median'])} | {f(c['search_share'], '{:.0%}')} | {f(c['mean_ratio_to_final'])} |")
+                         f"{f(c['median'])} | {f(c['search_share'], '{:.0%}')} | {f(c['at_final'], '{:.0%}')} |")
         lines.append("")
     return lines
 

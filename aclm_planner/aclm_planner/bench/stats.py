@@ -129,14 +129,15 @@ def budget_curve(records: list[CaseRecord], budgets_ms: tuple[float, ...] = BUDG
     """Best objective reached within each time budget, from the per-case anytime traces.
 
     Over the cases whose trace is non-empty: at budget B a case's figure is the lowest
-    objective of its trace at t <= B (no plan yet: excluded from the mean, counted in
-    ``without_plan``); ``mean_ratio_to_final`` is the mean of (best at B) / (final best), on the
-    cases with a plan at B and a final objective > 0 (0/0 counts as 1).
+    objective of its trace at t <= B (no plan yet: excluded from the means, counted in
+    ``without_plan``); ``at_final`` is the share of all traced cases whose figure at B is
+    already within epsilon (2 %, the comparison rule) of their final one; ``search_share`` the
+    share of cases with a plan at B whose best plan then is a search plan.
     """
     traced = [(r, parse_trace(r.trace)) for r in records if r.trace]
     out = []
     for b in budgets_ms:
-        vals, ratios, without, search = [], [], 0, 0
+        vals, at_final, without, search = [], 0, 0, 0
         for _, tr in traced:
             seen = [(m, o) for t, m, o in tr if t <= b]
             if not seen:
@@ -146,13 +147,13 @@ def budget_curve(records: list[CaseRecord], budgets_ms: tuple[float, ...] = BUDG
             final = tr[-1][2]
             vals.append(o)
             search += m == "search"
-            ratios.append(1.0 if o == final else (o / final if final > 0 else math.inf))
+            at_final += o == final or (math.isfinite(o) and abs(o - final) <= EPSILON * max(o, final))
         finite = [v for v in vals if math.isfinite(v)]
         out.append({"budget_ms": b, "cases": len(traced), "without_plan": without,
                     "mean": float(np.mean(finite)) if finite else None,
                     "median": float(np.median(finite)) if finite else None,
                     "search_share": search / len(vals) if vals else None,
-                    "mean_ratio_to_final": float(np.mean(ratios)) if ratios else None})
+                    "at_final": at_final / len(traced) if traced else None})
     return out
 
 
