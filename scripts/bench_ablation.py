@@ -93,7 +93,8 @@ def _write(args, rows) -> None:
              "objective = sigma_a (airspace) or sigma_t (joint), s; means over the cases where that plan exists;",
              "delivered = the lower of search and Dubins, over every case with a plan.", "",
              "| scenario | campaign | variant | what | search failures | search better % | search mean | "
-             "Dubins mean | delivered mean | median ms | invalid |", "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
+             "Dubins mean | delivered mean | median ms | invalid |",
+             "|---|---|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for scn, camp, label, what, r in rows:
         pct = "–" if r["search_better_pct"] is None else f"{r['search_better_pct']:.1f}"
         lines.append(f"| {scn} | {camp} | {label} | {what} | {r['search_failures']} | {pct} (of {r['significant']}) | "

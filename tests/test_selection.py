@@ -177,9 +177,9 @@ def test_sites_cli__reference_scenario(capsys, reference_dir):
 
 @pytest.mark.reference
 def test_sites_cli__reference_scenario_ranks_as_the_planner(capsys, reference_dir):
+    from aclm_airspace.scenario import load_scenario
     from aclm_planner.glide_reference import glide_factory_for
     from aclm_planner.planner import Planner
-    from aclm_airspace.scenario import load_scenario
 
     argv = ["--lat", str(S0[0]), "--lon", str(S0[1]), "--alt-ft", str(S0[2]), "--course-deg", "1.5",
             "--wind", "7@290", "--scenario", "ggs-reference", "--reference-dir", str(reference_dir), "--json"]

@@ -12,11 +12,11 @@ bad arguments or an unusable scenario, airframe or output directory.
 from __future__ import annotations
 
 import argparse
-from dataclasses import fields
-from typing import Any
 import os
 import sys
+from dataclasses import fields
 from pathlib import Path
+from typing import Any
 
 from aclm_planner.bench.runner import CAMPAIGNS, BenchConfig, run_campaign
 

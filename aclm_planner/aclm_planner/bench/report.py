@@ -192,6 +192,10 @@ def render_report(summary: dict, plots: list[str] | None = None) -> str:
     return "\n".join(lines)
 
 
+def _opt(value: float | None, fmt: str = "{:.3f}") -> str:
+    return "–" if value is None else fmt.format(value)
+
+
 def _anytime(summary: dict) -> list[str]:
     """Time to the first validated plan and the anytime curve (best objective against time budget)."""
     lines = ["## First plan and anytime improvement", ""]
@@ -209,10 +213,9 @@ def _anytime(summary: dict) -> list[str]:
                   "| budget | cases with a plan | mean (s) | median (s) | search plan share | at final quality |",
                   "|---:|---:|---:|---:|---:|---:|"]
         for c in curve:
-            def f(v, fmt="{:.3f}"):
-                return "–" if v is None else fmt.format(v)
-            lines.append(f"| {c['budget_ms']:g} ms | {c['cases'] - c['without_plan']} / {c['cases']} | {f(c['mean'])} | "
-                         f"{f(c['median'])} | {f(c['search_share'], '{:.0%}')} | {f(c['at_final'], '{:.0%}')} |")
+            lines.append(f"| {c['budget_ms']:g} ms | {c['cases'] - c['without_plan']} / {c['cases']} | "
+                         f"{_opt(c['mean'])} | {_opt(c['median'])} | {_opt(c['search_share'], '{:.0%}')} | "
+                         f"{_opt(c['at_final'], '{:.0%}')} |")
         lines.append("")
     return lines
 
