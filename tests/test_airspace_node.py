@@ -12,6 +12,7 @@ from ros_testing import RosHarness
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 
+from aclm_airspace.scenario import PROVENANCES
 from aclm_msgs_json import PlanErrorCode, encode, make
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
 
@@ -63,7 +64,7 @@ def test_markers_and_summary_are_latched_for_late_joiners(harness):
     assert {"nofly", "corridors"} <= namespaces
     assert len([m for m in markers[0].markers if m.ns == "nofly"]) == len(h.node.scenario.nofly)
     provenances = {layer["provenance"] for layer in summary[0]["layers"]}
-    assert provenances <= {"measured", "modelled", "approximate", "reference"} and provenances
+    assert provenances <= set(PROVENANCES) and provenances
 
 
 def test_malformed_query_with_request_id_gets_an_error_reply(harness):

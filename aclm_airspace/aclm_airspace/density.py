@@ -2,11 +2,10 @@
 
 Inputs (WGS84 degrees; altitude feet MSL inside the library):
 
-* OpenSky state-vector CSV (``time, icao24, lat, lon, ..., onground, ..., baroaltitude,
-  geoaltitude``; altitudes in **metres** as OpenSky writes them). ``geoaltitude`` is used
-  when present, else ``baroaltitude``. Rows are split into flights per ``icao24`` and at
-  time gaps > ``max_gap_s``; ground rows, NaN / out-of-range positions and points implying
-  more than ``max_speed_kt`` from the previous kept point are dropped.
+* ADS-B state vectors: the OpenSky CSV (altitudes in metres), the ``traffic`` package's gzip'd
+  JSON records and the Parquet that ``traffic`` / ``pyopensky`` write (altitudes in feet), read by
+  :mod:`aclm_airspace.statevectors`, which drops ground, positionless, stale and implausible
+  points (counted) and splits each aircraft's track into flights at time gaps > ``max_gap_s``.
 * Per-flight CSV: ``flight_id, lat_deg, lon_deg, alt_ft`` in flight order.
 
 Construction (paper section III / ALGORITHM.md 5.1): each flight is resampled every
@@ -25,7 +24,8 @@ import numpy as np
 from aclm_airspace.frames import FT_TO_M, LocalFrame
 from aclm_airspace.grids import RegularGrid
 
-__all__ = ["Flight", "AdsbError", "read_opensky_csv", "read_flight_csv", "resample_flight", "density_grid"]
+__all__ = ["Flight", "AdsbError", "read_opensky_csv", "read_state_vector_flights", "read_flight_csv", "resample_flight",
+           "density_grid"]
 
 M_TO_FT = 1.0 / FT_TO_M
 
@@ -70,54 +70,22 @@ def _num(text: str, path: Path, line: int, col: str) -> float:
         raise AdsbError(f"{path}: record {line} column {col!r}: not a number: {text!r}") from None
 
 
+def read_state_vector_flights(path: str | Path, max_gap_s: float = 300.0, max_speed_kt: float = 800.0,
+                              max_position_age_s: float = 15.0, progress: bool = False):
+    """Any state-vector file (OpenSky CSV, traffic JSON records, Parquet; see
+    :mod:`aclm_airspace.statevectors`) -> (flights, :class:`~aclm_airspace.statevectors.FilterStats`)."""
+    from aclm_airspace.statevectors import flights_from_states, read_state_vectors
+
+    flights, stats = flights_from_states(read_state_vectors(path, progress), max_gap_s, max_speed_kt,
+                                         max_position_age_s)
+    if not flights:
+        raise AdsbError(f"{path}: no airborne flight with at least 2 valid points ({stats.sentence()})")
+    return flights, stats
+
+
 def read_opensky_csv(path: str | Path, max_gap_s: float = 300.0, max_speed_kt: float = 800.0) -> list[Flight]:
     """Read OpenSky state vectors into flights (see module docstring)."""
-    path = Path(path)
-    header, rows = _rows(path, ("time", "icao24", "lat", "lon"))
-    alt_col = "geoaltitude" if "geoaltitude" in header else "baroaltitude" if "baroaltitude" in header else None
-    if alt_col is None:
-        raise AdsbError(f"{path}: header lacks 'geoaltitude' and 'baroaltitude'")
-    ix = {c: header.index(c) for c in header}
-    by_id: dict[str, list[tuple[float, float, float, float]]] = {}
-    for n, r in enumerate(rows, start=2):
-        if len(r) != len(header):
-            raise AdsbError(f"{path}: record {n} has {len(r)} fields, header has {len(header)}")
-        if "onground" in ix and r[ix["onground"]].strip().lower() in ("true", "1", "t"):
-            continue
-        t = _num(r[ix["time"]], path, n, "time")
-        lat = _num(r[ix["lat"]], path, n, "lat")
-        lon = _num(r[ix["lon"]], path, n, "lon")
-        alt = _num(r[ix[alt_col]], path, n, alt_col)
-        if alt_col == "geoaltitude" and math.isnan(alt) and "baroaltitude" in ix:
-            alt = _num(r[ix["baroaltitude"]], path, n, "baroaltitude")
-        if not all(map(math.isfinite, (t, lat, lon, alt))) or abs(lat) > 90 or abs(lon) > 180:
-            continue
-        alt_ft = alt * M_TO_FT
-        if not -2000.0 <= alt_ft <= 60000.0:
-            continue
-        by_id.setdefault(r[ix["icao24"]].strip().lower(), []).append((t, lat, lon, alt_ft))
-    flights: list[Flight] = []
-    for icao, pts in by_id.items():
-        a = np.array(sorted(pts))
-        kept = [0]
-        for k in range(1, len(a)):
-            prev = a[kept[-1]]
-            dt = a[k, 0] - prev[0]
-            if dt <= 0:
-                continue
-            coslat = math.cos(math.radians(prev[1]))
-            dist_nm = math.hypot((a[k, 1] - prev[1]) * 60.0, (a[k, 2] - prev[2]) * 60.0 * coslat)
-            if dt <= max_gap_s and dist_nm / (dt / 3600.0) > max_speed_kt:
-                continue  # implausible jump
-            kept.append(k)
-        a = a[kept]
-        breaks = np.flatnonzero(np.diff(a[:, 0]) > max_gap_s) + 1
-        for m, seg in enumerate(np.split(a, breaks)):
-            if len(seg) >= 2:
-                flights.append(Flight(f"{icao}#{m}", seg[:, 1], seg[:, 2], seg[:, 3]))
-    if not flights:
-        raise AdsbError(f"{path}: no airborne flight with at least 2 valid points")
-    return flights
+    return read_state_vector_flights(path, max_gap_s, max_speed_kt)[0]
 
 
 def read_flight_csv(path: str | Path) -> list[Flight]:

@@ -4,6 +4,9 @@
 
 * ``"dc"`` - the embedded Washington, D.C. scenario (``aclm_airspace/data/dc/manifest.yaml``),
   compiled on first use and cached;
+* ``"paris"`` - Paris from real ADS-B (``aclm_airspace/data/paris/manifest.yaml``; the recording is
+  read from ``$ACLM_ADSB_DIR``, default ``<repo>/../shared/adsb``, or fetched with
+  ``aclm-airspace fetch-adsb``), compiled on first use and cached;
 * ``"ggs-reference"`` - the authors' reference data read from ``$ACLM_REFERENCE_DIR``
   (default ``<repo>/../shared/ggs_aclm``), compiled on first use and cached;
 * a manifest path (``.yaml``/``.yml``/``.json``; compiled and cached) or a compiled ``.npz``.
@@ -34,12 +37,15 @@ from aclm_airspace.grids import RegularGrid
 from aclm_airspace.polyhedra import PolyhedronSet
 
 __all__ = ["Scenario", "SiteSource", "Layer", "ScenarioError", "load_scenario", "cache_dir", "reference_dir",
-           "FORMAT_VERSION", "PROVENANCES", "DC_MANIFEST"]
+           "FORMAT_VERSION", "PROVENANCES", "DC_MANIFEST", "PARIS_MANIFEST", "EMBEDDED"]
 
 FORMAT_VERSION = 1
-PROVENANCES = ("measured", "modelled", "approximate", "reference")
+PROVENANCES = ("measured", "modelled", "approximate", "authored-approximate", "reference", "absent")
 PACKAGE_DIR = Path(__file__).resolve().parent
 DC_MANIFEST = PACKAGE_DIR / "data" / "dc" / "manifest.yaml"
+PARIS_MANIFEST = PACKAGE_DIR / "data" / "paris" / "manifest.yaml"
+# The embedded scenarios: name -> manifest in this package (compiled on first use and cached).
+EMBEDDED = {"dc": DC_MANIFEST, "paris": PARIS_MANIFEST}
 _GRIDS = ("traffic", "corridor_xi", "nofly_xi", "population")
 
 
@@ -234,14 +240,14 @@ def _compile_cached(tag: str, manifest: dict, base_dir: Path, progress: bool) ->
 
 
 def load_scenario(name_or_path: str | Path = "dc", progress: bool = False) -> Scenario:
-    """``"dc"`` | ``"ggs-reference"`` | manifest path | compiled ``.npz`` path -> :class:`Scenario`."""
+    """``"dc"`` | ``"paris"`` | ``"ggs-reference"`` | manifest path | compiled ``.npz`` path -> :class:`Scenario`."""
     from aclm_airspace.manifest import read_manifest
 
     t0 = time.perf_counter()
     key = str(name_or_path)
-    if key == "dc":
-        manifest, base = read_manifest(DC_MANIFEST), DC_MANIFEST.parent
-        scn = _compile_cached("dc", manifest, base, progress)
+    if key in EMBEDDED:
+        manifest, base = read_manifest(EMBEDDED[key]), EMBEDDED[key].parent
+        scn = _compile_cached(key, manifest, base, progress)
     elif key == "ggs-reference":
         from aclm_airspace.reference import reference_manifest
 
@@ -254,6 +260,7 @@ def load_scenario(name_or_path: str | Path = "dc", progress: bool = False) -> Sc
         elif path.suffix in (".yaml", ".yml", ".json"):
             scn = _compile_cached(path.stem, read_manifest(path), path.resolve().parent, progress)
         else:
-            raise ScenarioError(f"{name_or_path!r}: not 'dc', 'ggs-reference', a manifest (.yaml/.json) or a .npz")
+            raise ScenarioError(f"{name_or_path!r}: not {', '.join(map(repr, EMBEDDED))}, 'ggs-reference', "
+                                "a manifest (.yaml/.json) or a .npz")
     scn.meta["load_time_s"] = time.perf_counter() - t0
     return scn
