@@ -113,9 +113,11 @@ def write_kml(plan: dict, track: dict[str, np.ndarray], path: str | Path) -> Pat
 
 
 def write_png(plan: dict, track: dict[str, np.ndarray], scenario: Any, path: str | Path,
-              heatmap_alt_ft: float = 1500.0) -> Path:
+              heatmap_alt_ft: float = 1500.0, overview: bool = False) -> Path:
     """Top view (g_a at ``heatmap_alt_ft``, no-fly and corridor outlines, planned vs flown) and the
-    altitude profile against distance along each path."""
+    altitude profile against distance along each path. ``overview`` adds, first, the whole region
+    over the scenario's traffic density (:func:`aclm_airspace.maps.draw_traffic`: the flows as
+    measured or modelled, airports) with the plan, the flown track and the zoomed box."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -128,7 +130,18 @@ def write_png(plan: dict, track: dict[str, np.ndarray], scenario: Any, path: str
     pad = 0.03
     lat_lo, lat_hi = np.nanmin(lat_all) - pad, np.nanmax(lat_all) + pad
     lon_lo, lon_hi = np.nanmin(lon_all) - pad, np.nanmax(lon_all) + pad
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(14, 6), gridspec_kw={"width_ratios": [1.2, 1]})
+    if overview:
+        from aclm_airspace.maps import draw_traffic
+
+        fig, (ax0, ax, ax2) = plt.subplots(1, 3, figsize=(21, 6.5), gridspec_kw={"width_ratios": [1.25, 1.2, 1]})
+        draw_traffic(ax0, scenario)
+        ax0.plot(p["lon_deg"], p["lat_deg"], "-", color="cyan", lw=2.5, label=f"planned ({plan['method']})")
+        ax0.plot(track["lon_deg"][m], track["lat_deg"][m], "b--", lw=1, label="flown")
+        ax0.plot([lon_lo, lon_hi, lon_hi, lon_lo, lon_lo], [lat_lo, lat_lo, lat_hi, lat_hi, lat_lo], "k-", lw=0.8)
+        ax0.legend(loc="lower right", fontsize=8)
+        ax0.set_title(f"{scenario.name}: traffic density under the plan (box = right panel)", fontsize=10)
+    else:
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(14, 6), gridspec_kw={"width_ratios": [1.2, 1]})
     lat_g, lon_g = np.meshgrid(np.linspace(lat_lo, lat_hi, 200), np.linspace(lon_lo, lon_hi, 200), indexing="ij")
     cost = scenario.point_cost(lat_g.ravel(), lon_g.ravel(), np.full(lat_g.size, heatmap_alt_ft))
     img = ax.pcolormesh(lon_g, lat_g, cost.g_a.reshape(lat_g.shape), cmap="Greys", vmin=0, vmax=1, shading="auto")
