@@ -14,15 +14,22 @@ from pathlib import Path
 
 import pytest
 
+from aclm_airspace.recordings import adsb_dir
 from aclm_planner.aircraft import load_airframe
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[1]
 
 
-def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path):
+RECORDING = adsb_dir() / "quickstart.json.gz"
+
+
+@pytest.mark.parametrize("scenario", ["dc", pytest.param("paris", marks=pytest.mark.skipif(
+    not RECORDING.is_file(), reason=f"ADS-B recording for 'paris' not found at {RECORDING} (set ACLM_ADSB_DIR)"))])
+def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path, scenario):
     out = subprocess.run([sys.executable, str(REPO / "launch_scripts" / "aclm_demo"), "--out", str(tmp_path),
-                          "--time-scale", "20", "--timeout-s", "200"], capture_output=True, text=True, timeout=300)
+                          "--time-scale", "20", "--timeout-s", "200", "--scenario", scenario],
+                         capture_output=True, text=True, timeout=300)
     lines = out.stdout.strip().splitlines()
     assert lines, out.stderr[-3000:]
     result = json.loads(lines[-1])
@@ -31,6 +38,9 @@ def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path):
     assert out.returncode == 0
     assert result["handoff_done"] and not result["failures"], timeline
     assert result["site"] and result["runway"] and result["planning_ms"] > 0
+    assert result["scenario"] == scenario
+    if scenario == "paris":  # the engine fails over the city: Le Bourget or Orly
+        assert result["site"] in ("LFPB", "LFPO"), timeline
     assert result["max_cross_track_m"] <= 150.0, timeline
     assert abs(result["alt_error_at_fix_ft"]) <= 300.0, timeline
     af = load_airframe("c182_jsbsim")

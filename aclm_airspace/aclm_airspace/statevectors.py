@@ -2,7 +2,7 @@
 
 One reader for every file a user is likely to hold, chosen from the file name:
 
-* ``.csv`` / ``.csv.gz`` - the OpenSky state-vector CSV: ``time`` (s since the epoch), ``icao24``,
+* ``.csv`` / ``.csv.gz`` (gzip is recognised by its magic bytes, whatever the name) - the OpenSky state-vector CSV: ``time`` (s since the epoch), ``icao24``,
   ``lat``, ``lon``, ``onground``, ``geoaltitude`` / ``baroaltitude`` (**metres**), optional
   ``lastposupdate`` (s);
 * ``.json`` / ``.json.gz`` / ``.jsonl`` / ``.jsonl.gz`` - records as the ``traffic`` package writes
@@ -137,7 +137,10 @@ def state_vector_format(path: str | Path) -> str:
 
 
 def _open_text(path: Path):
-    if path.name.lower().endswith(".gz"):
+    """Text of a file, gunzipped when it starts with the gzip magic (whatever its name says)."""
+    with path.open("rb") as fh:
+        gz = fh.read(2) == b"\x1f\x8b"
+    if gz:
         return io.TextIOWrapper(gzip.open(path, "rb"), encoding="utf-8", errors="replace", newline="")
     return path.open(newline="", encoding="utf-8", errors="replace")
 
