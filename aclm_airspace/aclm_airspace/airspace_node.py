@@ -48,7 +48,7 @@ class AirspaceNode(Node):
         """``node_kwargs`` go to rclpy's Node (``context``, ``namespace``, ``parameter_overrides``)."""
         super().__init__("airspace", **node_kwargs)
         self.scenario_name = declare(self, "scenario", "dc",
-                                     "Scenario: 'dc' (embedded), 'ggs-reference' or a manifest/compiled path")
+                                     "Scenario: 'dc'/'paris' (embedded), 'ggs-reference' or a manifest/compiled path")
         self.traffic_threshold = declare(self, "traffic_marker_threshold", 0.05,
                                          "Traffic cells with kappa above this are drawn as markers (0..1)",
                                          min_value=0.0, max_value=1.0)

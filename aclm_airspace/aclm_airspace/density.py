@@ -71,12 +71,13 @@ def _num(text: str, path: Path, line: int, col: str) -> float:
 
 
 def read_state_vector_flights(path: str | Path, max_gap_s: float = 300.0, max_speed_kt: float = 800.0,
-                              max_position_age_s: float = 15.0, progress: bool = False):
+                              max_position_age_s: float = 15.0, progress: bool = False,
+                              altitude_unit: str | None = None):
     """Any state-vector file (OpenSky CSV, traffic JSON records, Parquet; see
     :mod:`aclm_airspace.statevectors`) -> (flights, :class:`~aclm_airspace.statevectors.FilterStats`)."""
     from aclm_airspace.statevectors import flights_from_states, read_state_vectors
 
-    flights, stats = flights_from_states(read_state_vectors(path, progress), max_gap_s, max_speed_kt,
+    flights, stats = flights_from_states(read_state_vectors(path, progress, altitude_unit), max_gap_s, max_speed_kt,
                                          max_position_age_s)
     if not flights:
         raise AdsbError(f"{path}: no airborne flight with at least 2 valid points ({stats.sentence()})")

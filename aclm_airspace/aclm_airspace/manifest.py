@@ -6,9 +6,10 @@ Keys (paths relative to the manifest's folder; see ``data/dc/manifest.yaml`` for
 ``weights`` {kappa, corridor, nofly}; ``d_max_ft`` (500);
 ``traffic`` {format: state_vectors | opensky_csv | flight_csv | ggs_bin, paths: [...] (or grid/data for
 ggs_bin), shape: [nlat, nlon, nalt] cells, d_step_ft, norm_count, max_gap_s, max_speed_kt,
-max_position_age_s, provenance, detail}. ``state_vectors`` reads OpenSky CSV, the ``traffic`` package's
-gzip'd JSON records or Parquet (by file name, :mod:`aclm_airspace.statevectors`); ``opensky_csv`` is the
-same reader. A path ``adsb:<file>`` is a public recording found by :func:`aclm_airspace.recordings.find_recording`
+max_position_age_s, altitude_unit (ft | m: overrides the unit the column names imply), provenance,
+detail}. ``state_vectors`` reads OpenSky CSV, the ``traffic`` package's gzip'd JSON records or
+Parquet (by file name, :mod:`aclm_airspace.statevectors`); ``opensky_csv`` is the same reader. A
+path ``adsb:<file>`` is a public recording found by :func:`aclm_airspace.recordings.find_recording`
 (``$ACLM_ADSB_DIR``, default ``../shared/adsb``, then the download cache of ``aclm-airspace fetch-adsb``);
 ``airspace`` [{format: geojson | ggs_dat | none, path, role: nofly | corridor, provenance, detail}];
 ``heatmaps`` {target_bound, dalt_ft, max_nodes};
@@ -136,7 +137,8 @@ def _traffic(sec: dict, base: Path, region: Region, frame: LocalFrame, progress:
 
         f, st = read_state_vector_flights(path, float(sec.get("max_gap_s", 300.0)),
                                           float(sec.get("max_speed_kt", 800.0)),
-                                          float(sec.get("max_position_age_s", 15.0)), progress)
+                                          float(sec.get("max_position_age_s", 15.0)), progress,
+                                          sec.get("altitude_unit"))
         flights += f
         stats = stats or FilterStats()
         stats.add(st)

@@ -2,7 +2,7 @@
 
 One reader for every file a user is likely to hold, chosen from the file name:
 
-* ``.csv`` / ``.csv.gz`` (gzip is recognised by its magic bytes, whatever the name) - the OpenSky state-vector CSV: ``time`` (s since the epoch), ``icao24``,
+* ``.csv`` / ``.csv.gz`` - the OpenSky state-vector CSV: ``time`` (s since the epoch), ``icao24``,
   ``lat``, ``lon``, ``onground``, ``geoaltitude`` / ``baroaltitude`` (**metres**), optional
   ``lastposupdate`` (s);
 * ``.json`` / ``.json.gz`` / ``.jsonl`` / ``.jsonl.gz`` - records as the ``traffic`` package writes
@@ -14,8 +14,9 @@ One reader for every file a user is likely to hold, chosen from the file name:
   ``pyopensky`` write, with the same columns as the JSON records (``timestamp`` may be a Parquet
   timestamp). Also accepted with the OpenSky CSV column names.
 
-The column names decide the units (OpenSky names: metres; traffic names: feet). Geometric
-altitude is used where it is given, else barometric (pressure altitude, standard setting).
+gzip is recognised by its magic bytes, whatever the name. The column names decide the units
+(OpenSky names: metres; traffic names: feet; ``altitude_unit`` overrides). Geometric altitude is
+used where it is given, else barometric (pressure altitude, standard setting).
 
 Filters, in order, each counted in :class:`FilterStats` (so a scenario can state them):
 
@@ -118,6 +119,7 @@ class Tracks:
     alt_ft: np.ndarray
     onground: np.ndarray
     position_age_s: np.ndarray
+    naming: str = "opensky"  # which COLUMN_SETS entry the file used
 
 
 def _error(msg: str) -> Exception:
@@ -218,7 +220,7 @@ def _tracks_from_rows(path: Path, cs: ColumnSet, rows: Iterable[tuple[str, dict]
     if not t:
         raise _error(f"{path}: no records")
     return Tracks(str(path), np.array(t), np.array(icao, dtype=object), np.array(lat), np.array(lon),
-                  np.array(alt), np.array(ground, dtype=bool), np.array(age))
+                  np.array(alt), np.array(ground, dtype=bool), np.array(age), cs.name)
 
 
 def _read_csv(path: Path, progress: bool) -> Tracks:
@@ -291,13 +293,25 @@ def _read_parquet(path: Path, progress: bool) -> Tracks:
     return _tracks_from_rows(path, cs, rows, progress)
 
 
-def read_state_vectors(path: str | Path, progress: bool = False) -> Tracks:
-    """Read one file of state vectors (format from its name; see the module docstring)."""
+ALTITUDE_UNITS = {"ft": 1.0, "m": M_TO_FT}
+
+
+def read_state_vectors(path: str | Path, progress: bool = False, altitude_unit: str | None = None) -> Tracks:
+    """Read one file of state vectors (format from its name; see the module docstring).
+
+    ``altitude_unit`` ('ft' | 'm') overrides the unit the column names imply, for a file whose
+    writer used the other convention."""
     path = Path(path)
     if not path.is_file():
         raise _error(f"{path}: file not found")
+    if altitude_unit is not None and altitude_unit not in ALTITUDE_UNITS:
+        raise _error(f"{path}: altitude_unit must be one of {sorted(ALTITUDE_UNITS)}, got {altitude_unit!r}")
     fmt = state_vector_format(path)
-    return {"csv": _read_csv, "json": _read_json, "parquet": _read_parquet}[fmt](path, progress)
+    tracks = {"csv": _read_csv, "json": _read_json, "parquet": _read_parquet}[fmt](path, progress)
+    if altitude_unit is not None:
+        implied = next(cs.alt_to_ft for cs in COLUMN_SETS if cs.name == tracks.naming)
+        tracks.alt_ft = tracks.alt_ft * (ALTITUDE_UNITS[altitude_unit] / implied)
+    return tracks
 
 
 def flights_from_states(tr: Tracks, max_gap_s: float = 300.0, max_speed_kt: float = 800.0,

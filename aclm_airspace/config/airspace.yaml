@@ -1,7 +1,7 @@
 # Parameters of airspace_node (aclm_airspace). Load with --ros-args --params-file.
 /**:
   ros__parameters:
-    # Scenario: 'dc' (embedded default), 'ggs-reference' (../shared/ggs_aclm) or a path.
+    # Scenario: 'dc' (embedded default), 'paris' (embedded, real ADS-B from ../shared/adsb), 'ggs-reference' (../shared/ggs_aclm) or a path.
     scenario: "dc"
     # Traffic cells with normalised density kappa above this are drawn as RViz markers.
     traffic_marker_threshold: 0.05

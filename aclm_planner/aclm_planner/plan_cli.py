@@ -37,7 +37,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--alt-ft", type=float, required=True, help="altitude, ft MSL")
     p.add_argument("--course-deg", type=float, required=True, help="true course over ground, deg")
     p.add_argument("--wind", type=_wind, default="7@290", help="steady wind KT@FROM_DEG (default 7@290)")
-    p.add_argument("--scenario", default="dc", help="dc | ggs-reference | manifest or .npz path")
+    p.add_argument("--scenario", default="dc", help="dc | paris | ggs-reference | manifest or .npz path")
     p.add_argument("--campaign", choices=("airspace", "joint"), default="airspace")
     p.add_argument("--deadline", type=float, default=3.0, help="planning deadline, s (default 3)")
     p.add_argument("--airframe", default="c182_paper", help="airframe name or YAML path")

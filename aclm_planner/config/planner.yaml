@@ -1,7 +1,7 @@
 # Parameters of planner_node (aclm_planner). Load with --ros-args --params-file.
 /**:
   ros__parameters:
-    # Scenario: 'dc' (embedded default), 'ggs-reference' (../shared/ggs_aclm) or a path.
+    # Scenario: 'dc' (embedded default), 'paris' (embedded, real ADS-B from ../shared/adsb), 'ggs-reference' (../shared/ggs_aclm) or a path.
     scenario: "dc"
     # Airframe the plans are made for. The JSBSim simulator flies c182_jsbsim; plans made
     # with the paper's optimistic polar (c182_paper) would undershoot in it.

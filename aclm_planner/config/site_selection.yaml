@@ -1,7 +1,7 @@
 # Parameters of site_selection_node (aclm_planner). Load with --ros-args --params-file.
 /**:
   ros__parameters:
-    # Scenario: 'dc' (embedded default), 'ggs-reference' (../shared/ggs_aclm) or a path.
+    # Scenario: 'dc' (embedded default), 'paris' (embedded, real ADS-B from ../shared/adsb), 'ggs-reference' (../shared/ggs_aclm) or a path.
     scenario: "dc"
     # Airframe whose glide performance decides reachability (same as the planner's).
     airframe: "c182_jsbsim"

@@ -32,7 +32,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--campaign", choices=CAMPAIGNS, default="airspace",
                    help="airspace-only (paper weights w = [0.2, 0.2, 0.1, 0, 0.5]) or joint airspace + ground risk")
     p.add_argument("--cases", type=int, default=1000, help="number of accepted initial states")
-    p.add_argument("--scenario", default="dc", help='"dc", "ggs-reference" or a manifest / compiled .npz path')
+    p.add_argument("--scenario", default="dc", help='"dc", "paris", "ggs-reference" or a manifest / compiled .npz path')
     p.add_argument("--out", type=Path, default=None, help="output directory (default out/bench/<campaign>)")
     p.add_argument("--workers", type=int, default=_default_workers(), help="worker processes (1 = in-process)")
     p.add_argument("--seed", type=int, default=0, help="selects the Halton start index 1 + seed * 1000003")
