@@ -145,6 +145,7 @@ def test_node_suite_runs_with_scenario_paris():
         assert h.spin_until(lambda: pub.get_subscription_count() >= 2 and summary, 90), "suite not up"
         assert summary[0]["scenario"] == "paris"
         assert {la["name"]: la["provenance"] for la in summary[0]["layers"]}["corridors"] == "absent"
+        assert summary[0]["counts"]["adsb_ground"] == 55371 and summary[0]["counts"]["adsb_flights"] == 238
         st = dict(lat_deg=OVER_PARIS["lat_deg"], lon_deg=OVER_PARIS["lon_deg"], alt_msl_m=OVER_PARIS["alt_ft"] * 0.3048,
                   course_deg=OVER_PARIS["course_deg"], airspeed_mps=46.3, wind={"speed_mps": 3.6, "from_deg": 290.0})
         final = None

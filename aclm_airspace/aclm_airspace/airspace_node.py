@@ -157,7 +157,9 @@ class AirspaceNode(Node):
                     layers=layers,
                     counts={"nofly_prisms": len(scn.nofly), "corridor_prisms": len(scn.corridors),
                             "traffic_nonzero_fraction": float(scn.traffic.nonzero_fraction()),
-                            "traffic_mean": float(scn.traffic.mean()), "load_time_s": self.load_time_s})
+                            "traffic_mean": float(scn.traffic.mean()), "load_time_s": self.load_time_s,
+                            # what the ADS-B filters dropped and kept (state-vector inputs only)
+                            **{f"adsb_{k}": float(v) for k, v in (scn.traffic.meta.get("filter") or {}).items()}})
 
 
 def _floats(values: Any) -> list[float]:
