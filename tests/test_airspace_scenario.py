@@ -31,7 +31,8 @@ def test_dc__layers_and_provenance(dc):
     assert dc.name == "dc" and dc.traffic.kind == "cell" and dc.corridor_xi.kind == "node"
     assert dc.nofly_xi.kind == "node" and dc.population.nalt == 1
     prov = {name: p for name, p, _ in dc.layer_provenance()}
-    assert prov["traffic"] == "modelled" and prov["nofly"] == "approximate" and prov["corridors"] == "approximate"
+    assert prov["traffic"] == "modelled" and prov["nofly"] == "authored-approximate"
+    assert prov["corridors"] == "authored-approximate" and prov["population"] == "approximate"
     assert set(prov.values()) <= set(PROVENANCES)
     assert {"P-56B Naval Observatory", "P-73 Mount Vernon"} <= set(dc.nofly.groups)
     assert dc.sites.kind == "ourairports" and dc.sites.bbox == (38.35, 39.35, -77.68, -76.40)
