@@ -176,13 +176,17 @@ def _time_s(value, path: Path, where: str, col: str) -> float:
     """Seconds since the epoch from s, ms (values over 1e11), ISO 8601 text or a datetime."""
     if isinstance(value, datetime):
         return (value if value.tzinfo else value.replace(tzinfo=timezone.utc)).timestamp()
-    if isinstance(value, str) and value.strip() and not value.strip().lstrip("-").replace(".", "", 1).isdigit():
+    if isinstance(value, str) and value.strip():
         try:
-            t = datetime.fromisoformat(value.strip().replace("Z", "+00:00"))
+            t = float(value)
         except ValueError:
-            raise _error(f"{path}: {where} column {col!r}: not a time: {value!r}") from None
-        return (t if t.tzinfo else t.replace(tzinfo=timezone.utc)).timestamp()
-    t = _float(value, path, where, col)
+            try:
+                d = datetime.fromisoformat(value.strip().replace("Z", "+00:00"))
+            except ValueError:
+                raise _error(f"{path}: {where} column {col!r}: not a time: {value!r}") from None
+            return (d if d.tzinfo else d.replace(tzinfo=timezone.utc)).timestamp()
+    else:
+        t = _float(value, path, where, col)
     return t / 1000.0 if abs(t) > 1e11 else t
 
 
