@@ -256,9 +256,11 @@ def test_build_and_info_from_a_parquet_recording(tmp_path, capsys):
     assert main(["build", str(manifest), "-o", str(tmp_path / "mine.npz"), "--no-progress"]) == 0
     assert main(["info", str(tmp_path / "mine.npz")]) == 0
     out = capsys.readouterr().out
-    assert "traffic     measured    my receiver [28 state vectors: dropped 1 on the ground" in out
-    assert "nofly       absent      none here" in out and "population  absent      no census" in out
-    assert "corridors   absent      no corridors in this scenario" in out
+    rows = {ln.split()[0]: ln.split(None, 2)[1:] for ln in out.split("provenance:")[1].strip().splitlines()}
+    assert rows["traffic"][0] == "measured" and rows["traffic"][1].startswith("my receiver [28 state vectors: "
+                                                                                  "dropped 1 on the ground")
+    assert rows["nofly"] == ["absent", "none here"] and rows["population"] == ["absent", "no census"]
+    assert rows["corridors"] == ["absent", "no corridors in this scenario"]
 
 
 def test_manifest_errors_name_the_entry(tmp_path, capsys, monkeypatch):

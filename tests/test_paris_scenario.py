@@ -24,7 +24,7 @@ pytestmark = pytest.mark.skipif(not RECORDING.is_file(),
                                 reason=f"ADS-B recording not found at {RECORDING} (set ACLM_ADSB_DIR, or run "
                                        "`aclm-airspace fetch-adsb` and point ACLM_ADSB_DIR at the cache)")
 AIRPORTS = {"LFPG": (49.0097, 2.5479), "LFPO": (48.7233, 2.3794), "LFPB": (48.9694, 2.4414)}
-# Over the 18th arrondissement, above P 23 (SFC-6600 ft), heading 020: where the paris demo fails the engine.
+# Over the 18th arrondissement, above P 23 (SFC-6500 ft), heading 020: where the paris demo fails the engine.
 OVER_PARIS = dict(lat_deg=48.8909, lon_deg=2.3608, alt_ft=7300.0, course_deg=19.0)
 
 
@@ -71,7 +71,7 @@ def test_measured_flows_of_the_three_airports(paris):
 def test_p23_is_a_hard_volume_over_the_city(paris):
     eiffel, lfpb = (48.8584, 2.2945), AIRPORTS["LFPB"]
     inside = paris.in_nofly([eiffel[0], eiffel[0], 48.857, lfpb[0]], [eiffel[1], eiffel[1], 2.35, lfpb[1]],
-                            [1000.0, 7000.0, 6500.0, 500.0])
+                            [1000.0, 7000.0, 6400.0, 500.0])
     assert inside.tolist() == [True, False, True, False]
     assert paris.nofly.groups == ["P 23 Paris"]
 

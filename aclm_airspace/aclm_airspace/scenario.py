@@ -181,7 +181,7 @@ class Scenario:
         s = self.sites
         out.append(f"  sites      {s.kind} bbox {s.bbox} filters {s.filters} path {s.path}")
         out.append("  provenance:")
-        out += [f"    {k:<11} {v.provenance:<11} {v.detail}" for k, v in self.layers.items()]
+        out += [f"    {k:<11} {v.provenance:<20} {v.detail}" for k, v in self.layers.items()]
         return "\n".join(out)
 
 

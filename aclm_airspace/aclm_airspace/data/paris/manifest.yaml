@@ -29,7 +29,7 @@ traffic:
     hours of one afternoon, so the grid is one sample of the flows, not an average.
 airspace:
   - {format: geojson, path: prohibited.geojson, role: nofly, provenance: authored-approximate,
-     detail: "P 23 Paris, surface to 6600 ft (2000 m rounded up): convex hull of the city limits drawn from public maps; no other prohibited area is authored (none inside the region was found in the published sources available here; the nearest nuclear-site P zone, Nogent-sur-Seine, is outside it)"}
+     detail: "LF-P 23 Paris, surface to 6500 ft AMSL (published limit); lateral limit drawn by the project as the convex hull of the city limits incl. the two bois, a superset of the published area within the former fortifications; no other prohibited area is authored (none inside the region was found in the published sources available here; the nearest nuclear-site P zone, Nogent-sur-Seine, is outside it)"}
   - {format: none, role: corridor, provenance: absent,
      detail: "Paris helicopter routes are published on the official helicopter chart, which ACLM could not source here; no corridor layer (Xi_u = 0 everywhere)"}
 heatmaps:
