@@ -109,6 +109,15 @@ def test_render_report__has_every_table_with_paper_values(records, campaign):
     assert "![risk_cdf](risk_cdf.png)" in text
 
 
+def test_render_report__other_region_lists_its_own_sites_only(records):
+    summary = campaign_summary(records, "airspace")
+    summary.update(campaign="airspace", scenario="paris", airframe="c182_paper", seed=0, workers=1,
+                   wind={"speed_kt": 7.0, "from_deg": 290.0}, landing_sites={"LFPB": 5, "LFPO": 2})
+    text = render_report(summary)
+    assert "None of the paper's D.C. sites is in this scenario." in text
+    assert "| – | LFPB | – | 5 |" in text and "KDCA" not in text
+
+
 def test_paper_campaign__unknown_campaign():
     assert paper_campaign("joint")["converged"] == 963
     with pytest.raises(ValueError):

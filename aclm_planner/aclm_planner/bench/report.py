@@ -172,6 +172,11 @@ def _runtime(s: dict, p: dict) -> list[str]:
 def _sites(s: dict, p: dict) -> list[str]:
     ours = dict(s.get("landing_sites", {}))
     rows = []
+    if ours and not any(i in ours for idents in SITE_IDENTS.values() for i in idents):
+        # another region (e.g. paris): the paper's D.C. sites would be rows of zeros
+        rows = [[DASH, ident or "(none)", DASH, fmt(count)] for ident, count in ours.items()]
+        return ["## Landing sites (all cases with a plan)", "", "None of the paper's D.C. sites is in this scenario.",
+                ""] + _table(["paper name", "ident", "paper", "ours"], rows, right_from=2)
     for name, idents in SITE_IDENTS.items():
         hit = next((i for i in idents if i in ours), None)
         count = ours.pop(hit) if hit else 0
