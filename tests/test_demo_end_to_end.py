@@ -14,18 +14,16 @@ from pathlib import Path
 
 import pytest
 
-from aclm_airspace.recordings import adsb_dir
+from aclm_airspace.recordings import recording_or_reason
 from aclm_planner.aircraft import load_airframe
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[1]
-
-
-RECORDING = adsb_dir() / "quickstart.json.gz"
+RECORDING, MISSING = recording_or_reason("quickstart.json.gz")
 
 
 @pytest.mark.parametrize("scenario", ["dc", pytest.param("paris", marks=pytest.mark.skipif(
-    not RECORDING.is_file(), reason=f"ADS-B recording for 'paris' not found at {RECORDING} (set ACLM_ADSB_DIR)"))])
+    RECORDING is None, reason=f"scenario 'paris': {MISSING}"))])
 def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path, scenario):
     out = subprocess.run([sys.executable, str(REPO / "launch_scripts" / "aclm_demo"), "--out", str(tmp_path),
                           "--time-scale", "20", "--timeout-s", "200", "--scenario", scenario],

@@ -15,14 +15,12 @@ import numpy as np
 import pytest
 
 from aclm_airspace.maps import column_kappa, write_traffic_png
-from aclm_airspace.recordings import adsb_dir
+from aclm_airspace.recordings import recording_or_reason
 from aclm_airspace.scenario import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
-RECORDING = adsb_dir() / "quickstart.json.gz"
-pytestmark = pytest.mark.skipif(not RECORDING.is_file(),
-                                reason=f"ADS-B recording not found at {RECORDING} (set ACLM_ADSB_DIR, or run "
-                                       "`aclm-airspace fetch-adsb` and point ACLM_ADSB_DIR at the cache)")
+RECORDING, MISSING = recording_or_reason("quickstart.json.gz")
+pytestmark = pytest.mark.skipif(RECORDING is None, reason=MISSING)
 AIRPORTS = {"LFPG": (49.0097, 2.5479), "LFPO": (48.7233, 2.3794), "LFPB": (48.9694, 2.4414)}
 # Over the 18th arrondissement, above P 23 (SFC-6500 ft), heading 020: where the paris demo fails the engine.
 OVER_PARIS = dict(lat_deg=48.8909, lon_deg=2.3608, alt_ft=7300.0, course_deg=19.0)
