@@ -39,8 +39,9 @@ def _run_cli(out: Path, *args: str) -> subprocess.CompletedProcess:
 @pytest.fixture(scope="module")
 def airspace_run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("bench") / "airspace"
+    # a generous wall-clock cap: the plans then depend on the pop budget only (deterministic), whatever the load
     proc = _run_cli(out, "--campaign", "airspace", "--cases", str(CI_CASES), "--scenario", "dc", "--workers", "2",
-                    "--seed", "0")
+                    "--seed", "0", "--budget", "60")
     assert proc.returncode == 0, f"aclm-bench failed ({proc.returncode}):\n{proc.stdout}\n{proc.stderr[-3000:]}"
     assert "report:" in proc.stdout
     return out
@@ -122,8 +123,8 @@ def test_bench_runner__in_process_plans_match_the_workers(airspace_run):
 
     records = read_cases_csv(airspace_run / "cases.csv")[:4]
     states = [InitialState(r.index, r.halton_index, r.lat_deg, r.lon_deg, r.alt_ft, r.course_deg) for r in records]
-    again = run_cases(states, BenchConfig(campaign="airspace", scenario="dc", workers=1), load_scenario("dc"),
-                      progress=False)
+    again = run_cases(states, BenchConfig(campaign="airspace", scenario="dc", workers=1, budget_s=60.0),
+                      load_scenario("dc"), progress=False)
     for a, b in zip(records, again, strict=True):
         assert (a.outcome, a.site, a.runway, a.method, a.expansions) == (b.outcome, b.site, b.runway, b.method,
                                                                            b.expansions)

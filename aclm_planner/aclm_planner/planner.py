@@ -238,19 +238,29 @@ class Planner:
         budget_end = t0 + min(float(deadline_s), self.anytime.budget_s)
         for k, site in enumerate(ranking.ranked):
             problem = build_problem(self.scenario.frame, start, site, glide)
-            for m, opts in enumerate(variants + rescues):
-                if m >= len(variants) and improve.search is not None:
-                    break  # a rescue runs only while this site has no search plan
-                if 0 < m < len(variants) and improve.search is not None and improve.spent(budget_end):
+            portfolio_queued = False
+            # the primary tree; where it finds nothing, the rescue trees; once a plan exists, the
+            # portfolio's trees (improvement only: a site without a plan costs at most 1 + rescues trees)
+            queue = [("", primary)] + [("rescue", o) for o in rescues]
+            n_tree = 0
+            while queue:
+                kind, opts = queue.pop(0)
+                if kind == "rescue" and improve.search is not None:
                     continue
+                if kind == "variant" and improve.spent(budget_end):
+                    break
                 run = self.search.start(problem, opts)
                 status, reason = self._drive(run, improve, site, problem, deadline, budget_end, should_cancel)
                 expansions += run.expansions
-                label = site.label if m == 0 else f"{site.label} ({'variant' if m < len(variants) else 'rescue'} {m})"
+                label = f"{site.label} ({kind} {n_tree})" if kind else site.label
                 statuses.append((label, status if run.goals == [] else f"{len(run.goals)} goals", run.expansions))
+                n_tree += 1
                 if reason:
                     stop_reason = reason
                     break
+                if improve.search is not None and not portfolio_queued:
+                    queue += [("variant", o) for o in variants[1:]]
+                    portfolio_queued = True
             if improve.search is not None:
                 if self.anytime.tail_shortcuts > 0 and time.perf_counter() < budget_end:  # not a pop budget
                     improve.refine(site, problem, self.anytime.tail_shortcuts, budget_end)
