@@ -27,7 +27,7 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'airspace_node = aclm_airspace.airspace_node:main',
+            'airspace_node = aclm_airspace.nodes.airspace_node:main',
             'aclm-airspace = aclm_airspace.cli:main',
         ],
     },

@@ -28,7 +28,7 @@ setup(
     entry_points={
         "console_scripts": [
             'ros_env = aclm_msgs_json.ros_env:main',
-            'json_echo_node = aclm_msgs_json.echo_node:main',
+            'json_echo_node = aclm_msgs_json.nodes.echo_node:main',
         ],
     },
 )

@@ -10,7 +10,7 @@ setup(
     version="0.1.0",
     packages=find_namespace_packages(include=[PACKAGE, PACKAGE + ".*"]),
     include_package_data=True,
-    package_data={PACKAGE: ["data/**/*", "schemas/*.json"]},
+    package_data={PACKAGE: ["data/**/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
@@ -27,14 +27,14 @@ setup(
     license="Apache-2.0",
     entry_points={
         "console_scripts": [
-            'planner_node = aclm_planner.planner_node:main',
-            'site_selection_node = aclm_planner.site_selection_node:main',
-            'mavlink_bridge_node = aclm_planner.mavlink_bridge_node:main',
-            'c182_sim_node = aclm_planner.sim.sim_node:main',
-            'aclm-sites = aclm_planner.sites_cli:main',
-            'aclm-plan = aclm_planner.plan_cli:main',
+            'planner_node = aclm_planner.nodes.planner_node:main',
+            'site_selection_node = aclm_planner.nodes.site_selection_node:main',
+            'mavlink_bridge_node = aclm_planner.nodes.mavlink_bridge_node:main',
+            'c182_sim_node = aclm_planner.nodes.sim_node:main',
+            'aclm-sites = aclm_planner.cli.sites:main',
+            'aclm-plan = aclm_planner.cli.plan:main',
             'aclm-bench = aclm_planner.bench.cli:main',
-            'aclm-fly = aclm_planner.sim.fly_cli:main',
+            'aclm-fly = aclm_planner.cli.fly:main',
         ],
     },
 )

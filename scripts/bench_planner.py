@@ -29,7 +29,7 @@ def radical_inverse(i: int, base: int) -> float:
 
 
 def halton_cases(n: int, scenario, planner, glide, max_tries: int = 5000):
-    from aclm_planner.selection import rank_sites
+    from aclm_planner.sites.selection import rank_sites
 
     box = (38.6, 39.0361, -77.2422, -76.8319, 1000.0, 10000.0)
     out, i = [], 1
@@ -57,14 +57,14 @@ def main() -> None:
     ap.add_argument("--json", help="write per-case rows to this file")
     args = ap.parse_args()
     from aclm_airspace.scenario import load_scenario, reference_dir
-    from aclm_planner.glide import Wind
-    from aclm_planner.planner import Planner
-    from aclm_planner.risk import compare
+    from aclm_planner.glide.model import Wind
+    from aclm_planner.planning.planner import Planner
+    from aclm_planner.risk.metrics import compare
 
     scn = load_scenario(args.scenario)
     factory = None
     if args.scenario == "ggs-reference":
-        from aclm_planner.glide_reference import ReferenceGlideTables
+        from aclm_planner.glide.reference import ReferenceGlideTables
 
         factory = lambda w: ReferenceGlideTables(reference_dir(), w)  # noqa: E731
     t = time.perf_counter()

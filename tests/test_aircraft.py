@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from aclm_planner.aircraft import AIRFRAME_DIR, AirframeError, load_airframe
+from aclm_planner.glide.aircraft import AIRFRAME_DIR, AirframeError, load_airframe
 
 
 def test_load_airframe__c182_paper_reproduces_paper_numbers():
@@ -26,7 +26,7 @@ def test_gamma_air_deg__turn_costs_more_and_speed_trend():
 
 
 def test_load_airframe__missing_jsbsim_file_is_a_clear_error(tmp_path, monkeypatch):
-    import aclm_planner.aircraft as aircraft
+    import aclm_planner.glide.aircraft as aircraft
 
     monkeypatch.setattr(aircraft, "AIRFRAME_DIR", tmp_path)
     with pytest.raises(AirframeError, match="not been produced yet"):

@@ -14,14 +14,14 @@ from visualization_msgs.msg import MarkerArray
 
 from aclm_airspace.scenario import PROVENANCES
 from aclm_msgs_json import PlanErrorCode, encode, make
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
+from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
 
 pytestmark = pytest.mark.ros
 
 
 @pytest.fixture(scope="module")
 def harness():
-    from aclm_airspace.airspace_node import AirspaceNode
+    from aclm_airspace.nodes.airspace_node import AirspaceNode
 
     h = RosHarness()
     node = AirspaceNode(context=h.context, parameter_overrides=[Parameter("scenario", value="dc")])

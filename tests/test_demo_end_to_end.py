@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from aclm_airspace.recordings import recording_or_reason
-from aclm_planner.aircraft import load_airframe
+from aclm_planner.glide.aircraft import load_airframe
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[1]

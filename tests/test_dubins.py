@@ -8,11 +8,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aclm_planner.dubins import ALT_MATCH_FT, min_risk_dubins
-from aclm_planner.dubins_geom import WORDS, arc_point, csc_word, shortest_csc
-from aclm_planner.glide import GlideModel, Wind
+from aclm_planner.dubins.baseline import ALT_MATCH_FT, min_risk_dubins
+from aclm_planner.glide.model import GlideModel, Wind
+from aclm_planner.kernels.dubins_csc import WORDS, arc_point, csc_word, shortest_csc
 from aclm_planner.paths import PathBuilder
-from aclm_planner.problem import SiteProblem
+from aclm_planner.planning.problem import SiteProblem
 
 R = 3000.0
 
@@ -124,11 +124,11 @@ def test_alt_match_band_is_three_feet():
 
 
 def test_compiled_two_leg_loss_matches_built_segments():
-    from aclm_planner.dubins import _Builder, _loss
-    from aclm_planner.dubins_kernel import two_leg_loss
-    from aclm_planner.glide import GlideModel, Wind
-    from aclm_planner.glide_tables import tables_for
-    from aclm_planner.problem import SiteProblem
+    from aclm_planner.dubins.baseline import _Builder, _loss
+    from aclm_planner.glide.model import GlideModel, Wind
+    from aclm_planner.glide.tables import tables_for
+    from aclm_planner.kernels.dubins_loss import two_leg_loss
+    from aclm_planner.planning.problem import SiteProblem
 
     g = GlideModel("c182_paper", Wind(7.0, 290.0))
     r = g.turn_radius_ft

@@ -6,14 +6,14 @@ import json
 import pytest
 
 try:
-    import aclm_planner.planner  # noqa: F401
+    import aclm_planner.planning.planner  # noqa: F401
     from aclm_airspace.scenario import DC_MANIFEST
 
     HAVE_PLANNER = "" if DC_MANIFEST.is_file() else f"embedded 'dc' scenario not built yet ({DC_MANIFEST})"
 except ImportError as exc:
     HAVE_PLANNER = f"planner library not importable yet: {exc}"
 
-from aclm_planner.sim.fly_cli import main
+from aclm_planner.cli.fly import main
 
 pytestmark = [pytest.mark.slow, pytest.mark.skipif(bool(HAVE_PLANNER), reason=HAVE_PLANNER or "ok")]
 

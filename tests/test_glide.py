@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from aclm_planner.glide import GlideModel, GlideModelError, Wind, WindOutOfRange
-from aclm_planner.glide_reference import (
+from aclm_planner.glide.model import GlideModel, GlideModelError, Wind, WindOutOfRange
+from aclm_planner.glide.reference import (
     STRAIGHT_TABLE_FILES,
     TURN_TABLE_FILE,
     ReferenceGlideTables,
@@ -111,7 +111,7 @@ TURN_REGRESSION = [(0, BENCH_WIND, (4.6410, 4.5726, 4.4549, 4.4415)),
 
 @pytest.mark.reference
 def test_reference_tables__straight_regression(reference_dir):
-    ref = GlideModel.from_reference(reference_dir, BENCH_WIND)
+    ref = ReferenceGlideTables(reference_dir, BENCH_WIND)
     assert isinstance(ref, ReferenceGlideTables)
     for course, bg, fe, opt in STRAIGHT_REGRESSION:
         tol = 1e-6 if course == 272.9553 else 1e-4

@@ -12,7 +12,7 @@ import math
 
 import pytest
 
-from aclm_planner.aircraft import load_airframe
+from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.sim.fdm import C182Fdm
 from aclm_planner.sim.identify import glide_point, polar_sink_fpm
 

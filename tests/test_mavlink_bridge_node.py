@@ -14,13 +14,13 @@ from std_srvs.srv import Trigger
 from test_mavlink_mission import make_plan
 
 from aclm_msgs_json import decode, encode
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
+from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
 from aclm_planner.mavlink.faults import FaultyVehicle
 from aclm_planner.mavlink.link import local_port, open_link
 from aclm_planner.mavlink.mission import plan_to_mission
 from aclm_planner.mavlink.vehicle import VehicleLink, VehicleMissionProtocol
 from aclm_planner.mavlink.wpl import read_wpl
-from aclm_planner.mavlink_bridge_node import MavlinkBridgeNode
+from aclm_planner.nodes.mavlink_bridge_node import MavlinkBridgeNode
 
 pytestmark = pytest.mark.ros
 
@@ -124,7 +124,7 @@ def test_bridge_node__sigterm_shuts_down_cleanly():
     import subprocess
     import sys
 
-    proc = subprocess.Popen([sys.executable, "-m", "aclm_planner.mavlink_bridge_node", "--ros-args",
+    proc = subprocess.Popen([sys.executable, "-m", "aclm_planner.nodes.mavlink_bridge_node", "--ros-args",
                              "-r", f"__ns:=/t{uuid.uuid4().hex[:8]}", "-p", "connection_url:=udpout:127.0.0.1:9"],
                             env=dict(os.environ), stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:

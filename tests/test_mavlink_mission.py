@@ -142,7 +142,7 @@ def _arc_plan() -> tuple[dict, object, object]:
     """A plan from PathBuilder: straight, 180 deg right turn, straight, 60 deg left turn, final."""
     from aclm_airspace.frames import LocalFrame
     from aclm_planner.paths import PathBuilder
-    from aclm_planner.plan_result import path_waypoints
+    from aclm_planner.planning.result import path_waypoints
 
     frame = LocalFrame(38.80, -77.05)
     b = PathBuilder(0.0, 0.0, 0.0, 6000.0).straight(2000.0, 5.5, 90.0).arc(3000.0, 180.0, 5.7, 90.0)

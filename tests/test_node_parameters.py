@@ -29,7 +29,7 @@ def test_bad_parameter_at_start_is_one_line_and_exit_2(package, executable, para
 
 
 def test_out_of_range_update_at_run_time_is_refused_and_node_keeps_its_value(context):
-    from aclm_planner.site_selection_node import SiteSelectionNode
+    from aclm_planner.nodes.site_selection_node import SiteSelectionNode
 
     node = SiteSelectionNode(context=context, parameter_overrides=[Parameter("throttle_period_s", value=1.0)])
     try:

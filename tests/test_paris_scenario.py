@@ -75,7 +75,7 @@ def test_p23_is_a_hard_volume_over_the_city(paris):
 
 
 def test_runways_of_the_region_from_ourairports(paris):
-    from aclm_planner.sites import load_runway_ends
+    from aclm_planner.sites.runways import load_runway_ends
 
     ends = load_runway_ends(paris.sites, paris.region)
     idents = {e.airport_ident for e in ends}
@@ -105,8 +105,8 @@ def test_info_cli_and_density_map(paris, tmp_path):
 
 
 def test_plan_over_the_city_avoids_p23_and_lands_at_le_bourget_or_orly(paris):
-    from aclm_planner.glide import Wind
-    from aclm_planner.planner import Planner
+    from aclm_planner.glide.model import Wind
+    from aclm_planner.planning.planner import Planner
 
     planner = Planner(paris, airframe="c182_jsbsim", campaign="airspace")
     s = OVER_PARIS
@@ -128,7 +128,7 @@ def test_node_suite_runs_with_scenario_paris():
     from ros_testing import RosHarness
 
     from aclm_msgs_json import encode, make
-    from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
+    from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
 
     ns = f"/aclm_paris_{uuid.uuid4().hex[:6]}"
     proc = subprocess.Popen([sys.executable, str(REPO / "launch_scripts" / "aclm_bringup"), "--no-bridge",

@@ -6,7 +6,7 @@ import json
 
 import pytest
 
-from aclm_planner.plan_cli import build_parser, main
+from aclm_planner.cli.plan import build_parser, main
 
 ARGS = ["--lat", "38.84782705", "--lon", "-76.982213", "--alt-ft", "7403.84", "--course-deg", "1.5",
         "--wind", "7@290", "--scenario", "dc"]

@@ -10,8 +10,8 @@ from test_planner_fixtures import synthetic_scenario
 
 from aclm_msgs_json import decode_dict, encode_dict
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
-from aclm_planner.glide import Wind
-from aclm_planner.planner import Planner
+from aclm_planner.glide.model import Wind
+from aclm_planner.planning.planner import Planner
 
 SHIPPED = (38.84782705, -76.98221300, 7403.84, 1.5)
 

@@ -14,7 +14,7 @@ import numpy as np
 
 from aclm_airspace.frames import LocalFrame
 from aclm_airspace.grids import RegularGrid
-from aclm_planner.sites import RunwayEnd
+from aclm_planner.sites.runways import RunwayEnd
 
 LAT0, LON0 = 38.85, -77.04
 NOFLY_BOX = (38.93, 38.96, -77.12, -77.08)  # lat_min, lat_max, lon_min, lon_max (to 10 000 ft)

@@ -12,7 +12,7 @@ from ros_testing import RosHarness
 from std_msgs.msg import String
 
 from aclm_msgs_json import PlanErrorCode, encode, make
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 
 pytestmark = pytest.mark.ros
 
@@ -22,7 +22,7 @@ STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_d
 
 @pytest.fixture(scope="module")
 def harness():
-    from aclm_planner.planner_node import PlannerNode
+    from aclm_planner.nodes.planner_node import PlannerNode
 
     h = RosHarness()
     h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
-from aclm_planner.glide import Wind
+from aclm_planner.glide.model import Wind
 
 pytestmark = pytest.mark.reference
 
@@ -14,8 +14,8 @@ SHIPPED = (38.84782705, -76.98221300, 7403.84, 1.5)  # ALGORITHM.md Appendix B
 @pytest.fixture(scope="module")
 def reference_planner(reference_dir):
     from aclm_airspace.scenario import load_scenario
-    from aclm_planner.glide_reference import ReferenceGlideTables
-    from aclm_planner.planner import Planner
+    from aclm_planner.glide.reference import ReferenceGlideTables
+    from aclm_planner.planning.planner import Planner
 
     scn = load_scenario("ggs-reference")
     return Planner(scn, glide_factory=lambda w: ReferenceGlideTables(reference_dir, w))

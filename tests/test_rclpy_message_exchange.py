@@ -10,7 +10,7 @@ from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import String
 
 from aclm_msgs_json import decode, encode
-from aclm_msgs_json.qos import LATCHED_QOS
+from aclm_msgs_json.ros.qos import LATCHED_QOS
 
 pytestmark = pytest.mark.ros
 

@@ -6,11 +6,11 @@ import random
 import pytest
 
 from aclm_msgs_json.error_codes import PlanErrorCode
-from aclm_planner.dubins import dubins_reach, min_risk_dubins
-from aclm_planner.glide import Wind
-from aclm_planner.planner import AnytimeOptions, Planner
-from aclm_planner.planner_setup import build_problem
-from aclm_planner.selection import rank_sites
+from aclm_planner.dubins.baseline import dubins_reach, min_risk_dubins
+from aclm_planner.glide.model import Wind
+from aclm_planner.planning.build import build_problem
+from aclm_planner.planning.planner import AnytimeOptions, Planner
+from aclm_planner.sites.selection import rank_sites
 
 WIND = Wind(7.0, 290.0)
 
@@ -26,7 +26,7 @@ def dc_planner():
 def test_planner__lands_at_w00_which_the_ranking_marks_reachable(reference_dir):
     """The state of issue 11: ranked reachable (W00 36), the planner used to answer NO_REACHABLE_SITE."""
     from aclm_airspace.scenario import load_scenario
-    from aclm_planner.glide_reference import glide_factory_for
+    from aclm_planner.glide.reference import glide_factory_for
 
     planner = Planner(load_scenario("ggs-reference"), glide_factory=glide_factory_for("ggs-reference", "auto",
                                                                                       "c182_paper"),

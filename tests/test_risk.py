@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 from test_planner_fixtures import synthetic_scenario
 
-from aclm_planner.glide import GlideModel, Wind
+from aclm_planner.glide.model import GlideModel, Wind
 from aclm_planner.paths import FT_PER_S_PER_KT, PathBuilder, sample_uniform_time
-from aclm_planner.risk import TOTAL_RISK_A, RiskEvaluator, compare, trapezoid
+from aclm_planner.risk.metrics import TOTAL_RISK_A, RiskEvaluator, compare, trapezoid
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ def test_sigma_a_is_infinite_through_prohibited_airspace(glide):
 
 
 def test_compiled_sigmas_match_the_numpy_sampler(glide):
-    from aclm_planner.risk import H_CROSS_FT
+    from aclm_planner.risk.metrics import H_CROSS_FT
 
     scn = synthetic_scenario()
     ev = RiskEvaluator(scn, glide.ground_speed_kt)
@@ -91,7 +91,7 @@ def test_compiled_sigmas_match_the_numpy_sampler(glide):
 
 
 def test_compiled_wind_triangle_matches_the_glide_model(glide):
-    from aclm_planner.risk_kernel import wind_triangle_speed
+    from aclm_planner.kernels.risk_integrals import wind_triangle_speed
 
     c = np.linspace(0.0, 359.0, 200)
     v = np.full(200, 85.0)

@@ -9,12 +9,12 @@ from pyproj import Geod
 from test_planner_fixtures import RUNWAY, synthetic_scenario
 
 from aclm_airspace.grids import RegularGrid
-from aclm_planner.approach import THRESHOLD_CROSSING_HEIGHT_FT
-from aclm_planner.glide import GlideModel, Wind
-from aclm_planner.kernel_lookup import frame_params, grid_params, grid_value, local_to_geodetic
-from aclm_planner.planner_setup import build_problem
-from aclm_planner.search import GradientSearch
-from aclm_planner.selection import rank_sites
+from aclm_planner.glide.model import GlideModel, Wind
+from aclm_planner.kernels.grid_lookup import frame_params, grid_params, grid_value, local_to_geodetic
+from aclm_planner.planning.build import build_problem
+from aclm_planner.search.driver import GradientSearch
+from aclm_planner.sites.approach import THRESHOLD_CROSSING_HEIGHT_FT
+from aclm_planner.sites.selection import rank_sites
 
 GEOD = Geod(ellps="WGS84")
 RNG = np.random.default_rng(5)
@@ -95,14 +95,14 @@ def test_search_vertices_agree_with_pyproj_geodesics(setup):
 
 def test_iteration_limit_is_reported(setup):
     scn, glide, state, problem = setup
-    from aclm_planner.search import SearchOptions
+    from aclm_planner.search.driver import SearchOptions
 
     run = _solve(GradientSearch(scn, options=SearchOptions(max_expansions=20)), problem, 1000)
     assert run.status == 2 and run.expansions == 20
 
 
 def test_masked_lookup_and_zero_boxes_match_plain_lookup():
-    from aclm_planner.kernel_lookup import grid_value_masked, occupancy, zero_between
+    from aclm_planner.kernels.grid_lookup import grid_value_masked, occupancy, zero_between
 
     scn = synthetic_scenario()
     for g in (scn.corridor_xi, scn.nofly_xi, scn.traffic):
@@ -123,7 +123,7 @@ def test_masked_lookup_and_zero_boxes_match_plain_lookup():
 
 
 def test_occupancy_blocks_cover_the_corner_nodes():
-    from aclm_planner.kernel_lookup import occupancy
+    from aclm_planner.kernels.grid_lookup import occupancy
 
     v = np.zeros((17, 9, 3), dtype=np.float32)
     v[8, 0, 0] = 1.0  # a node on the boundary of blocks 0 and 1 is read by cells of both
@@ -132,7 +132,7 @@ def test_occupancy_blocks_cover_the_corner_nodes():
 
 
 def test_numba_cache_stamp_drops_stale_kernels(tmp_path):
-    from aclm_planner.numba_cache import invalidate_if_changed
+    from aclm_planner.kernels.cache import invalidate_if_changed
 
     kern, dep = tmp_path / "kern.py", tmp_path / "dep.py"
     kern.write_text("x = 1\n")

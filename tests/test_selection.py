@@ -7,8 +7,11 @@ import warnings
 
 import pytest
 
-from aclm_planner.glide import GlideModel, Wind
-from aclm_planner.selection import (
+from aclm_planner.cli.sites import main
+from aclm_planner.glide.model import GlideModel, Wind
+from aclm_planner.glide.reference import ReferenceGlideTables
+from aclm_planner.sites.runways import DEFAULT_DC_REGION, RunwayEnd, load_reference_runway_ends
+from aclm_planner.sites.selection import (
     CODE_COMPATIBLE,
     CODE_WEIGHTS,
     PAPER_OPTIONS,
@@ -18,8 +21,6 @@ from aclm_planner.selection import (
     StateOutsideRegion,
     rank_sites,
 )
-from aclm_planner.sites import DEFAULT_DC_REGION, RunwayEnd, load_reference_runway_ends
-from aclm_planner.sites_cli import main
 
 S0 = (38.84782705, -76.98221300, 7403.84)
 BENCH_WIND = Wind(7.0, 290.0)
@@ -33,7 +34,7 @@ def reference_case(reference_dir):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ends = load_reference_runway_ends(reference_dir / "landing_sites.bin")
-    return GlideModel.from_reference(reference_dir, BENCH_WIND), ends
+    return ReferenceGlideTables(reference_dir, BENCH_WIND), ends
 
 
 @pytest.mark.reference
@@ -178,8 +179,8 @@ def test_sites_cli__reference_scenario(capsys, reference_dir):
 @pytest.mark.reference
 def test_sites_cli__reference_scenario_ranks_as_the_planner(capsys, reference_dir):
     from aclm_airspace.scenario import load_scenario
-    from aclm_planner.glide_reference import glide_factory_for
-    from aclm_planner.planner import Planner
+    from aclm_planner.glide.reference import glide_factory_for
+    from aclm_planner.planning.planner import Planner
 
     argv = ["--lat", str(S0[0]), "--lon", str(S0[1]), "--alt-ft", str(S0[2]), "--course-deg", "1.5",
             "--wind", "7@290", "--scenario", "ggs-reference", "--reference-dir", str(reference_dir), "--json"]

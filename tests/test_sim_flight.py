@@ -16,7 +16,7 @@ import math
 import pytest
 from pyproj import Geod
 
-from aclm_planner.aircraft import load_airframe
+from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.sim.guidance import Waypoint
 from aclm_planner.sim.simulator import InitState, Simulator, SimWind
 

@@ -23,12 +23,12 @@ from test_sim_flight import RWY_HDG, THR, glide_path
 from aclm_msgs_json import decode, make
 from aclm_msgs_json.convert import ft_to_m, kt_to_mps
 from aclm_msgs_json.error_codes import HandoffStep
-from aclm_msgs_json.qos import RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.ros.qos import RELIABLE_QOS, STATE_QOS
 from aclm_planner.mavlink.handoff import HandoffConfig
 from aclm_planner.mavlink.link import handoff_plan, open_link, run_exchange
 from aclm_planner.mavlink.mission import MAV_CMD_NAV_WAYPOINT, MissionItem, plan_to_mission
 from aclm_planner.mavlink.upload import MissionUpload
-from aclm_planner.sim.sim_node import C182SimNode
+from aclm_planner.nodes.sim_node import C182SimNode
 from aclm_planner.sim.simulator import SimWind
 
 pytestmark = pytest.mark.ros

@@ -9,7 +9,7 @@ from ros_testing import RosHarness
 from std_msgs.msg import String
 
 from aclm_msgs_json import encode, make
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 
 pytestmark = pytest.mark.ros
 
@@ -19,7 +19,7 @@ STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_d
 
 @pytest.fixture
 def harness():
-    from aclm_planner.site_selection_node import SiteSelectionNode
+    from aclm_planner.nodes.site_selection_node import SiteSelectionNode
 
     h = RosHarness()
     node = SiteSelectionNode(context=h.context, parameter_overrides=[

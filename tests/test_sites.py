@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from aclm_planner.sites import (
+from aclm_planner.sites.runways import (
     DEFAULT_DC_REGION,
     BBox,
     SiteDataError,

@@ -6,7 +6,7 @@ import math
 import pytest
 from pyproj import Geod
 
-from aclm_planner.approach import approach_fix
+from aclm_planner.sites.approach import approach_fix
 
 
 def test_approach_fix__appendix_a_regression():

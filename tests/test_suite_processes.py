@@ -15,7 +15,7 @@ import pytest
 from ros_testing import RosHarness
 
 from aclm_msgs_json import encode, make
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
+from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[1]

@@ -7,7 +7,7 @@ import math
 import pytest
 from test_planner_fixtures import synthetic_scenario
 
-from aclm_planner.glide import GlideModel, Wind
+from aclm_planner.glide.model import GlideModel, Wind
 from aclm_planner.paths import FlightPath, PathBuilder
 from aclm_planner.validate import RunwayGeometry, validate_plan
 

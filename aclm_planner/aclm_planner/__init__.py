@@ -1,0 +1,21 @@
+"""ACLM contingency landing planner (no ROS imports outside ``nodes/``).
+
+Subpackages, by concept (``docs/ARCHITECTURE.md`` has the diagram):
+
+* ``glide`` - airframes, the polar glide model in wind, the reference tables, scalar tables;
+* ``sites`` - runway database, approach fix, utility ranking of landing sites;
+* ``search`` - the gradient-guided search driver;
+* ``dubins`` - the minimum-risk Dubins baseline and ``dubins_reach``;
+* ``risk`` - sigma_a, sigma_g, sigma_t and epsilon;
+* ``kernels`` - every numba module, named for what it computes, and the cache helper;
+* ``planning`` - per-site problems, the anytime multi-site planner, its result type;
+* ``output`` - GeoJSON/KML export, PNG plots, planned-versus-flown reports;
+* ``mavlink`` - the MAVLink hand-off as pure state machines and their drivers;
+* ``sim`` - the JSBSim C182 engine-out simulator (ROS-free);
+* ``nodes`` - every ROS node of this package and its input/parameter helpers;
+* ``cli`` - the ``aclm-plan``, ``aclm-sites`` and ``aclm-fly`` commands;
+* ``bench`` - the benchmark harness (``aclm-bench``).
+
+Top-level modules: ``units`` (conversions and constants), ``paths`` (segments, flight
+paths, densification and time sampling), ``validate`` (the independent plan validator).
+"""

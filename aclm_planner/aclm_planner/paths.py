@@ -153,7 +153,10 @@ def densify(segments: tuple[Segment, ...] | list[Segment], step_ft: float
     if not len(segments):
         z = np.zeros(0)
         return z, z, z, z, z, z
-    from aclm_planner.risk_kernel import densify_packed, pack_segments  # compiled, same formulas as Segment.at
+    from aclm_planner.kernels.risk_integrals import (  # compiled, same formulas as Segment.at
+        densify_packed,
+        pack_segments,
+    )
 
     return densify_packed(pack_segments(segments), float(step_ft))
 

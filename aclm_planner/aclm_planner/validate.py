@@ -3,7 +3,7 @@
 It reads only the shared path representation (:mod:`aclm_planner.paths` data classes) and
 recomputes every point itself (its own arc formula), so an error in the search, the
 Dubins code or the path builder cannot hide in both. It never imports ``search``,
-``search_kernel``, ``dubins`` or ``dubins_geom``.
+``search_expand``, ``dubins`` or ``dubins_csc``.
 
 Checks (each a :class:`Check` with a human detail; the plan is valid iff all pass):
 

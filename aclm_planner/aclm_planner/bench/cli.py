@@ -58,7 +58,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def parse_search_options(items: list[str]) -> tuple[tuple[str, Any], ...]:
     """``["altitude_weight=square", "alt_bin_ft=1530"]`` -> typed (name, value) pairs; ValueError names a bad item."""
-    from aclm_planner.search import SearchOptions
+    from aclm_planner.search.driver import SearchOptions
 
     types = {f.name: f.type for f in fields(SearchOptions)}
     out = []

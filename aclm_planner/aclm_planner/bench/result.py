@@ -1,6 +1,6 @@
-"""Translate one :class:`aclm_planner.planner.PlanResult` into a benchmark :class:`CaseRecord`.
+"""Translate one :class:`aclm_planner.planning.planner.PlanResult` into a benchmark :class:`CaseRecord`.
 
-The one place that knows the planner's result structure (``aclm_planner.plan_result``):
+The one place that knows the planner's result structure (``aclm_planner.planning.result``):
 
 * ``chosen``: the returned plan (always valid), ``method`` "search" | "dubins";
 * ``search``: the search's candidate at the site where it converged (None if it failed at

@@ -1,7 +1,7 @@
 """Campaign runner: sample the cases, plan each one in worker processes, write every output.
 
 Each worker process (``spawn`` context: no inherited numba/threads state) builds its
-:class:`aclm_planner.planner.Planner` once - scenario load, site list, JIT warm-up - and
+:class:`aclm_planner.planning.planner.Planner` once - scenario load, site list, JIT warm-up - and
 then plans the cases it is handed. Cases are distributed with ``imap`` in index order, so
 ``cases.csv`` is in case order whatever the number of workers, and a case's plan does not
 depend on which worker ran it (the planner is deterministic; only ``runtime_ms`` varies).
@@ -79,8 +79,8 @@ class BenchConfig:
 
     def planner_options(self) -> dict[str, Any]:
         """Planner keyword arguments (search_options, anytime) of this configuration."""
-        from aclm_planner.planner import SINGLE_SHOT, AnytimeOptions
-        from aclm_planner.search import SearchOptions
+        from aclm_planner.planning.planner import SINGLE_SHOT, AnytimeOptions
+        from aclm_planner.search.driver import SearchOptions
 
         names = {f.name for f in fields(SearchOptions)}
         for name, _ in self.search_options:
@@ -98,7 +98,7 @@ class BenchConfig:
 
 
 def _wind(config: BenchConfig) -> Any:
-    from aclm_planner.glide import Wind
+    from aclm_planner.glide.model import Wind
 
     return Wind(config.wind_kt, config.wind_from_deg)
 
@@ -106,8 +106,8 @@ def _wind(config: BenchConfig) -> Any:
 def build_planner(config: BenchConfig, scenario: Any = None, warm: bool = True) -> tuple[Any, Any]:
     """(scenario, Planner) for ``config``, JIT-warmed unless ``warm`` is False; loads the scenario if not given."""
     from aclm_airspace.scenario import load_scenario
-    from aclm_planner.glide_reference import glide_factory_for
-    from aclm_planner.planner import Planner
+    from aclm_planner.glide.reference import glide_factory_for
+    from aclm_planner.planning.planner import Planner
 
     scn = scenario if scenario is not None else load_scenario(config.scenario)
     factory = glide_factory_for(config.scenario, config.glide, config.airframe)
@@ -118,11 +118,11 @@ def build_planner(config: BenchConfig, scenario: Any = None, warm: bool = True) 
 def case_filter(config: BenchConfig, scenario: Any, planner: Any = None) -> ScenarioCaseFilter:
     """ALGORITHM.md 9.1 filter: clearance of one turn radius from prohibited areas, a reachable site.
 
-    Reachability is the planner's own site ranking (:func:`aclm_planner.selection.rank_sites`
+    Reachability is the planner's own site ranking (:func:`aclm_planner.sites.selection.rank_sites`
     with the planner's glide model in the campaign wind, its runway list and selection
     options): at least one ranked site. ``planner`` defaults to an un-warmed one.
     """
-    from aclm_planner.selection import rank_sites
+    from aclm_planner.sites.selection import rank_sites
 
     if planner is None:
         _, planner = build_planner(config, scenario, warm=False)
@@ -162,7 +162,7 @@ def _init_worker(config: BenchConfig, scenario: Any = None, planner: Any = None)
     try:
         if planner is None:
             if scenario is None:  # a spawned worker: the parent has shown the site-data warnings already
-                from aclm_planner.sites import SiteDataWarning
+                from aclm_planner.sites.runways import SiteDataWarning
 
                 warnings.simplefilter("ignore", SiteDataWarning)
             _, planner = build_planner(config, scenario)
@@ -175,7 +175,7 @@ def _init_worker(config: BenchConfig, scenario: Any = None, planner: Any = None)
 
 
 def _plan_case(state: InitialState) -> CaseRecord:
-    from aclm_planner.planner import AircraftState
+    from aclm_planner.planning.planner import AircraftState
 
     if _WORKER.get("error") is not None:
         raise RuntimeError(f"worker set-up failed: {_WORKER['error']!r}") from _WORKER["error"]
@@ -264,7 +264,7 @@ def run_campaign(config: BenchConfig, n_cases: int, out_dir: str | Path, progres
     records = run_cases(sampled.states, config, scenario, progress, planner if in_process else None)
     wall = time.perf_counter() - t0
     write_cases_csv(records, out / "cases.csv")
-    from aclm_planner.glide_reference import glide_factory_for
+    from aclm_planner.glide.reference import glide_factory_for
 
     summary = campaign_summary(records, config.campaign)
     summary.update(

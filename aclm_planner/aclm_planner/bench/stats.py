@@ -22,7 +22,7 @@ from collections import Counter
 import numpy as np
 
 from aclm_planner.bench.records import CaseRecord
-from aclm_planner.risk import compare
+from aclm_planner.risk.metrics import compare
 
 __all__ = ["describe", "runtime_stats", "classify", "objective_metric", "campaign_summary", "EPSILON",
            "T_MAX_MS", "KAPPA_BAR"]

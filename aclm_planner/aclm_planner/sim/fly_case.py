@@ -17,7 +17,7 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
-from aclm_planner.aircraft import load_airframe
+from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.sim.flight_log import TOUCHDOWN_HEIGHT_FT
 from aclm_planner.sim.mission_adapter import FlownRoute, plan_to_route
 from aclm_planner.sim.simulator import InitState, Simulator, SimWind
@@ -96,8 +96,8 @@ def init_planner(config: FlyConfig, planner: Any = None) -> None:
     """Build (and JIT-warm) the planner of this process once, or use ``planner``."""
     if planner is None:
         from aclm_airspace.scenario import load_scenario
-        from aclm_planner.planner import Planner
-        from aclm_planner.sites import SiteDataWarning
+        from aclm_planner.planning.planner import Planner
+        from aclm_planner.sites.runways import SiteDataWarning
 
         warnings.simplefilter("ignore", SiteDataWarning)  # the parent process showed them
         planner = Planner(load_scenario(config.scenario), airframe=AIRFRAME, campaign=config.campaign)
@@ -107,7 +107,7 @@ def init_planner(config: FlyConfig, planner: Any = None) -> None:
 def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
     """Plan case ``(index, lat_deg, lon_deg, alt_ft, course_deg)`` with this process's planner
     (:func:`init_planner`) and fly the chosen plan. Never raises: failures go to ``error``."""
-    from aclm_planner.glide import Wind
+    from aclm_planner.glide.model import Wind
 
     index, lat, lon, alt, crs = case
     out = CaseFlight(index, lat, lon, alt, crs)

@@ -1,5 +1,5 @@
 # Cessna 182, engine out, as used by the GGS-ACLM paper (Tekaslan & Atkins).
-# Format: see README.md in this folder and the docstring of aclm_planner.aircraft.
+# Format: see README.md in this folder and the docstring of aclm_planner.glide.aircraft.
 name: c182_paper
 description: >-
   Cessna 182 engine-out glide performance of the GGS-ACLM paper: clean drag polar of the

@@ -1,0 +1,4 @@
+"""Command-line tools: ``plan`` (``aclm-plan``), ``sites`` (``aclm-sites``), ``fly`` (``aclm-fly``).
+
+``aclm-bench`` lives with its harness in ``aclm_planner.bench.cli``.
+"""

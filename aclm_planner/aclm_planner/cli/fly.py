@@ -1,0 +1,218 @@
+"""``aclm-fly``: the dynamic-feasibility study ([P] Sec. V-D): plan N cases, fly them in JSBSim.
+
+    aclm-fly --cases 200 --wind 7@290 [--seed 0] [--scenario dc] [--workers 2] [--json]
+
+Cases: the benchmark's Halton sampler (``aclm_planner.bench``, ALGORITHM.md 9.1 [REC]: the
+reference box clipped to the scenario region, 1000-10,000 ft, any course; at least one turn
+radius clear of prohibited areas and a reachable site), or, if that package is absent, a
+seeded uniform sampler over the same box with the same filter (the output says which).
+Each case is planned with the airframe identified from the simulator (``c182_jsbsim``),
+converted to the MAVLink mission the bridge would upload, and flown engine-out in the
+JSBSim C182 (:mod:`aclm_planner.sim.fly_case`), as fast as the CPU allows.
+
+Reported: the paper's airspeed table (KCAS over every settled engine-out sample of every
+flight: min, max, mean, std in kt), the fraction of that time inside [v_bg, v_FE] (0.5 kt
+margin), cross-track and altitude error at the approach fix (closest logged point),
+and how many flights reached the runway threshold. ``--json`` prints one JSON object.
+Progress goes to stderr. Exit status 0 when at least one case was flown, 1 otherwise.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing as mp
+import sys
+import warnings
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from aclm_planner.sim.fly_case import AIRFRAME, CaseFlight, FlyConfig, init_planner, plan_and_fly
+
+__all__ = ["main", "sample_states", "summarise"]
+
+#: [P] Sec. V-D airspeed table (kt) for 200 cases: wind speed (kt, from 290 deg) -> min, max, mean, std.
+PAPER_AIRSPEED = {7.0: (87.0, 96.7, 91.7, 1.6), 15.0: (81.6, 99.7, 91.1, 2.3)}
+UNIFORM_BOX = dict(lat_min_deg=38.6, lat_max_deg=39.0361, lon_min_deg=-77.2422, lon_max_deg=-76.8319,
+                   alt_min_ft=1000.0, alt_max_ft=10000.0)
+
+
+def _uniform_states(n: int, seed: int, scenario: Any, planner: Any, wind: Any) -> list[tuple]:
+    """Fallback sampler: seeded uniform states in the reference box, same filter as the bench."""
+    from aclm_planner.sites.selection import rank_sites
+
+    rng = np.random.default_rng(seed)
+    glide = planner.glide(wind)
+    b, reg = UNIFORM_BOX, scenario.region
+    out: list[tuple] = []
+    for _ in range(200 * n + 1000):
+        if len(out) == n:
+            break
+        lat = rng.uniform(max(b["lat_min_deg"], reg.lat_min_deg), min(b["lat_max_deg"], reg.lat_max_deg))
+        lon = rng.uniform(max(b["lon_min_deg"], reg.lon_min_deg), min(b["lon_max_deg"], reg.lon_max_deg))
+        alt = rng.uniform(b["alt_min_ft"], b["alt_max_ft"])
+        crs = rng.uniform(0.0, 360.0)
+        if float(scenario.nofly.distance_m([lat], [lon], [alt])[0]) < glide.turn_radius_ft * 0.3048:
+            continue
+        if rank_sites(lat, lon, alt, glide, planner.runways, course_deg=crs, region=reg).ranked:
+            out.append((len(out), lat, lon, alt, crs))
+    if len(out) < n:
+        raise RuntimeError(f"only {len(out)} of {n} reachable states found")
+    return out
+
+
+def sample_states(n: int, seed: int, config: FlyConfig, scenario: Any, planner: Any) -> tuple[list[tuple], str]:
+    """``n`` initial states ``(index, lat_deg, lon_deg, alt_ft, course_deg)`` and the sampler's name."""
+    from aclm_planner.glide.model import Wind
+
+    try:
+        from aclm_planner.bench.runner import BenchConfig, sample_for_config
+    except ImportError:
+        return _uniform_states(n, seed, scenario, planner, Wind(config.wind_kt, config.wind_from_deg)), "uniform"
+    bench = BenchConfig(campaign=config.campaign, scenario=config.scenario, airframe=AIRFRAME,
+                        wind_kt=config.wind_kt, wind_from_deg=config.wind_from_deg, seed=seed)
+    cases, _ = sample_for_config(bench, n, scenario, planner)
+    return [(s.index, s.lat_deg, s.lon_deg, s.alt_ft, s.course_deg) for s in cases.states], "halton"
+
+
+def _stat(values: Iterable[float], fn: Any) -> float | None:
+    arr = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
+    return float(fn(arr)) if arr.size else None
+
+
+def summarise(flights: list[CaseFlight], config: FlyConfig, v_bg_kt: float, v_fe_kt: float,
+              margin_kt: float = 0.5) -> dict[str, Any]:
+    """Campaign figures (see the module docstring); airspeed statistics pool every flight's samples."""
+    flown = [f for f in flights if f.metrics]
+    v = np.concatenate([np.asarray(f.airspeed_kt, dtype=float) for f in flown]) if flown else np.array([])
+    inside = (v >= v_bg_kt - margin_kt) & (v <= v_fe_kt + margin_kt)
+    xt = [f.metrics.get("cross_track_at_fix_m") for f in flown]
+    dh = [f.metrics.get("alt_error_at_fix_ft") for f in flown]
+    out: dict[str, Any] = {
+        "cases": len(flights), "planned": sum(bool(f.method) for f in flights), "flown": len(flown),
+        "reached": sum(bool(f.metrics.get("reached_threshold")) for f in flown),
+        "airspeed_min_kt": float(v.min()) if v.size else None, "airspeed_max_kt": float(v.max()) if v.size else None,
+        "airspeed_mean_kt": float(v.mean()) if v.size else None, "airspeed_std_kt": float(v.std()) if v.size else None,
+        "inside_envelope_fraction": float(inside.mean()) if v.size else None,
+        "cross_track_at_fix_m_mean": _stat(xt, np.mean), "cross_track_at_fix_m_max": _stat(xt, np.max),
+        "alt_error_at_fix_ft_mean": _stat(dh, np.mean),
+        "alt_error_at_fix_ft_max_abs": _stat([abs(x) for x in dh if x is not None], np.max),
+        "max_path_error_m_max": _stat([f.metrics.get("max_path_error_m") for f in flown], np.max),
+        "methods": {m: sum(f.method == m for f in flights) for m in sorted({f.method for f in flights if f.method})},
+        "wind_kt": config.wind_kt, "wind_from_deg": config.wind_from_deg, "scenario": config.scenario,
+        "airframe": AIRFRAME, "v_bg_kt": v_bg_kt, "v_fe_kt": v_fe_kt, "settle_s": config.settle_s,
+        "deadline_s": config.deadline_s, "airspeed": "KCAS",
+    }
+    paper = PAPER_AIRSPEED.get(round(config.wind_kt, 1)) if abs(config.wind_from_deg - 290.0) < 1e-6 else None
+    if paper is not None:
+        out["paper"] = dict(zip(("airspeed_min_kt", "airspeed_max_kt", "airspeed_mean_kt", "airspeed_std_kt"), paper))
+    return out
+
+
+def _fmt(x: float | None, digits: int = 1) -> str:
+    return "n/a" if x is None else f"{x:.{digits}f}"
+
+
+def render(s: dict[str, Any], flights: list[CaseFlight]) -> str:
+    """The human-readable report."""
+    lines = [f"aclm-fly: {s['cases']} cases ({s['sampler']} sampler, seed {s['seed']}), wind {s['wind_kt']:g} kt "
+             f"from {s['wind_from_deg']:g} deg, scenario {s['scenario']}, airframe {s['airframe']}",
+             f"planned {s['planned']}/{s['cases']} {s['methods']}, flown {s['flown']}, "
+             f"reached the runway threshold {s['reached']}/{s['flown']}",
+             "",
+             "airspeed (KCAS, engine out, after the first {:g} s)   min     max    mean    std".format(s["settle_s"]),
+             "  this run                                       {:>6} {:>7} {:>7} {:>6}".format(
+                 *(_fmt(s[k]) for k in ("airspeed_min_kt", "airspeed_max_kt", "airspeed_mean_kt", "airspeed_std_kt")))]
+    if "paper" in s:
+        p = s["paper"]
+        lines.append("  paper [P] V-D (200 cases, 6-DOF C182)          {:>6} {:>7} {:>7} {:>6}".format(
+            *(_fmt(p[k]) for k in ("airspeed_min_kt", "airspeed_max_kt", "airspeed_mean_kt", "airspeed_std_kt"))))
+    frac = s["inside_envelope_fraction"]
+    lines += [f"inside [v_bg, v_FE] = [{s['v_bg_kt']:.1f}, {s['v_fe_kt']:.1f}] kt: "
+              f"{'n/a' if frac is None else f'{100.0 * frac:.1f} %'} of the time",
+              f"approach fix: cross-track mean {_fmt(s['cross_track_at_fix_m_mean'])} m "
+              f"(max {_fmt(s['cross_track_at_fix_m_max'])} m), altitude error mean "
+              f"{_fmt(s['alt_error_at_fix_ft_mean'])} ft (|max| {_fmt(s['alt_error_at_fix_ft_max_abs'])} ft); "
+              f"largest distance to the planned path {_fmt(s['max_path_error_m_max'])} m"]
+    for f in flights:
+        if f.error:
+            lines.append(f"  case {f.index}: {f.error[:200]}")
+        elif not f.metrics.get("reached_threshold"):
+            lines.append(f"  case {f.index} ({f.site}, {f.method}): did not reach the threshold "
+                         f"(height over it {_fmt(f.metrics.get('height_over_threshold_ft'), 0)} ft, "
+                         f"cross-track {_fmt(f.metrics.get('cross_track_at_threshold_m'), 0)} m)")
+    return "\n".join(lines)
+
+
+def _parse_wind(text: str) -> tuple[float, float]:
+    from aclm_planner.glide.model import Wind
+
+    try:
+        w = Wind.parse(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return float(w.speed_kt), float(w.from_deg) % 360.0
+
+
+def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
+    """Sample, plan and fly; returns (summary, flights in case order)."""
+    from tqdm import tqdm
+
+    from aclm_airspace.scenario import load_scenario
+    from aclm_planner.glide.aircraft import load_airframe
+    from aclm_planner.planning.planner import Planner
+
+    config = FlyConfig(scenario=args.scenario, wind_kt=args.wind[0], wind_from_deg=args.wind[1],
+                       deadline_s=args.deadline_s, max_time_s=args.max_time_s)
+    scenario = load_scenario(config.scenario)
+    inline = args.workers <= 1
+    planner = Planner(scenario, airframe=AIRFRAME, campaign=config.campaign, warm=inline)
+    states, sampler = sample_states(args.cases, args.seed, config, scenario, planner)
+    flights: list[CaseFlight] = []
+    bar = tqdm(total=len(states), desc="aclm-fly", unit="case", file=sys.stderr, disable=args.quiet)
+    if inline:
+        init_planner(config, planner)
+        for st in states:
+            flights.append(plan_and_fly(st))
+            bar.update()
+    else:
+        with mp.get_context("spawn").Pool(args.workers, initializer=init_planner, initargs=(config,)) as pool:
+            for f in pool.imap(plan_and_fly, states):
+                flights.append(f)
+                bar.update()
+    bar.close()
+    af = load_airframe(AIRFRAME)
+    summary = summarise(flights, config, af.v_bg_kt, af.v_fe_kt)
+    summary.update(sampler=sampler, seed=args.seed, flights=[f.summary() for f in flights])
+    return summary, flights
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="aclm-fly", description=__doc__.splitlines()[0])
+    p.add_argument("--cases", type=int, required=True, help="number of cases to plan and fly")
+    p.add_argument("--wind", type=_parse_wind, required=True, help="steady wind KT@DEG (FROM), e.g. 7@290")
+    p.add_argument("--seed", type=int, default=0, help="case sampler seed (default 0)")
+    p.add_argument("--scenario", default="dc", help="scenario: 'dc' (embedded) or a path (default dc)")
+    p.add_argument("--workers", type=int, default=2, help="processes planning and flying cases (default 2)")
+    p.add_argument("--deadline-s", type=float, default=3.0, help="planning deadline per case, s (default 3)")
+    p.add_argument("--max-time-s", type=float, default=1800.0, help="longest flight, simulated s (default 1800)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    args = p.parse_args(argv)
+    if args.cases < 1 or args.seed < 0 or args.workers < 1 or not args.deadline_s > 0:
+        p.error("--cases and --workers must be >= 1, --seed >= 0, --deadline-s > 0")
+    from aclm_planner.sites.runways import SiteDataWarning
+
+    warnings.simplefilter("ignore", SiteDataWarning)
+    summary, flights = run(args)
+    if args.json:
+        print(json.dumps(summary, allow_nan=False, default=str))
+    else:
+        print(render(summary, flights))
+    return 0 if summary["flown"] > 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,333 @@
+"""Minimum-risk 3-D Dubins baseline (ALGORITHM.md 7; [C] ``minRiskDubins``).
+
+Horizontal geometry: planar CSC words (RSR, RSL, LSR, LSL) at radius R in the local
+frame (:mod:`aclm_planner.kernels.dubins_csc`) from the start pose s_0 to the approach fix s_N on
+the runway heading. Altitude: per-segment angles from callables - arcs at
+gamma_turn(chi_start, dchi) of the turn table (long turns split, :func:`turn_gamma_deg`),
+straights at gamma_opt of **their own course** (or gamma_bg if limited reachability).
+
+Per word, the altitude error ``err = dh - dh*`` (dh* = h_0 - h_N) decides:
+
+* ``|err| <= 3 ft``: the word as built.
+* too high (``err < -3 ft``): candidates that burn the excess -
+  **S-turn** left and right (an intermediate waypoint m* offset by x from the middle of
+  the straight, two shortest CSC legs; x found by bracketing + bisection instead of the
+  reference's fixed-gain iteration on the apex angle, accepted within 5 ft),
+  **steepen** (the straight alone at up to gamma_FE of its course), and **loiter** (k full
+  orbits added to the first arc, the residual absorbed by the straight within
+  [gamma_bg, gamma_FE]). The steepen and loiter variants are this port's additions
+  (documented extension; the reference only has S-turns).
+* too low (``err > 3 ft``): **slope reduction** of the straight, accepted only within
+  [gamma_bg, gamma_FE] of its course, with altitudes re-propagated (fixes [BUG] 7.2).
+
+Goal extension (ALGORITHM.md 7.2 step 2): while the start is closer than 2R to the end,
+the end moves 0.1 R back along chi_t + 180 and its altitude rises by 0.1 R tan gamma_opt(chi_t).
+The end altitude is then clipped into the final-glide window [gamma_bg, gamma_FE](chi_t) to
+the threshold (the search's goal-test window), because h_N = z + d_f tan gamma_bg^site
+uses the bearing s_0 -> threshold and can give a final shallower than best glide.
+The chosen candidate has the lowest risk objective (sigma_a, or sigma_t in the joint
+campaign), evaluated with a caller-supplied function (coarse dt for selection). A final
+straight approach to the threshold is appended.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from aclm_planner.glide.tables import tables_for
+from aclm_planner.kernels.dubins_csc import WORDS, csc_word, shortest_csc
+from aclm_planner.kernels.dubins_loss import two_leg_loss
+from aclm_planner.paths import FlightPath, PathBuilder, Segment
+from aclm_planner.planning.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_deg
+
+__all__ = ["DubinsResult", "min_risk_dubins", "csc_segments", "append_final_approach", "dubins_end", "dubins_reach",
+           "ALT_MATCH_FT"]
+
+ALT_MATCH_FT = 3.0  #: |err| band of "as built"
+STURN_ACCEPT_FT = 5.0  #: S-turn acceptance band
+X_MAX_FT = 40.0 * 6076.1155  #: largest S-turn offset tried
+EXTENSION_FRACTIONS = (0.25, 0.5, 1.0, 1.5, 2.0)  #: end extensions tried (x R) when nothing meets the fix
+
+
+@dataclass
+class DubinsResult:
+    """``path`` (None if no Dubins solution), ``reason`` (why / what), ``candidates`` [(label, objective)]."""
+
+    path: FlightPath | None
+    reason: str
+    candidates: list[tuple[str, float]] = field(default_factory=list)
+
+
+def _tan(deg: float) -> float:
+    return math.tan(math.radians(deg))
+
+
+def csc_segments(p: SiteProblem, b: PathBuilder, d1: float, ls: float, d2: float, psi: float,
+                 straight_gamma: float | None = None, extra_orbits: int = 0) -> PathBuilder:
+    """Append arc (d1 + 360 k), straight (ls on psi) and arc (d2) to builder ``b``."""
+    glide, r = p.glide, p.turn_radius_ft
+    v_turn = glide.v_ref_kt
+    turn1 = d1 + math.copysign(360.0 * extra_orbits, d1 if d1 != 0 else 1.0)
+    if abs(turn1) > 1e-9:
+        b.arc(r, turn1, turn_gamma_deg(glide, b.c, turn1), v_turn, "turn")
+    g = p.straight_gamma_deg(psi) if straight_gamma is None else straight_gamma
+    if ls > 1e-9:
+        b.straight(ls, g, airspeed_for_gamma_kt(glide, psi, g), "leg")
+    if abs(d2) > 1e-9:
+        b.arc(r, d2, turn_gamma_deg(glide, b.c, d2), v_turn, "turn")
+    return b
+
+
+def append_final_approach(p: SiteProblem, b: PathBuilder) -> PathBuilder:
+    """Mark E (current point) and append the straight final approach to the threshold."""
+    b.mark_approach()
+    d = p.final_distance_ft(b.x, b.y)
+    if d > 1.0:
+        gamma = math.degrees(math.atan2(b.h - p.zt_ft, d))
+        b.straight(d, gamma, airspeed_for_gamma_kt(p.glide, b.c, gamma), "final")
+    return b
+
+
+def _loss(segs: list[Segment]) -> float:
+    return segs[0].h0_ft - segs[-1].h1_ft if segs else 0.0
+
+
+def dubins_end(p: SiteProblem, extra_ft: float = 0.0) -> tuple[float, float, float, float]:
+    """End pose of the Dubins baseline: (x_ft, y_ft, h_ft, goal extension ft), heading chi_N.
+
+    The approach fix, moved back along chi_t + 180 in steps of 0.1 R while the start is closer
+    than 2R to it (ALGORITHM.md 7.2 step 2), its altitude raised along gamma_opt(chi_t); then
+    clipped into the final-glide window [gamma_bg, gamma_FE](chi_t) to the threshold (the
+    search's goal-test window): h_N = z + d_f tan gamma_bg^site uses the bearing s_0 -> threshold
+    and can give a final shallower than best glide (a tailwind bearing, a headwind runway).
+    ``extra_ft`` moves the end that much further out first (a longer straight-in final).
+    """
+    back = math.radians(p.chiN_deg + 180.0)
+    step = 0.1 * p.turn_radius_ft
+    g_t = p.straight_gamma_deg(p.chiN_deg)
+    moved = float(extra_ft)  # an extension asked for by the caller (see min_risk_dubins)
+    ex, ey = p.xN_ft + moved * math.sin(back), p.yN_ft + moved * math.cos(back)
+    eh = p.hN_ft + moved * _tan(g_t)
+    while math.hypot(ex - p.x0_ft, ey - p.y0_ft) < 2.0 * p.turn_radius_ft and moved < 40 * step:
+        ex += step * math.sin(back)
+        ey += step * math.cos(back)
+        eh += step * _tan(g_t)
+        moved += step
+    d = max(p.final_distance_ft(ex, ey), 1.0)
+    lo = p.zt_ft + d * _tan(tables_for(p.glide).bg(p.chiN_deg)) + 1.0
+    hi = p.zt_ft + d * _tan(tables_for(p.glide).fe(p.chiN_deg)) - 1.0
+    return ex, ey, min(max(eh, lo), max(hi, lo)), moved
+
+
+def dubins_reach(p: SiteProblem, straight: str = "bg") -> tuple[float, str]:
+    """Altitude to spare (ft; < 0: short) at the Dubins end pose, and the CSC word that gives it.
+
+    The least-loss word of the four, flown with its straight at best glide gamma_bg of its
+    course and its arcs at the turn table: if that word arrives at or above the end altitude
+    of :func:`dubins_end`, the baseline reaches the site (slope reduction within
+    [gamma_bg, gamma_FE] or S-turns absorb the rest); if no word does, no CSC path at the
+    aircraft's shallowest glide does. ``(-inf, "")`` when no word exists. ``straight="ref"``
+    flies the straights at gamma_opt instead (the search's nominal angle).
+    """
+    ex, ey, eh, _ = dubins_end(p)
+    tab, r = tables_for(p.glide), p.turn_radius_ft
+    best, best_word = -math.inf, ""
+    for w in range(4):
+        ok, d1, ls, d2, psi = csc_word(p.x0_ft, p.y0_ft, p.chi0_deg, ex, ey, p.chiN_deg, r, w)
+        if not ok:
+            continue
+        loss = ls * _tan(tab.bg(psi) if straight == "bg" else tab.ref(psi))
+        if abs(d1) > 1e-9:
+            loss += r * math.radians(abs(d1)) * _tan(tab.turn(p.chi0_deg, d1))
+        if abs(d2) > 1e-9:
+            loss += r * math.radians(abs(d2)) * _tan(tab.turn(psi, d2))
+        spare = p.h0_ft - eh - loss
+        if spare > best:
+            best, best_word = spare, WORDS[w]
+    return best, best_word
+
+
+class _Builder:
+    """Builds candidate manoeuvres from s_0 to the (possibly extended) end pose."""
+
+    def __init__(self, p: SiteProblem, extra_ft: float = 0.0):
+        self.p = p
+        ex, ey, eh, moved = dubins_end(p, extra_ft)
+        self.end = (ex, ey, p.chiN_deg, eh)
+        self.moved_ft = moved
+        self.target_loss = p.h0_ft - eh
+
+    def start(self) -> PathBuilder:
+        p = self.p
+        return PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
+
+    def word(self, w: int, **kw) -> list[Segment] | None:
+        p, (ex, ey, ec, _) = self.p, self.end
+        ok, d1, ls, d2, psi = csc_word(p.x0_ft, p.y0_ft, p.chi0_deg, ex, ey, ec, p.turn_radius_ft, w)
+        if not ok:
+            return None
+        return csc_segments(p, self.start(), d1, ls, d2, psi, **kw).segments
+
+    def two_leg(self, mx: float, my: float, mc: float) -> list[Segment] | None:
+        p, (ex, ey, ec, _) = self.p, self.end
+        r = p.turn_radius_ft
+        w1, _, d1, l1, e1, psi1 = shortest_csc(p.x0_ft, p.y0_ft, p.chi0_deg, mx, my, mc, r)
+        if w1 < 0:
+            return None
+        b = csc_segments(p, self.start(), d1, l1, e1, psi1)
+        w2, _, d2, l2, e2, psi2 = shortest_csc(b.x, b.y, b.c, ex, ey, ec, r)
+        if w2 < 0:
+            return None
+        return csc_segments(p, b, d2, l2, e2, psi2).segments
+
+
+def _straight_index(segs: list[Segment]) -> int:
+    for i, s in enumerate(segs):
+        if s.kind == "straight":
+            return i
+    return -1
+
+
+def _restraighten(p: SiteProblem, segs: list[Segment], err_ft: float, orbits: int = 0,
+                  bld: _Builder | None = None, w: int = 0) -> list[Segment] | None:
+    """Change the straight's angle to absorb ``err_ft`` (>0: lose less) within [gamma_bg, gamma_FE]."""
+    i = _straight_index(segs)
+    if i < 0 or segs[i].length_ft < 1.0:
+        return None
+    s = segs[i]
+    g_new = math.degrees(math.atan((s.length_ft * _tan(s.gamma_deg) - err_ft) / s.length_ft))
+    tab = tables_for(p.glide)
+    lo, hi = tab.bg(s.course0_deg), tab.fe(s.course0_deg)
+    if not lo - 1e-9 <= g_new <= hi + 1e-9:
+        return None
+    g_new = min(max(g_new, lo), hi)
+    assert bld is not None
+    return bld.word(w, straight_gamma=g_new, extra_orbits=orbits)
+
+
+def _sturn(p: SiteProblem, bld: _Builder, base: list[Segment], side: float) -> list[Segment] | None:
+    i = _straight_index(base)
+    if i < 0:
+        return None
+    st = base[i]
+    c = math.radians(st.course0_deg)
+    mx = st.x0_ft + 0.5 * st.length_ft * math.sin(c)
+    my = st.y0_ft + 0.5 * st.length_ft * math.cos(c)
+    n = c + side * math.pi / 2.0
+    target = bld.target_loss
+    r, tab = p.turn_radius_ft, tables_for(p.glide)
+    tab_s = tab.tab_bg if p.limited else tab.tab_ref
+    ex, ey, ec, _ = bld.end
+
+    def err(x: float) -> float:  # altitude error of the offset x (inf: no path); compiled, no segments built
+        ok, loss = two_leg_loss(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft, mx + x * math.sin(n), my + x * math.cos(n),
+                                st.course0_deg, ex, ey, ec, r, tab_s, tab.tg)
+        return loss - target if ok else math.inf
+
+    lo, hi = 0.0, max(1000.0, 0.5 * st.length_ft)
+    e_hi = err(hi)
+    while e_hi < 0 and hi < X_MAX_FT:
+        lo, hi = hi, hi * 2.0
+        e_hi = err(hi)
+    if e_hi < 0 or math.isinf(e_hi):
+        return None
+    best = hi if abs(e_hi) <= STURN_ACCEPT_FT else None
+    for _ in range(60):
+        if abs(e_hi) <= ALT_MATCH_FT:
+            break
+        mid = 0.5 * (lo + hi)
+        e_mid = err(mid)
+        if math.isfinite(e_mid) and abs(e_mid) <= STURN_ACCEPT_FT:
+            best = mid
+            if abs(e_mid) <= ALT_MATCH_FT:
+                break
+        if e_mid < 0:
+            lo = mid
+        else:
+            hi, e_hi = mid, e_mid
+    if best is None:
+        return None
+    return bld.two_leg(mx + best * math.sin(n), my + best * math.cos(n), st.course0_deg)
+
+
+def _loiter(p: SiteProblem, bld: _Builder, w: int, base: list[Segment], excess_ft: float) -> list[Segment] | None:
+    glide, r = p.glide, p.turn_radius_ft
+    d1 = base[0].turn_deg if base and base[0].kind == "arc" else 1.0
+    side = 1.0 if d1 >= 0 else -1.0
+    orbit_loss = 2 * math.pi * r * _tan(turn_gamma_deg(glide, p.chi0_deg, side * 360.0))
+    k0 = int(excess_ft // orbit_loss)
+    for k in (k0, k0 + 1):
+        if k < 1:
+            continue
+        segs = bld.word(w, extra_orbits=k)
+        if segs is None:
+            continue
+        err = _loss(segs) - bld.target_loss
+        if abs(err) <= ALT_MATCH_FT:
+            return segs
+        out = _restraighten(p, segs, err, orbits=k, bld=bld, w=w)
+        if out is not None:
+            return out
+    return None
+
+
+def _candidates(p: SiteProblem, bld: _Builder, risk_fn, label: str = "") -> tuple[list, list[str]]:
+    """Every CSC candidate (and its altitude-matching variants) to ``bld``'s end, scored by ``risk_fn``."""
+    cands: list[tuple[str, float, list[Segment]]] = []
+    notes: list[str] = []
+    for w in range(4):
+        base = bld.word(w)
+        if base is None:
+            notes.append(f"{WORDS[w]}: circles too close")
+            continue
+        err = _loss(base) - bld.target_loss
+        variants: list[tuple[str, list[Segment] | None]] = []
+        if abs(err) <= ALT_MATCH_FT:
+            variants.append((WORDS[w], base))
+        elif err < 0:
+            variants.append((f"{WORDS[w]}+steepen", _restraighten(p, base, err, bld=bld, w=w)))
+            variants.append((f"{WORDS[w]}+S-left", _sturn(p, bld, base, -1.0)))
+            variants.append((f"{WORDS[w]}+S-right", _sturn(p, bld, base, 1.0)))
+            variants.append((f"{WORDS[w]}+loiter", _loiter(p, bld, w, base, -err)))
+        else:
+            variants.append((f"{WORDS[w]}+reduce-slope", _restraighten(p, base, err, bld=bld, w=w)))
+        ok = [(lab, s) for lab, s in variants if s is not None]
+        if not ok:
+            notes.append(f"{WORDS[w]}: altitude error {err:+.0f} ft not recoverable")
+        for lab, segs in ok:
+            cands.append((lab + (f" {label}" if label else ""), float(risk_fn(tuple(segs))), segs))
+    return cands, notes
+
+
+def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], float]) -> DubinsResult:
+    """The minimum-risk Dubins path from s_0 to s_N (with final approach), or why there is none.
+
+    ``risk_fn(segments) -> float`` scores a manoeuvre (lower is better; inf = prohibited).
+    """
+    bld = _Builder(p)
+    cands, notes = _candidates(p, bld, risk_fn)
+    # nothing flyable to the fix (typically too high and too close to burn the excess in a CSC):
+    # move the end out along the extended centreline, up to the validator's furthest approach
+    # start (d_f + 2R + 700 ft before the threshold); five tries keep the failure case cheap
+    for frac in EXTENSION_FRACTIONS:
+        if cands:
+            break
+        bld = _Builder(p, extra_ft=frac * p.turn_radius_ft)
+        cands, more = _candidates(p, bld, risk_fn, label=f"+{bld.moved_ft:.0f} ft final")
+        if cands:
+            notes = more
+    if not cands:
+        return DubinsResult(None, "no Dubins solution: " + "; ".join(notes))
+    finite = [c for c in cands if math.isfinite(c[1])]
+    if not finite:
+        return DubinsResult(None, "every Dubins candidate crosses prohibited airspace",
+                            [(lab, r) for lab, r, _ in cands])
+    lab, risk, segs = min(finite, key=lambda c: c[1])
+    b = PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
+    for s in segs:
+        b.segments.append(s)
+    b.x, b.y, b.c, b.h = segs[-1].end()
+    append_final_approach(p, b)
+    path = b.build("dubins", {"candidate": lab, "goal_extension_ft": bld.moved_ft})
+    return DubinsResult(path, f"{lab} (lowest risk of {len(cands)} candidates)", [(la, r) for la, r, _ in cands])

@@ -1,0 +1,59 @@
+"""Turn an ``aircraft_state`` payload (SI, validated by the schema) into planner inputs (ft, kt).
+
+Shared by ``planner_node`` and ``site_selection_node`` so both read a state the same way.
+No ROS import: the payload is a plain dict.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from aclm_msgs_json import PlanErrorCode
+from aclm_msgs_json.convert import m_to_ft, mps_to_kt
+
+
+class StateInputError(ValueError):
+    """A state the planner must not plan from; ``code`` is the status error code to publish."""
+
+    def __init__(self, code: PlanErrorCode, message: str):
+        super().__init__(message)
+        self.code = code
+
+
+@dataclass(frozen=True)
+class StateFt:
+    """Aircraft state in the planner's units: WGS84 degrees, feet MSL, course degrees true."""
+
+    lat_deg: float
+    lon_deg: float
+    alt_ft: float
+    course_deg: float
+
+
+@dataclass(frozen=True)
+class PlanningInputs:
+    state: StateFt
+    wind: Any  # aclm_planner.glide.model.Wind
+    stamp_s: float
+
+
+def planning_inputs(state: dict, scenario: Any, default_wind_kt: float, default_wind_from_deg: float) -> PlanningInputs:
+    """Convert and check one state payload; raise :class:`StateInputError` for out-of-region states."""
+    from aclm_planner.glide.model import Wind
+    lat, lon = float(state["lat_deg"]), float(state["lon_deg"])
+    alt_ft = m_to_ft(float(state["alt_msl_m"]))
+    region = scenario.region
+    if not (region.lat_min_deg <= lat <= region.lat_max_deg and region.lon_min_deg <= lon <= region.lon_max_deg):
+        raise StateInputError(
+            PlanErrorCode.STATE_OUTSIDE_REGION,
+            f"state ({lat:.5f}, {lon:.5f}) is outside the scenario region "
+            f"[{region.lat_min_deg:.3f}..{region.lat_max_deg:.3f}] x "
+            f"[{region.lon_min_deg:.3f}..{region.lon_max_deg:.3f}]",
+        )
+    wind = state.get("wind")
+    if wind is not None:
+        wind_obj = Wind(mps_to_kt(float(wind["speed_mps"])), float(wind["from_deg"]) % 360.0)
+    else:
+        wind_obj = Wind(default_wind_kt, default_wind_from_deg % 360.0)
+    aircraft = StateFt(lat_deg=lat, lon_deg=lon, alt_ft=alt_ft, course_deg=float(state["course_deg"]) % 360.0)
+    return PlanningInputs(aircraft, wind_obj, float(state["stamp_s"]))

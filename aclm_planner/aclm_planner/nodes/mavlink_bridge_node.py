@@ -1,0 +1,187 @@
+"""mavlink_bridge_node: hands every final landing plan to the autopilot over MAVLink.
+
+Subscribes ``plan`` (std_msgs/String, aclm/landing_plan/v1, LATCHED_QOS); provisional plans
+are ignored, a plan with ``validity.valid`` false is rejected (``rejected_plan``) and never
+sent. Each final plan is converted (:mod:`aclm_planner.mavlink.mission`) and handed off in a
+worker thread (:mod:`aclm_planner.mavlink.handoff`): heartbeat, upload, current item, AUTO.
+A newer plan cancels an upload in progress. Publishes ``handoff/status``
+(aclm/handoff_status/v1, RELIABLE_QOS) at every step and ``/diagnostics``. Service
+``handoff/export_wpl`` (std_srvs/Trigger) writes the last mission as QGC WPL 110 to
+``wpl_export_path``; with ``wpl_export_on_plan`` every final plan's mission is written too.
+"""
+from __future__ import annotations
+
+import threading
+import time
+
+from rclpy.node import Node
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
+
+from aclm_msgs_json import HandoffStep, MessageError, decode, encode, make
+from aclm_msgs_json.ros.node_support import Diagnostics, declare, run_node
+from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
+from aclm_planner.mavlink.handoff import Handoff, HandoffConfig, HandoffProgress
+from aclm_planner.mavlink.link import endpoint_host, open_link, run_exchange
+from aclm_planner.mavlink.mission import MissionItem, PlanNotUploadable, plan_to_mission
+from aclm_planner.mavlink.wpl import write_wpl
+
+
+class MavlinkBridgeNode(Node):
+    def __init__(self, **kwargs):
+        super().__init__("mavlink_bridge_node", **kwargs)
+        p = self._declare_parameters()
+        self.url = p["connection_url"]
+        if p["loopback_only"] and endpoint_host(self.url) not in ("127.0.0.1", "localhost", "::1"):
+            raise ValueError(f"connection_url {self.url!r} is not loopback and loopback_only is set")
+        self.config = HandoffConfig(
+            target_system=p["target_system"], target_component=p["target_component"],
+            step_timeout_s=p["step_timeout_s"], retries=p["retries"],
+            command_timeout_s=p["command_timeout_s"], command_retries=p["command_retries"],
+            current_seq=p["current_seq"], custom_mode=p["auto_custom_mode"],
+            wait_heartbeat=p["wait_heartbeat"], set_mode=p["switch_to_auto"])
+        self.params = p
+        self.status_pub = self.create_publisher(String, "handoff/status", RELIABLE_QOS)
+        self.create_subscription(String, "plan", self._on_plan, LATCHED_QOS)
+        self.create_service(Trigger, "handoff/export_wpl", self._on_export)
+        self.diag = Diagnostics(self, hardware_id=self.url)
+        self.diag.set("ok", "waiting for a final plan", connection=self.url)
+        self._cv = threading.Condition()
+        self._pending: tuple[str, list[MissionItem]] | None = None
+        self._stop = False
+        self._last_items: list[MissionItem] = []
+        self._conn = None
+        self._worker = threading.Thread(target=self._work, name="mavlink-handoff", daemon=True)
+        self._worker.start()
+
+    def _declare_parameters(self) -> dict:
+        d = {}
+
+        def dec(name, default, desc, lo=None, hi=None):
+            d[name] = declare(self, name, default, desc, min_value=lo, max_value=hi)
+
+        dec("connection_url", "udpout:127.0.0.1:14550", "pymavlink connection string of the autopilot link")
+        dec("loopback_only", True, "refuse network endpoints other than 127.0.0.1 (tests, demo)")
+        dec("source_system", 255, "MAVLink system id of this GCS", 1, 255)
+        dec("source_component", 190, "MAVLink component id of this GCS (190 = MAV_COMP_ID_MISSIONPLANNER)", 1, 255)
+        dec("target_system", 1, "MAVLink system id of the autopilot", 1, 255)
+        dec("target_component", 1, "MAVLink component id of the autopilot (1 = MAV_COMP_ID_AUTOPILOT1)", 0, 255)
+        dec("step_timeout_s", 1.5, "seconds to wait for each mission-protocol answer", 0.05, 30.0)
+        dec("retries", 5, "re-sends of one mission-protocol step before failing", 0, 50)
+        dec("command_timeout_s", 1.5, "seconds to wait for a COMMAND_ACK", 0.05, 30.0)
+        dec("command_retries", 3, "re-sends of a COMMAND_LONG before its fallback", 0, 50)
+        dec("current_seq", 1, "mission item made current after upload (0 = ArduPilot home)", 0, 10000)
+        dec("auto_custom_mode", 10, "custom mode of AUTO (ArduPlane PLANE_MODE_AUTO = 10)", 0, 255)
+        dec("wait_heartbeat", True, "wait for a vehicle heartbeat before uploading")
+        dec("switch_to_auto", True, "switch the vehicle to AUTO after the upload")
+        dec("wpl_export_path", "", "QGC WPL 110 file written by handoff/export_wpl ('' = none)")
+        dec("wpl_export_on_plan", False, "also write wpl_export_path for every final plan")
+        return d
+
+    # -- ROS callbacks ---------------------------------------------------------------------
+    def _on_plan(self, msg: String) -> None:
+        try:
+            plan = decode(msg, expect="landing_plan")
+        except MessageError as exc:
+            self.get_logger().error(f"bad plan message ignored: {exc}")
+            self.diag.set("warn", f"bad plan message: {exc}")
+            return
+        plan_id = plan["plan_id"]
+        if plan["provisional"]:
+            self.get_logger().debug(f"provisional plan {plan_id} ignored")
+            return
+        try:
+            items = plan_to_mission(plan)
+        except PlanNotUploadable as exc:
+            self.get_logger().error(str(exc))
+            self._publish(plan_id, HandoffProgress(HandoffStep.REJECTED_PLAN, False, exc.error_code.name,
+                                                   str(exc), 0, 0))
+            return
+        self._last_items = items
+        if self.params["wpl_export_on_plan"] and self.params["wpl_export_path"]:
+            self._export(items)
+        with self._cv:
+            self._pending = (plan_id, items)
+            self._cv.notify_all()
+
+    def _on_export(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+        if not self.params["wpl_export_path"] or not self._last_items:
+            response.success = False
+            response.message = "no wpl_export_path set" if not self.params["wpl_export_path"] else "no plan yet"
+            return response
+        response.success, response.message = True, str(self._export(self._last_items))
+        return response
+
+    def _export(self, items: list[MissionItem]):
+        path = write_wpl(items, self.params["wpl_export_path"])
+        self.get_logger().info(f"mission written as QGC WPL 110 to {path}")
+        return path
+
+    # -- worker ----------------------------------------------------------------------------
+    def _publish(self, plan_id: str, p: HandoffProgress) -> None:
+        payload = make("handoff_status", stamp_s=time.time(), plan_id=plan_id, step=p.step.value,
+                       items_sent=p.items_sent, items_total=p.items_total, ok=p.ok,
+                       result=p.result[:64], detail=p.detail[:2000])
+        self.status_pub.publish(encode(payload))
+
+    def _superseded(self) -> bool:
+        return self._stop or self._pending is not None
+
+    def _work(self) -> None:
+        while True:
+            with self._cv:
+                while self._pending is None and not self._stop:
+                    self._cv.wait()
+                if self._stop:
+                    return
+                plan_id, items = self._pending
+                self._pending = None
+            try:
+                self._handoff(plan_id, items)
+            except Exception as exc:  # a link error must not kill the worker
+                self.get_logger().error(f"hand-off of {plan_id} crashed: {exc!r}")
+                self._publish(plan_id, HandoffProgress(HandoffStep.FAILED, False, "LINK_ERROR",
+                                                       repr(exc), 0, len(items)))
+                self.diag.set("error", f"{plan_id}: link error {exc!r}")
+
+    def _handoff(self, plan_id: str, items: list[MissionItem]) -> None:
+        if self._conn is None:
+            self._publish(plan_id, HandoffProgress(HandoffStep.CONNECTING, True, "", f"opening {self.url}",
+                                                   0, len(items)))
+            self._conn = open_link(self.url, source_system=self.params["source_system"],
+                                   source_component=self.params["source_component"],
+                                   loopback_only=self.params["loopback_only"])
+        log = self.get_logger()
+
+        def progress(p: HandoffProgress) -> None:
+            self._publish(plan_id, p)
+            if p.step in (HandoffStep.ACCEPTED, HandoffStep.DONE):
+                log.info(f"{plan_id}: {p.step.value} {p.result} {p.detail}")
+            elif p.step == HandoffStep.FAILED:  # rclpy: one severity per call site
+                log.error(f"{plan_id}: failed {p.result} {p.detail}")
+
+        ho = Handoff(items, self.config, on_progress=progress)
+        self.diag.set("ok", f"handing off {plan_id}", last_plan_id=plan_id)
+        run_exchange(self._conn, ho, target_system=self.config.target_system,
+                     should_cancel=self._superseded)
+        r = ho.outcome
+        if r is not None:
+            self.diag.set("ok" if r.ok else "error", f"{plan_id}: {r.step.value} {r.result}",
+                          last_step=r.step.value, last_result=r.result, vehicle_mission=r.vehicle_mission)
+
+    def destroy_node(self) -> None:
+        with self._cv:
+            self._stop = True
+            self._cv.notify_all()
+        self._worker.join(timeout=3.0)
+        if self._conn is not None:
+            self._conn.close()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(MavlinkBridgeNode, args, threads=2)
+
+
+if __name__ == "__main__":
+    main()

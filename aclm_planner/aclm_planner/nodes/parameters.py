@@ -1,0 +1,67 @@
+"""What every planning node reads the same way: its common parameters and the state stream."""
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from rclpy.node import Node
+
+from aclm_msgs_json import MessageError, decode
+from aclm_msgs_json.ros.node_support import declare
+
+
+@dataclass(frozen=True)
+class PlanningParameters:
+    scenario: str
+    airframe: str
+    default_wind_kt: float
+    default_wind_from_deg: float
+
+
+def declare_planning_parameters(node: Node, airframe_description: str) -> PlanningParameters:
+    """Declare ``scenario``, ``airframe``, ``default_wind_speed_kt`` and ``default_wind_from_deg``."""
+    return PlanningParameters(
+        scenario=declare(node, "scenario", "dc",
+                         "Scenario: 'dc' (embedded), 'ggs-reference' or a manifest/compiled path"),
+        airframe=declare(node, "airframe", "c182_jsbsim", airframe_description),
+        default_wind_kt=declare(node, "default_wind_speed_kt", 0.0,
+                                "Wind used when the state carries no wind estimate, knots",
+                                min_value=0.0, max_value=60.0),
+        default_wind_from_deg=declare(node, "default_wind_from_deg", 0.0,
+                                      "Direction that wind blows FROM, degrees true", min_value=0.0,
+                                      max_value=360.0),
+    )
+
+
+class StateStream:
+    """The ``aircraft/state`` input of a planning node: decode, drop malformed and out-of-order
+    states (one warning each kind), keep the newest. Thread-safe."""
+
+    def __init__(self, warn_once: Callable[[str, str], None]):
+        self._warn_once = warn_once
+        self._lock = threading.Lock()
+        self._latest: dict | None = None
+        self._latest_wall_s = 0.0
+
+    def accept(self, msg: Any) -> dict | None:
+        """The decoded payload if it is valid and not older than the newest, else None."""
+        try:
+            payload = decode(msg, expect="aircraft_state")
+        except MessageError as exc:
+            self._warn_once("bad_state", f"ignoring malformed aircraft/state: {exc}")
+            return None
+        with self._lock:
+            if self._latest is not None and payload["stamp_s"] < self._latest["stamp_s"]:
+                self._warn_once("ooo_state", "ignoring out-of-order aircraft/state (older stamp than the last)")
+                return None
+            self._latest = payload
+            self._latest_wall_s = time.monotonic()
+        return payload
+
+    def latest(self) -> tuple[dict | None, float]:
+        """(newest payload or None, monotonic time it arrived; 0 if never)."""
+        with self._lock:
+            return self._latest, self._latest_wall_s

@@ -1,0 +1,229 @@
+"""``c182_sim_node``: the simulated engine-out Cessna 182 (JSBSim) on ROS and MAVLink.
+
+Thin adapter around :class:`~aclm_planner.sim.sim_vehicle.SimVehicle` (simulator + vehicle side
+of the MAVLink mission protocol):
+
+- cruises from the initial state in a steady wind; the engine fails at ``engine_fail_at_s``
+  (simulation time) -> one ``emergency`` (``engine_out``, with the state at onset, reliable)
+  and a ``sim/event``;
+- ``aircraft/state`` (best effort, ``STATE_QOS``) at ``state_rate_hz`` wall-clock, with the wind
+  (the simulator's true steady wind is the estimate), true airspeed, until the flight ends;
+- MAVLink autopilot on ``mavlink_url`` (loopback only): heartbeat 1 Hz, ``GLOBAL_POSITION_INT``
+  and ``VFR_HUD`` at ``telemetry_rate_hz``, mission upload/download, set current, mode changes
+  (ArduPlane custom modes; AUTO = 10); AUTO flies the accepted mission (see ``sim_vehicle``);
+- ``sim/event`` (reliable): ``cruise``, ``engine_out``, ``mission_received``,
+  ``mission_rejected``, ``auto_engaged``, ``waypoint_reached``, ``approach_fix_reached``,
+  ``threshold_reached``, ``flight_ended`` (with the flight metrics and the track CSV path).
+
+Time: the simulation runs ``time_scale`` times faster than the wall clock (default 10x),
+except between the engine failure and AUTO, where it runs at ``glide_time_scale`` (default
+1x) so that planning and hand-off take as much simulated time as they take real time.
+Stamps (``stamp_s``) are UNIX wall-clock time; ``sim_time_s`` is simulation time.
+"""
+from __future__ import annotations
+
+import time
+import uuid
+from typing import Any
+
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from aclm_msgs_json import encode, make
+from aclm_msgs_json.convert import ft_to_m, kt_to_mps
+from aclm_msgs_json.ros.node_support import Diagnostics, declare, run_node
+from aclm_msgs_json.ros.qos import RELIABLE_QOS, STATE_QOS
+from aclm_planner.glide.aircraft import load_airframe
+from aclm_planner.mavlink.link import local_port, open_link
+from aclm_planner.mavlink.vehicle import VehicleLink
+from aclm_planner.sim.sim_vehicle import SimEvent, SimVehicle
+from aclm_planner.sim.simulator import InitState, Simulator, SimWind
+
+#: Airframe identified from the JSBSim c182 model (what plans for this aircraft must use).
+AIRFRAME = "c182_jsbsim"
+
+
+class C182SimNode(Node):
+    def __init__(self, **node_kwargs: Any) -> None:
+        """``node_kwargs`` go to rclpy's Node (``context``, ``namespace``, ``parameter_overrides``)."""
+        super().__init__("c182_sim", **node_kwargs)
+        p = self._declare_parameters()
+        self.airframe = load_airframe(AIRFRAME)
+        af = self.airframe
+        self.wind = SimWind(p["wind_speed_kt"], p["wind_from_deg"] % 360.0)
+        fail_at = p["engine_fail_at_s"] if p["engine_fail_at_s"] >= 0.0 else None
+        self.sim = Simulator(self.wind, InitState(p["lat_deg"], p["lon_deg"], p["alt_ft"], p["heading_deg"] % 360.0,
+                                                  p["airspeed_kt"]),
+                             engine_fail_at_s=fail_at, terrain_ft=p["terrain_ft"], turn_radius_ft=af.turn_radius_ft,
+                             bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt)
+        self.conn = open_link(p["mavlink_url"], source_system=p["system_id"], source_component=p["component_id"],
+                              loopback_only=True)
+        self.mavlink_port = local_port(self.conn)
+        self.link: VehicleLink | None = None
+        self.vehicle = SimVehicle(self.sim, self._send_mavlink, system_id=p["system_id"],
+                                  component_id=p["component_id"], v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt,
+                                  max_sim_time_s=p["max_sim_time_s"], track_file=p["track_file"])
+        self.link = VehicleLink(self.vehicle.protocol, self.conn).start()
+        self.params = p
+        self.emergency_id = f"sim-eo-{uuid.uuid4().hex[:8]}"
+        self.state_pub = self.create_publisher(String, "aircraft/state", STATE_QOS)
+        self.emergency_pub = self.create_publisher(String, "emergency", RELIABLE_QOS)
+        self.event_pub = self.create_publisher(String, "sim/event", RELIABLE_QOS)
+        self.diag = Diagnostics(self)
+        self.state_seq = 0
+        self.events: list[dict] = []  # published sim_event payloads (for tests and the log)
+        now = time.monotonic()
+        self._last_tick = now
+        self._next_state = now
+        self._next_telemetry = now
+        self._closed = False
+        self._start_deadline = now + p["wait_for_subscriber_s"]
+        fails = "never" if fail_at is None else f"at {fail_at:.1f} s sim"
+        self._cruise_event: SimEvent | None = SimEvent(
+            "cruise", f"cruise at {p['alt_ft']:.0f} ft, {p['airspeed_kt']:.0f} KCAS, heading "
+            f"{p['heading_deg']:.1f}; engine fails {fails}; time x{p['time_scale']:g}; MAVLink on "
+            f"127.0.0.1:{self.mavlink_port}", 0.0, p["lat_deg"], p["lon_deg"], ft_to_m(p["alt_ft"]))
+        self.diag.set("ok", "cruise", mavlink_port=self.mavlink_port, time_scale=p["time_scale"])
+        self.get_logger().info(f"C182 simulator: MAVLink vehicle on udp 127.0.0.1:{self.mavlink_port} "
+                               f"(sys {p['system_id']}, comp {p['component_id']}), time x{p['time_scale']:g}")
+        self.create_timer(1.0 / p["step_rate_hz"], self._tick)
+
+    def _declare_parameters(self) -> dict[str, Any]:
+        d = declare
+        return {
+            "lat_deg": d(self, "initial_lat_deg", 38.8478, "Initial latitude, WGS84 degrees",
+                         min_value=-90.0, max_value=90.0),
+            "lon_deg": d(self, "initial_lon_deg", -76.9822, "Initial longitude, WGS84 degrees (east +)",
+                         min_value=-180.0, max_value=180.0),
+            "alt_ft": d(self, "initial_alt_ft", 7400.0, "Initial altitude, feet MSL", min_value=100.0,
+                        max_value=18000.0),
+            "heading_deg": d(self, "initial_heading_deg", 1.5, "Initial true heading, degrees",
+                             min_value=0.0, max_value=360.0),
+            "airspeed_kt": d(self, "initial_airspeed_kt", 100.0, "Initial (cruise) calibrated airspeed, knots",
+                             min_value=60.0, max_value=150.0),
+            "wind_speed_kt": d(self, "wind_speed_kt", 7.0, "Steady wind speed, knots", min_value=0.0,
+                               max_value=40.0),
+            "wind_from_deg": d(self, "wind_from_deg", 290.0, "Direction the wind blows FROM, degrees true",
+                               min_value=0.0, max_value=360.0),
+            "terrain_ft": d(self, "terrain_ft", 0.0, "Flat terrain elevation, feet MSL", min_value=-100.0,
+                            max_value=10000.0),
+            "engine_fail_at_s": d(self, "engine_fail_at_s", 20.0,
+                                  "Simulation time of the engine failure, seconds (negative = never)",
+                                  min_value=-1.0, max_value=36000.0),
+            "time_scale": d(self, "time_scale", 10.0,
+                            "Simulated seconds per wall-clock second (faster than real time)",
+                            min_value=0.1, max_value=200.0),
+            "glide_time_scale": d(self, "glide_time_scale", 1.0,
+                                  "Time scale between the engine failure and AUTO (planning and hand-off)",
+                                  min_value=0.1, max_value=200.0),
+            "step_rate_hz": d(self, "step_rate_hz", 50.0, "Wall-clock rate of the simulation loop, Hz",
+                              min_value=1.0, max_value=200.0),
+            "mavlink_url": d(self, "mavlink_url", "udpin:127.0.0.1:14560",
+                             "Vehicle-side MAVLink endpoint (pymavlink URL, loopback only; port 0 = any free)"),
+            "system_id": d(self, "system_id", 1, "MAVLink system id of the simulated autopilot",
+                           min_value=1, max_value=255),
+            "component_id": d(self, "component_id", 1, "MAVLink component id of the simulated autopilot",
+                              min_value=1, max_value=255),
+            "state_rate_hz": d(self, "state_rate_hz", 10.0, "aircraft/state publication rate, Hz (wall clock)",
+                               min_value=0.5, max_value=100.0),
+            "telemetry_rate_hz": d(self, "telemetry_rate_hz", 4.0,
+                                   "GLOBAL_POSITION_INT / VFR_HUD rate, Hz (wall clock)", min_value=0.5,
+                                   max_value=50.0),
+            "track_file": d(self, "track_file", "/tmp/aclm_c182_track.csv",
+                            "CSV of the flown track, written when the flight ends ('' = none)"),
+            "wait_for_subscriber_s": d(self, "wait_for_subscriber_s", 10.0,
+                                       "Simulation starts when 'emergency' has a subscriber or after this "
+                                       "many wall seconds (0 = at once)", min_value=0.0, max_value=600.0),
+            "max_sim_time_s": d(self, "max_sim_time_s", 1800.0, "The flight ends at this simulation time, s",
+                                min_value=1.0, max_value=36000.0),
+        }
+
+    # ------------------------------------------------------------------ loop
+    def _send_mavlink(self, msg: Any) -> None:
+        if self.link is not None:
+            self.link.send(msg)
+
+    def _tick(self) -> None:
+        now = time.monotonic()
+        dt_wall = min(now - self._last_tick, 0.25)  # a stalled executor does not make the sim jump
+        self._last_tick = now
+        if self._cruise_event is not None:  # not started: wait for a listener (volatile topics)
+            if self.emergency_pub.get_subscription_count() == 0 and now < self._start_deadline:
+                return
+            self._publish_event(self._cruise_event)
+            self._cruise_event = None
+        if self.vehicle.ended:
+            return
+        gliding_unguided = self.sim.failure_time_s is not None and self.vehicle.route is None
+        scale = self.params["glide_time_scale"] if gliding_unguided else self.params["time_scale"]
+        for ev in self.vehicle.advance(dt_wall * scale):
+            self._publish_event(ev)
+        if now >= self._next_state and not self.vehicle.ended:
+            self._next_state = now + 1.0 / self.params["state_rate_hz"]
+            self.state_pub.publish(encode(make("aircraft_state", source="c182_sim", seq=self.state_seq,
+                                               **self.state_fields())))
+            self.state_seq += 1
+        if now >= self._next_telemetry:
+            self._next_telemetry = now + 1.0 / self.params["telemetry_rate_hz"]
+            for m in self.vehicle.telemetry():
+                self._send_mavlink(m)
+
+    def state_fields(self) -> dict[str, Any]:
+        """The current state as ``aircraft_state`` fields (SI, WGS84, course true in [0, 360))."""
+        st = self.sim.state()
+        course = st.course_deg % 360.0
+        return dict(stamp_s=time.time(), lat_deg=st.lat_deg, lon_deg=st.lon_deg, alt_msl_m=ft_to_m(st.alt_ft),
+                    course_deg=course if course < 360.0 else 0.0, airspeed_mps=kt_to_mps(st.tas_kt),
+                    ground_speed_mps=kt_to_mps(st.ground_speed_kt), vertical_speed_mps=ft_to_m(st.vs_fpm) / 60.0,
+                    wind={"speed_mps": kt_to_mps(self.wind.speed_kt), "from_deg": self.wind.from_deg})
+
+    def _publish_event(self, ev: SimEvent) -> None:
+        if ev.event == "engine_out":
+            self.emergency_pub.publish(encode(make(
+                "emergency", stamp_s=time.time(), emergency_id=self.emergency_id, kind="engine_out",
+                state=self.state_fields(), detail=f"c182_sim: {ev.detail}")))
+            self.diag.set("warn", "engine out")
+        elif ev.event == "flight_ended":
+            level = "ok" if ev.metrics.get("reached_threshold") else "warn"
+            self.diag.set(level, f"flight ended: {ev.detail}", **{k: v for k, v in ev.metrics.items()
+                                                                  if k in ("reached_threshold", "airspeed_min_kt",
+                                                                           "airspeed_max_kt")})
+        elif ev.event in ("auto_engaged", "mission_rejected"):
+            self.diag.set("ok" if ev.event == "auto_engaged" else "warn", ev.detail[:200])
+        fields: dict[str, Any] = dict(stamp_s=time.time(), sim_time_s=ev.sim_time_s, event=ev.event,
+                                      detail=ev.detail[:2000],
+                                      position={"lat_deg": ev.lat_deg, "lon_deg": ev.lon_deg,
+                                                "alt_msl_m": ev.alt_msl_m})
+        if ev.metrics:
+            fields["metrics"] = ev.metrics
+        if ev.track_file:
+            fields["track_file"] = ev.track_file
+        payload = make("sim_event", **fields)
+        self.events.append(payload)
+        self.event_pub.publish(encode(payload))
+        text = f"[t={ev.sim_time_s:7.1f} s] {ev.event}: {ev.detail}"
+        if ev.event == "mission_rejected":  # rclpy: one severity per call site
+            self.get_logger().warning(text)
+        else:
+            self.get_logger().info(text)
+
+    # ------------------------------------------------------------------ shutdown
+    def close(self) -> None:
+        """Stop the MAVLink thread and close the socket (idempotent)."""
+        if not self._closed:
+            self._closed = True
+            link, self.link = self.link, None
+            if link is not None:
+                link.stop()
+
+    def destroy_node(self) -> None:
+        self.close()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(C182SimNode, args, on_shutdown=lambda node: node.close())
+
+
+if __name__ == "__main__":
+    main()

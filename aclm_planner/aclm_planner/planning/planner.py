@@ -1,0 +1,503 @@
+"""Deadline and multi-site driver: site ranking, Dubins baseline first, then the search.
+
+``Planner(scenario, airframe, campaign).plan(state, wind, deadline_s=3.0, should_cancel=None,
+on_provisional=None)``:
+
+1. Input checks (never an exception): NaN / non-finite state, state outside the scenario
+   region, wind beyond the glide model, deadline <= 0 -> no plan, the matching
+   ``PlanErrorCode``; a start with Xi_n(s_0) > 0 or inside a prohibited polyhedron ->
+   ``NEAR_PROHIBITED`` (-2).
+2. Sites ranked by utility (:func:`aclm_planner.sites.selection.rank_sites`), whose reachability
+   test is the only one: the planner plans to exactly the ranked sites; none ranked ->
+   ``NO_REACHABLE_SITE`` with every site and its reason.
+3. The minimum-risk Dubins baseline to the best site (or the first ranked site where it is
+   valid), in milliseconds; if valid it is handed to ``on_provisional(result)`` at once.
+4. The anytime search (:class:`AnytimeOptions`), best site first: the primary search tree and
+   the portfolio's trees, each resumed after every goal for later, lower-risk goals; a rescue
+   tree where none found a plan; then tail shortcuts of the best plan. Every goal is scored
+   on the campaign objective and validated; each valid plan better than every earlier one
+   goes to ``on_provisional`` as it appears. The improvement budget is counted in search pops
+   (deterministic: the same state gives the same plan) with a wall-clock cap; alternates in
+   descending utility only where no tree found a plan. Polled in chunks for the deadline and
+   ``should_cancel()``.
+5. Choice: the lower-risk **valid** candidate of {best search plan, Dubins path to the same
+   site} on the campaign's objective (sigma_a; sigma_t in the joint campaign); ties go to
+   the search. The other valid candidate is the ``alternative``.
+
+Outcomes (values = reference exit flags): 0 best site, 1 alternate site (the search
+succeeded at a later site), 2 Dubins fallback (the search failed everywhere or ran out of
+time; the fallback goes to the **best** site, ALGORITHM.md 3.10 [REC]), -1 no reachable
+site / no Dubins path, -2 near prohibited airspace (start or every Dubins candidate),
+-3 open list exhausted and no Dubins path. A plan is returned only if the validator
+passed it (``error_code == NONE``).
+"""
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
+from aclm_planner.glide.aircraft import load_airframe
+from aclm_planner.glide.model import GlideModel, GlideModelError, Wind
+from aclm_planner.paths import FlightPath
+from aclm_planner.planning.build import build_problem, runway_geometry, to_local
+from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoints
+from aclm_planner.risk.metrics import RiskEvaluator
+from aclm_planner.search.driver import GradientSearch, SearchOptions
+from aclm_planner.sites.selection import SiteSelectionError, rank_sites
+from aclm_planner.validate import validate_plan
+
+__all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState", "AnytimeOptions", "SINGLE_SHOT"]
+
+SELECT_DT_S = 0.5  #: time step of the risk used to choose among Dubins candidates (final figures use 0.05 s)
+#: dense step (ft) of the time profile of that choice (the final figures use 20 ft): the choice
+#: only ranks candidates, and the profile, not the integral, was most of the baseline's time
+SELECT_STEP_FT = 200.0
+
+
+@dataclass(frozen=True)
+class AnytimeOptions:
+    """How the planner uses its time after the first search plan (anytime search).
+
+    budget_pops : search pops (all runs of the call) after the first valid search plan, after
+        which no further improvement is sought - the deterministic budget: the same state gives the
+        same plan on any machine load, unless the wall-clock cap below ends it first.
+    budget_s : wall-clock cap of the improvement, s after the call (and never past the
+        deadline); before any search plan exists the search may use the whole deadline.
+    continue_after_goal : keep popping the same search tree for later, lower-risk goals.
+    max_goals_per_run : goals taken from one search tree at most.
+    portfolio : further SearchOptions run at the same site, in order, while the budget lasts
+        (and, if the first run failed, to find a search plan at all); None = the primary options
+        with each of ``DEFAULT_PORTFOLIO_OVERRIDES``; () = none.
+    rescue : SearchOptions overrides of the primary options, each run at a site where the
+        primary (and portfolio) found no search plan, before the next site is tried; default:
+        the look-ahead's prohibited rays as prunes (the code) - the two settings fail on
+        different states.
+    tail_shortcuts : cut points of the local refinement of the best search plan (its tail from a
+        segment end replaced by the minimum-risk Dubins path from there); 0 = none.
+    shortcut_keep : fraction of the plan's manoeuvre segments a tail shortcut keeps at least
+        (0.5: the first half stays the search's own).
+    """
+
+    budget_pops: int = 40000
+    budget_s: float = 3.0
+    continue_after_goal: bool = True
+    max_goals_per_run: int = 64
+    portfolio: tuple[SearchOptions, ...] | None = None
+    tail_shortcuts: int = 8
+    shortcut_keep: float = 0.5
+    rescue: tuple[tuple[tuple[str, object], ...], ...] = ((("altitude_weight", "linear"),),)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.budget_s) and self.budget_s > 0):
+            raise ValueError(f"AnytimeOptions.budget_s must be > 0 s, got {self.budget_s!r}")
+        if self.budget_pops < 1:
+            raise ValueError(f"AnytimeOptions.budget_pops must be >= 1, got {self.budget_pops!r}")
+        if self.max_goals_per_run < 1:
+            raise ValueError(f"AnytimeOptions.max_goals_per_run must be >= 1, got {self.max_goals_per_run!r}")
+
+
+#: Default portfolio: the variants of the primary options that found the best plans where the
+#: primary did not (issue 11 measurements, docs/benchmarks/plan_quality.md)
+DEFAULT_PORTFOLIO_OVERRIDES: tuple[dict, ...] = ({"altitude_weight": "square"}, {"heuristic_scale": 0.5},
+                                                 {"lookahead_dive": "code"})
+
+#: One search, first goal only: the method as published (no anytime improvement).
+SINGLE_SHOT = AnytimeOptions(budget_pops=1, budget_s=1e9, continue_after_goal=False, portfolio=(), tail_shortcuts=0,
+                             rescue=())
+
+
+class AircraftState(tuple):
+    """(lat_deg, lon_deg, alt_ft, course_deg); any 4-sequence or object with those attributes works."""
+
+
+def _state_tuple(state) -> tuple[float, float, float, float]:
+    if all(hasattr(state, k) for k in ("lat_deg", "lon_deg", "alt_ft", "course_deg")):
+        return float(state.lat_deg), float(state.lon_deg), float(state.alt_ft), float(state.course_deg)
+    lat, lon, alt, crs = state
+    return float(lat), float(lon), float(alt), float(crs)
+
+
+class Planner:
+    """Contingency landing planner for one scenario, airframe and campaign.
+
+    Parameters
+    ----------
+    scenario : aclm_airspace Scenario (frame, grids, nofly, region, sites).
+    airframe : name or Airframe for the polar-based GlideModel.
+    campaign : "airspace" or "joint" (weights of ALGORITHM.md 9.1).
+    runways : runway ends to choose from (default: the scenario's site source).
+    glide_factory : callable(Wind) -> glide model (default GlideModel(airframe, wind));
+        e.g. ``lambda w: ReferenceGlideTables(ref_dir, w)`` for the paper's exact tables.
+    search_options, selection_options : tunables.
+    """
+
+    def __init__(self, scenario, airframe="c182_paper", campaign: str = "airspace", *, runways=None,
+                 glide_factory: Callable | None = None, search_options: SearchOptions | None = None,
+                 selection_options=None, anytime: AnytimeOptions | None = None, warm: bool = True):
+        self.scenario = scenario
+        self.airframe = load_airframe(airframe) if isinstance(airframe, str) else airframe
+        self.campaign = campaign
+        self.search = GradientSearch(scenario, campaign, search_options)
+        self.glide_factory = glide_factory or (lambda wind: GlideModel(self.airframe, wind))
+        self.selection_options = selection_options
+        self.anytime = anytime or AnytimeOptions()
+        pf = self.anytime.portfolio
+        self._portfolio = (tuple(replace(self.search.options, **o) for o in DEFAULT_PORTFOLIO_OVERRIDES)
+                           if pf is None else tuple(pf))
+        self.runways = list(runways) if runways is not None else _default_runways(scenario)
+        self._glides: dict[tuple[float, float], object] = {}
+        self.ready = False
+        if warm:
+            self.warm_up()
+
+    # -- set-up --------------------------------------------------------------------------------
+    def glide(self, wind: Wind):
+        key = (round(float(wind.speed_kt), 6), round(float(wind.from_deg), 6))
+        if key not in self._glides:
+            self._glides[key] = self.glide_factory(wind)
+        return self._glides[key]
+
+    def warm_up(self) -> None:
+        """Compile the numba kernels (cached on disk) and exercise every code path once."""
+        from aclm_planner.planning.build import warm_up_kernels
+
+        warm_up_kernels(self)
+        self.ready = True
+
+    # -- planning ------------------------------------------------------------------------------
+    def plan(self, state, wind: Wind, deadline_s: float = 3.0, should_cancel: Callable[[], bool] | None = None,
+             on_provisional: Callable[[PlanResult], None] | None = None) -> PlanResult:
+        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises."""
+        t0 = time.perf_counter()
+        try:
+            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0)
+        except Exception as exc:  # the last line of defence: a status, never an exception
+            res = PlanResult(None, PlanErrorCode.UNKNOWN, f"internal planner error: {type(exc).__name__}: {exc}")
+        res.planning_time_s = time.perf_counter() - t0
+        res.wind = wind if isinstance(wind, Wind) else None
+        return res
+
+    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0) -> PlanResult:
+        try:
+            lat, lon, alt, crs = _state_tuple(state)
+        except (TypeError, ValueError) as exc:
+            return PlanResult(None, PlanErrorCode.INVALID_MESSAGE, f"state is not (lat, lon, alt_ft, course): {exc}")
+        if not all(math.isfinite(v) for v in (lat, lon, alt, crs)):
+            return PlanResult(None, PlanErrorCode.INVALID_MESSAGE, f"state has non-finite values {lat, lon, alt, crs}")
+        if not (isinstance(deadline_s, (int, float)) and math.isfinite(deadline_s) and deadline_s > 0):
+            return PlanResult(None, PlanErrorCode.TIMEOUT, f"deadline {deadline_s!r} s leaves no time to plan")
+        reg = getattr(self.scenario, "region", None)
+        if reg is not None and not (reg.lat_min_deg <= lat <= reg.lat_max_deg
+                                    and reg.lon_min_deg <= lon <= reg.lon_max_deg):
+            return PlanResult(None, PlanErrorCode.STATE_OUTSIDE_REGION,
+                              f"state ({lat:.5f}, {lon:.5f}) outside the scenario region")
+        if not isinstance(wind, Wind):
+            return PlanResult(None, PlanErrorCode.INVALID_MESSAGE, f"wind must be a Wind, got {type(wind).__name__}")
+        try:
+            glide = self.glide(wind)
+        except (GlideModelError, ValueError) as exc:
+            return PlanResult(None, PlanErrorCode.WIND_OUT_OF_RANGE, str(exc))
+        deadline = t0 + float(deadline_s)
+        x0, y0 = to_local(self.scenario.frame, lat, lon)
+        _, xi0 = self.search.packed.cost(x0, y0, alt)
+        inside = bool(self.scenario.nofly.contains(lat, lon, alt)) if self.scenario.nofly is not None else False
+        if xi0 > 0.0 or inside:
+            return PlanResult(PlanOutcome.NEAR_PROHIBITED, PlanErrorCode.START_IN_PROHIBITED,
+                              f"start {'inside' if inside else 'within the buffer of'} prohibited airspace "
+                              f"(Xi_n = {xi0:.2f}); no plan")
+        try:
+            kwargs = {"options": self.selection_options} if self.selection_options is not None else {}
+            ranking = rank_sites(lat, lon, alt, glide, self.runways, course_deg=crs, region=reg, **kwargs)
+        except SiteSelectionError as exc:
+            return PlanResult(None, exc.error_code, str(exc))
+        dropped = [(s.label, s.reason) for s in ranking.unreachable]
+        if not ranking.ranked:
+            return PlanResult(PlanOutcome.UNREACHABLE, PlanErrorCode.NO_REACHABLE_SITE,
+                              f"{ranking.message}; every site: " + "; ".join(f"{lab} {why}" for lab, why in dropped),
+                              dropped=dropped)
+        ev = RiskEvaluator(self.scenario, glide.ground_speed_kt)
+        start = (lat, lon, alt, crs)
+        best = ranking.ranked[0]
+        baseline, base_k = self._first_dubins(ranking.ranked, start, glide, ev)
+        if baseline is not None and baseline.valid and on_provisional is not None:
+            base_site = ranking.ranked[base_k]
+            on_provisional(PlanResult(PlanOutcome.BEST_SITE if base_k == 0 else PlanOutcome.ALTERNATE_SITE,
+                                      PlanErrorCode.NONE, "provisional Dubins baseline",
+                                      chosen=baseline, baseline=baseline, site=base_site,
+                                      method_reason="provisional: the Dubins baseline while the search runs",
+                                      planning_time_s=time.perf_counter() - t0, wind=wind))
+        improve = _Improver(self, start, glide, ev, t0, on_provisional, baseline)
+        statuses, expansions, stop_reason = [], 0, ""
+        found, found_k = None, -1
+        primary = self.search.options
+        variants = (primary, *self._portfolio)
+        rescues = tuple(replace(primary, **dict(r)) for r in self.anytime.rescue)
+        budget_end = t0 + min(float(deadline_s), self.anytime.budget_s)
+        for k, site in enumerate(ranking.ranked):
+            problem = build_problem(self.scenario.frame, start, site, glide)
+            for m, opts in enumerate(variants + rescues):
+                if m >= len(variants) and improve.search is not None:
+                    break  # a rescue runs only while this site has no search plan
+                if 0 < m < len(variants) and improve.search is not None and improve.spent(budget_end):
+                    continue
+                run = self.search.start(problem, opts)
+                status, reason = self._drive(run, improve, site, problem, deadline, budget_end, should_cancel)
+                expansions += run.expansions
+                label = site.label if m == 0 else f"{site.label} ({'variant' if m < len(variants) else 'rescue'} {m})"
+                statuses.append((label, status if run.goals == [] else f"{len(run.goals)} goals", run.expansions))
+                if reason:
+                    stop_reason = reason
+                    break
+            if improve.search is not None:
+                if self.anytime.tail_shortcuts > 0 and time.perf_counter() < budget_end:  # not a pop budget
+                    improve.refine(site, problem, self.anytime.tail_shortcuts, budget_end)
+                found, found_k = improve.search, k
+                break
+            if stop_reason:
+                break
+        if stop_reason == "cancelled":
+            return PlanResult(None, PlanErrorCode.CANCELED, "planning cancelled", baseline=baseline, site=best,
+                              expansions=expansions, search_status=statuses)
+        if found is None and improve.invalid is not None:
+            found = improve.invalid
+        res = self._decide(ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start,
+                           glide, ev)
+        res.trace, res.dropped = improve.trace, dropped
+        return res
+
+    def _first_dubins(self, ranked, start, glide, ev) -> tuple[CandidatePath | None, int]:
+        """The Dubins baseline at the best site, or at the first ranked site where it is valid.
+
+        Every ranked site is reachable (the ranking's Dubins test), so a baseline that fails at
+        the best site (prohibited airspace on every word, or refused by the validator) moves
+        on down the ranking rather than giving up on a reachable runway. Returns (candidate,
+        its index in ``ranked``); the best site's (possibly invalid) candidate if none is valid.
+        """
+        first = self._dubins(ranked[0], start, glide, ev)
+        if first is not None and first.valid:
+            return first, 0
+        for k, site in enumerate(ranked[1:], start=1):
+            cand = self._dubins(site, start, glide, ev)
+            if cand is not None and cand.valid:
+                return cand, k
+        return first, 0
+
+    def _drive(self, run, improve, site, problem, deadline, budget_end, should_cancel) -> tuple[str, str]:
+        """Run one search to completion, the budget or the deadline; hand every goal to ``improve``.
+
+        Returns (final status name, stop reason: "" | "deadline" | "cancelled"). After a goal the
+        run resumes (anytime) while the final-plan budget lasts; before any search plan exists
+        the search may use the whole deadline.
+        """
+        chunk, goals_left = self.search.options.chunk_pops, self.anytime.max_goals_per_run
+        done_before = improve.pops
+        while True:
+            status = run.advance(chunk)
+            improve.pops = done_before + run.expansions
+            if status == 1:
+                improve.offer(run, site, problem)
+                goals_left -= 1
+                # each tree of the portfolio gets an equal share of the improvement budget
+                limit = run.expansions + self.anytime.budget_pops // (1 + len(self._portfolio))
+                if not (self.anytime.continue_after_goal and goals_left > 0 and not improve.spent(budget_end)
+                        and run.resume(pop_limit=limit)):
+                    return "goal", ""
+                continue
+            if status != 0:
+                return {2: "iteration_limit", 3: "open_list_exhausted"}[status], ""
+            if should_cancel is not None and should_cancel():
+                return "cancelled", "cancelled"
+            if time.perf_counter() >= deadline:
+                return "deadline", "deadline"
+            if improve.search is not None and improve.spent(budget_end):
+                return "budget", ""
+
+    def _decide(self, ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start, glide, ev):
+        obj = self.campaign
+        ranked = ranking.ranked
+        trail = "; ".join(f"{lab}: {st} after {n} expansions" for lab, st, n in statuses)
+        if found is not None and found.valid:
+            site = ranked[found_k]
+            dub = baseline if found_k == base_k else self._dubins(site, start, glide, ev)
+            cands = [c for c in (found, dub) if c is not None and c.valid and math.isfinite(c.risk.objective(obj))]
+            chosen = min(cands, key=lambda c: (c.risk.objective(obj), c.method != "search"))
+            other = next((c for c in cands if c is not chosen), None)
+            outcome = PlanOutcome.BEST_SITE if found_k == 0 else PlanOutcome.ALTERNATE_SITE
+            name = "sigma_t" if obj == "joint" else "sigma_a"
+            why = (f"{chosen.method} has the lower {name} ({chosen.risk.objective(obj):.2f} s vs "
+                   f"{other.risk.objective(obj):.2f} s)" if other else f"only valid candidate: {chosen.method}")
+            return PlanResult(outcome, PlanErrorCode.NONE, f"{site.label}: {why}", chosen=chosen, alternative=other,
+                              baseline=dub, search=found, site=site, method_reason=why, expansions=expansions,
+                              search_status=statuses)
+        # no valid search path (limit, exhausted, deadline, or refused by the validator): Dubins fallback
+        why = f"search failed ({trail or stop_reason})"
+        if found is not None:
+            why += f"; its path was rejected by the validator ({', '.join(found.validity.failed())})"
+        base_site = ranked[base_k]
+        if baseline is not None and baseline.valid and math.isfinite(baseline.risk.objective(obj)):
+            return PlanResult(PlanOutcome.DUBINS_FALLBACK, PlanErrorCode.NONE,
+                              f"{base_site.label}: Dubins fallback; {why}", chosen=baseline, baseline=baseline,
+                              search=found, site=base_site, method_reason=f"Dubins fallback: {why}",
+                              expansions=expansions, search_status=statuses)
+        dub_msg = baseline.reason if baseline is not None else "no Dubins solution"
+        all_prohibited = baseline is not None and math.isinf(baseline.risk.sigma_a_s)
+        refused = baseline is not None and not all_prohibited and not baseline.valid
+        if refused:
+            dub_msg += f" (refused by the validator: {', '.join(baseline.validity.failed())})"
+        if stop_reason == "deadline":
+            code, outcome = PlanErrorCode.TIMEOUT, PlanOutcome.UNREACHABLE
+        elif all_prohibited or "prohibited" in dub_msg:
+            code, outcome = PlanErrorCode.NO_VALID_PATH, PlanOutcome.NEAR_PROHIBITED
+        elif statuses and all(st == "open_list_exhausted" for _, st, _ in statuses):
+            code, outcome = PlanErrorCode.OPEN_LIST_EXHAUSTED, PlanOutcome.OPEN_LIST_EXHAUSTED
+        elif refused:
+            code, outcome = PlanErrorCode.VALIDATION_FAILED, PlanOutcome.UNREACHABLE
+        else:
+            code, outcome = PlanErrorCode.NO_VALID_PATH, PlanOutcome.UNREACHABLE
+        tried = ", ".join(s.label for s in ranked)
+        return PlanResult(outcome, code, f"no valid plan to any of the {len(ranked)} reachable sites ({tried}): "
+                          f"{why}; Dubins: {dub_msg}", baseline=baseline, search=found, site=base_site,
+                          expansions=expansions, search_status=statuses)
+
+    def _dubins(self, site, start, glide, ev) -> CandidatePath | None:
+        from aclm_planner.dubins.baseline import min_risk_dubins
+
+        problem = build_problem(self.scenario.frame, start, site, glide)
+        obj = self.campaign
+        res = min_risk_dubins(problem, lambda segs: ev.coarse(SELECT_STEP_FT).objective(segs, obj, SELECT_DT_S))
+        if res.path is None:
+            return None if not res.candidates else CandidatePath(
+                "dubins", None, _inf_risk(), _no_report(res.reason), res.reason, site.label)
+        return self._candidate("dubins", res.path, site, problem, start, glide, ev, res.reason)
+
+    def _candidate(self, method, path, site, problem, start, glide, ev, reason) -> CandidatePath:
+        risk = ev.metrics(path.manoeuvre().segments)
+        report = validate_plan(path, start=(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft),
+                               runway=runway_geometry(problem), turn_radius_ft=glide.turn_radius_ft,
+                               v_bg_kt=glide.v_bg_kt, v_fe_kt=glide.v_fe_kt, gamma_bg_deg=glide.gamma_bg_deg,
+                               gamma_fe_deg=glide.gamma_fe_deg, scenario=self.scenario)
+        wps = path_waypoints(path, self.scenario.frame, glide.ground_speed_kt)
+        return CandidatePath(method, path, risk, report, reason, site.label, wps)
+
+
+class _Improver:
+    """The best search candidate of one ``plan()`` call; publishes every strictly better valid plan.
+
+    A goal is scored on the campaign objective first (one compiled risk integral); only a goal
+    that beats the best search plan so far is built into a full candidate and validated. A
+    valid one that also beats every plan published so far (the Dubins baseline included) goes
+    to ``on_provisional`` at once. ``trace`` lists (seconds since the call, method, objective)
+    of each plan that became the best, for the budget curve of the benchmark.
+    """
+
+    def __init__(self, planner, start, glide, ev, t0, on_provisional, baseline):
+        self.planner, self.start, self.glide, self.ev = planner, start, glide, ev
+        self.t0, self.on_provisional, self.baseline = t0, on_provisional, baseline
+        obj = planner.campaign
+        base_ok = baseline is not None and baseline.valid and math.isfinite(baseline.risk.objective(obj))
+        self.published = baseline.risk.objective(obj) if base_ok else math.inf
+        self.trace: list[tuple[float, str, float]] = []
+        if base_ok:
+            self.trace.append((time.perf_counter() - t0, "dubins", self.published))
+        self.search: CandidatePath | None = None
+        self.search_obj = math.inf
+        self.invalid: CandidatePath | None = None
+        self.goals = 0
+        self.pops = 0  # search pops so far, all runs
+        self.first_plan_pops: int | None = None  # pops when the first valid search plan was found
+
+    def spent(self, budget_end: float) -> bool:
+        """The improvement budget is used up: pops since the first search plan (deterministic) or
+        the wall-clock cap."""
+        if self.first_plan_pops is None:
+            return time.perf_counter() >= budget_end
+        return (self.pops - self.first_plan_pops >= self.planner.anytime.budget_pops
+                or time.perf_counter() >= budget_end)
+
+    def offer(self, run, site, problem) -> None:
+        self.goals += 1
+        self._consider(run.path(), site, problem,
+                       f"gradient-guided search, goal {len(run.goals)} after {run.expansions} expansions")
+
+    def refine(self, site, problem, n_cuts: int, budget_end: float) -> None:
+        """Tail shortcuts of the best search plan: keep its first segments, fly the rest as the
+        minimum-risk Dubins path from there (a local optimisation of the found path).
+
+        Cut points are segment ends after the first ``shortcut_keep`` of the manoeuvre's segments
+        (so that much of the plan stays the search's own; a cut near the start would make it a
+        Dubins path from almost s_0), ``n_cuts`` of them spread evenly; each variant is scored and
+        validated like a goal.
+        """
+        from aclm_planner.dubins.baseline import min_risk_dubins
+        from aclm_planner.paths import PathBuilder
+
+        best = self.search
+        segs = best.path.manoeuvre().segments
+        first = max(1, math.ceil(len(segs) * self.planner.anytime.shortcut_keep))
+        if len(segs) - first < 1:
+            return
+        step = max(1, (len(segs) - first) // n_cuts)
+        obj = self.planner.campaign
+        for i in range(len(segs) - 1, first - 1, -step):
+            if time.perf_counter() >= budget_end:
+                return
+            x, y, c, h = segs[i - 1].end()
+            sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h)
+            tail = min_risk_dubins(sub, lambda ss: self.ev.coarse(SELECT_STEP_FT).objective(ss, obj, SELECT_DT_S)).path
+            if tail is None:
+                continue
+            b = PathBuilder(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft)
+            b.segments = list(segs[:i])
+            b.approach_index = i + tail.approach_index
+            b.segments += list(tail.segments)
+            b.x, b.y, b.c, b.h = tail.segments[-1].end()
+            meta = dict(best.path.meta, tail_shortcut_segment=i, tail=tail.meta.get("candidate", ""))
+            self._consider(FlightPath(tuple(b.segments), "search", b.approach_index, meta), site, problem,
+                           f"{best.reason}; tail from segment {i} by the minimum-risk Dubins "
+                           f"({tail.meta.get('candidate', '')})")
+
+    def _consider(self, path, site, problem, reason: str) -> None:
+        obj = self.ev.objective(path.manoeuvre().segments, self.planner.campaign)
+        if not obj < self.search_obj:
+            return
+        cand = self.planner._candidate("search", path, site, problem, self.start, self.glide, self.ev, reason)
+        if not cand.valid:
+            if self.invalid is None:
+                self.invalid = cand
+            return
+        self.search, self.search_obj = cand, obj
+        if self.first_plan_pops is None:
+            self.first_plan_pops = self.pops
+        if obj < self.published:
+            self.published = obj
+            self.trace.append((time.perf_counter() - self.t0, "search", obj))
+            if self.on_provisional is not None:
+                outcome = PlanOutcome.BEST_SITE if site.rank in (None, 1) else PlanOutcome.ALTERNATE_SITE
+                why = f"provisional: search plan {obj:.2f} s, better than every earlier plan"
+                self.on_provisional(PlanResult(outcome, PlanErrorCode.NONE, why, chosen=cand,
+                                               alternative=self.baseline, baseline=self.baseline, search=cand,
+                                               site=site, method_reason=why,
+                                               planning_time_s=time.perf_counter() - self.t0, wind=self.glide.wind))
+
+
+def _inf_risk():
+    from aclm_planner.risk.metrics import RiskMetrics
+
+    return RiskMetrics(math.inf, math.inf, math.inf)
+
+
+def _no_report(reason: str):
+    from aclm_planner.validate import Check, ValidationReport
+
+    return ValidationReport(False, (Check("prohibited", False, reason),))
+
+
+def _default_runways(scenario) -> list:
+    if getattr(scenario, "runways", None) is not None:
+        return list(scenario.runways)
+    from aclm_planner.sites.runways import load_runway_ends
+
+    return load_runway_ends(scenario.sites, region=scenario.region)
