@@ -16,32 +16,19 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from aclm_airspace.flights import AdsbError, Flight
 from aclm_airspace.frames import FT_TO_M, LocalFrame
 from aclm_airspace.grids import RegularGrid
+from aclm_airspace.statevectors import flights_from_states, read_state_vectors
 
 __all__ = ["Flight", "AdsbError", "read_opensky_csv", "read_state_vector_flights", "read_flight_csv", "resample_flight",
            "density_grid"]
 
 M_TO_FT = 1.0 / FT_TO_M
-
-
-class AdsbError(ValueError):
-    """Empty or corrupt ADS-B input; the message names the file and the record (line)."""
-
-
-@dataclass
-class Flight:
-    """One trajectory: ``lat_deg, lon_deg, alt_ft`` arrays (N,) in time order."""
-
-    flight_id: str
-    lat_deg: np.ndarray
-    lon_deg: np.ndarray
-    alt_ft: np.ndarray
 
 
 def _rows(path: Path, required: tuple[str, ...]) -> tuple[list[str], list[list[str]]]:
@@ -75,7 +62,6 @@ def read_state_vector_flights(path: str | Path, max_gap_s: float = 300.0, max_sp
                               altitude_unit: str | None = None):
     """Any state-vector file (OpenSky CSV, traffic JSON records, Parquet; see
     :mod:`aclm_airspace.statevectors`) -> (flights, :class:`~aclm_airspace.statevectors.FilterStats`)."""
-    from aclm_airspace.statevectors import flights_from_states, read_state_vectors
 
     flights, stats = flights_from_states(read_state_vectors(path, progress, altitude_unit), max_gap_s, max_speed_kt,
                                          max_position_age_s)

@@ -32,13 +32,13 @@ from pathlib import Path
 
 import numpy as np
 
+from aclm_airspace.compiled import PROVENANCES, Layer, Scenario, ScenarioError, SiteSource
 from aclm_airspace.cost import CostWeights, Region
 from aclm_airspace.density import AdsbError, density_grid, read_flight_csv, read_state_vector_flights
 from aclm_airspace.frames import LocalFrame
 from aclm_airspace.heatmap import build_xi_grid
 from aclm_airspace.polyhedra import D_MAX_FT, PolyhedronError, PolyhedronSet, prisms_from_geojson
 from aclm_airspace.population import MAX_POP, population_grid, read_ascii_raster, read_block_groups
-from aclm_airspace.scenario import PROVENANCES, Layer, Scenario, ScenarioError, SiteSource
 
 __all__ = ["read_manifest", "build_scenario", "manifest_sources"]
 

@@ -22,7 +22,7 @@ import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from aclm_airspace.scenario import PACKAGE_DIR, ScenarioError, cache_dir
+from aclm_airspace.compiled import PACKAGE_DIR, ScenarioError, cache_dir
 
 __all__ = ["Recording", "RECORDINGS", "adsb_dir", "adsb_cache_dir", "find_recording", "recording_or_reason",
            "fetch_recording", "extract_from_wheel"]

@@ -31,7 +31,7 @@ Filters, in order, each counted in :class:`FilterStats` (so a scenario can state
 5. ``short`` - left in a piece of fewer than 2 points after splitting each aircraft's track at
    time gaps over ``max_gap_s``.
 
-Malformed input raises :class:`~aclm_airspace.density.AdsbError` naming the file and the record
+Malformed input raises :class:`~aclm_airspace.flights.AdsbError` naming the file and the record
 (CSV record = line number; JSON array = record number from 1; JSON lines = line; Parquet = row).
 """
 from __future__ import annotations
@@ -48,6 +48,7 @@ from typing import Iterable
 
 import numpy as np
 
+from aclm_airspace.flights import AdsbError, Flight
 from aclm_airspace.frames import FT_TO_M
 
 __all__ = ["FilterStats", "Tracks", "COLUMN_SETS", "read_state_vectors", "flights_from_states",
@@ -123,8 +124,6 @@ class Tracks:
 
 
 def _error(msg: str) -> Exception:
-    from aclm_airspace.density import AdsbError
-
     return AdsbError(msg)
 
 
@@ -321,7 +320,6 @@ def read_state_vectors(path: str | Path, progress: bool = False, altitude_unit: 
 def flights_from_states(tr: Tracks, max_gap_s: float = 300.0, max_speed_kt: float = 800.0,
                         max_position_age_s: float = 15.0):
     """Filter (module docstring) and split into flights -> (list[Flight], FilterStats)."""
-    from aclm_airspace.density import Flight
 
     st = FilterStats(records=int(tr.time_s.size), files=[tr.source])
     ground = tr.onground

@@ -1,0 +1,26 @@
+"""The trajectory type and the ADS-B input error, shared by the readers and the density grid.
+
+:mod:`aclm_airspace.statevectors` (state-vector readers and filters) and
+:mod:`aclm_airspace.density` (kappa) both import this module and it imports neither.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Flight", "AdsbError"]
+
+
+class AdsbError(ValueError):
+    """Empty or corrupt ADS-B input; the message names the file and the record (line)."""
+
+
+@dataclass
+class Flight:
+    """One trajectory: ``lat_deg, lon_deg, alt_ft`` arrays (N,) in time order."""
+
+    flight_id: str
+    lat_deg: np.ndarray
+    lon_deg: np.ndarray
+    alt_ft: np.ndarray

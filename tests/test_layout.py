@@ -1,0 +1,150 @@
+"""The layout keeps its rules: rclpy only in the node layer, no first-party import cycle.
+
+Both checks are static (``ast`` over the sources of the three packages, nothing imported),
+and they count every import statement wherever it stands: at module level, inside a
+function, under ``if TYPE_CHECKING:``. A lazy import hides a cycle from Python, not from
+this test.
+"""
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[1]
+PACKAGES = ("aclm_msgs_json", "aclm_airspace", "aclm_planner")
+#: the ROS layer: a module may import rclpy only inside one of these folders of a package
+ROS_FOLDERS = ("nodes", "ros")
+#: package docstrings not checked yet: mavlink/__init__.py is being edited on branch ``reliability``
+#: (issue 12); it omits ``protocol``. Remove the entry once that branch is merged.
+DOC_PENDING = {"aclm_planner/aclm_planner/mavlink/__init__.py"}
+
+
+def _modules() -> dict[str, Path]:
+    """Dotted module name -> source file, for every module of the three packages."""
+    out = {}
+    for pkg in PACKAGES:
+        root = REPO / pkg
+        for path in sorted((root / pkg).rglob("*.py")):
+            parts = list(path.relative_to(root).with_suffix("").parts)
+            if parts[-1] == "__init__":
+                parts = parts[:-1]
+            out[".".join(parts)] = path
+    return out
+
+
+def _imports(path: Path) -> list[tuple[str, list[str], int]]:
+    """Every import in a file: (module, names imported from it, line)."""
+    found = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"), filename=str(path))):
+        if isinstance(node, ast.Import):
+            found.extend((alias.name, [], node.lineno) for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+            found.append((node.module, [alias.name for alias in node.names], node.lineno))
+        elif isinstance(node, ast.ImportFrom):
+            raise AssertionError(f"{path}:{node.lineno}: relative import (the project imports absolutely)")
+    return found
+
+
+def import_graph(modules: dict[str, Path]) -> dict[str, set[str]]:
+    """First-party module -> first-party modules it imports (``from a import b`` counts a.b if a module)."""
+    graph: dict[str, set[str]] = {m: set() for m in modules}
+    for mod, path in modules.items():
+        for target, names, _ in _imports(path):
+            if target.split(".")[0] not in PACKAGES:
+                continue
+            subs = [f"{target}.{n}" for n in names if f"{target}.{n}" in modules]
+            for dep in subs or [target]:
+                if dep in modules and dep != mod:
+                    graph[mod].add(dep)
+    return graph
+
+
+def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found: list[list[str]] = []
+    counter = [0]
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = counter[0]
+        counter[0] += 1
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                found.append(sorted(comp))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def test_no_first_party_import_cycle():
+    found = cycles(import_graph(_modules()))
+    assert not found, "import cycles between first-party modules: " + "; ".join(" <-> ".join(c) for c in found)
+
+
+def test_cycle_finder_sees_a_lazy_cycle(tmp_path):
+    a, b = tmp_path / "a.py", tmp_path / "b.py"
+    a.write_text("import aclm_planner.b\n")
+    b.write_text("def f():\n    from aclm_planner import a\n")
+    graph = import_graph({"aclm_planner.a": a, "aclm_planner.b": b})
+    assert cycles(graph) == [["aclm_planner.a", "aclm_planner.b"]]
+
+
+def _in_ros_layer(module: str) -> bool:
+    return any(part in ROS_FOLDERS for part in module.split(".")[1:-1])
+
+
+def test_rclpy_only_in_the_node_layer():
+    offenders = []
+    for mod, path in _modules().items():
+        if _in_ros_layer(mod):
+            continue
+        for target, _, line in _imports(path):
+            if target.split(".")[0] == "rclpy":
+                offenders.append(f"{path.relative_to(REPO)}:{line}")
+    assert not offenders, "rclpy imported outside nodes/ and ros/: " + ", ".join(offenders)
+
+
+@pytest.mark.parametrize("module", ["aclm_planner.nodes.planner_node", "aclm_msgs_json.ros.qos",
+                                    "aclm_airspace.nodes.airspace_node"])
+def test_node_layer_is_where_rclpy_is_imported(module):
+    assert _in_ros_layer(module)
+    assert any(t.split(".")[0] == "rclpy" for t, _, _ in _imports(_modules()[module]))
+
+
+def test_every_subpackage_maps_its_modules():
+    """Each package folder has an ``__init__.py`` docstring naming every module in it."""
+    missing = []
+    for pkg in PACKAGES:
+        for init in sorted((REPO / pkg / pkg).rglob("__init__.py")):
+            if "schemas" in init.parts or str(init.relative_to(REPO)) in DOC_PENDING:
+                continue
+            doc = ast.get_docstring(ast.parse(init.read_text(encoding="utf-8"))) or ""
+            for path in sorted(init.parent.glob("*.py")):
+                if path.name != "__init__.py" and path.stem not in doc:
+                    missing.append(f"{init.relative_to(REPO)}: {path.stem}")
+            for sub in sorted(p for p in init.parent.iterdir() if (p / "__init__.py").is_file()):
+                if sub.name not in doc:
+                    missing.append(f"{init.relative_to(REPO)}: {sub.name}/")
+    assert not missing, "modules not named in their package docstring: " + ", ".join(missing)
