@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Planner benchmark (not a test): median / p95 planning time over Halton-sampled cases.
 
-Cases (ALGORITHM.md 9.1 [REC], an assumption: the paper does not give its box): Halton
+Cases (docs/ALGORITHM.md 9.1 [REC], an assumption: the paper does not give its box): Halton
 bases (2, 3, 5, 7) for (lat, lon, alt, course), the first point skipped; lat 38.6..39.0361,
 lon -77.2422..-76.8319, altitude 1000..10000 ft MSL, course 0..360; kept if at least one
 site is reachable and the start is at least one turn radius (3000 ft) from prohibited

@@ -41,7 +41,7 @@ def test_polyhedra__counts_groups_and_right_prisms(reference_dir):
     assert {p.ceiling_ft for p in nofly} == {10000.0} and {p.floor_ft for p in nofly} == {0.0}
     hs = PolyhedronSet(heli, FRAME)  # all footprints convex
     assert {p.floor_ft for p in heli if p.group == "HeliC6"} == {0.0, 1400.0}
-    # a segment's own centroid is inside (the reference code never detects this, ALGORITHM.md 5.3)
+    # a segment's own centroid is inside (the reference code never detects this, docs/ALGORITHM.md 5.3)
     p = heli[0]
     la, lo, al = p.lat_deg.mean(), p.lon_deg.mean(), 0.5 * (p.floor_ft + p.ceiling_ft)
     assert hs.contains(la, lo, al) and hs.xi(la, lo, al) == 1.0

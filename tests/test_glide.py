@@ -98,7 +98,7 @@ def test_gamma_turn_deg__nan_course_raises(glide):
 
 # --- reference tables -------------------------------------------------------------------------
 
-# Regression values of ALGORITHM.md 2.2, 2.3 and Appendix A.2 (7 kt from 290 deg).
+# Regression values of docs/ALGORITHM.md 2.2, 2.3 and Appendix A (7 kt from 290 deg).
 STRAIGHT_REGRESSION = [(0, 4.1885, 4.7985, 4.3758), (90, 3.7802, 4.4127, 4.0025), (180, 3.9788, 4.5879, 4.1672),
                        (290, 4.4820, 5.0304, 4.6345), (323, 4.3738, 4.9619, 4.5475),
                        (272.9553, 4.426124, 4.995051, 4.589540)]

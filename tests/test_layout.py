@@ -8,6 +8,7 @@ this test.
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -148,3 +149,28 @@ def test_every_subpackage_maps_its_modules():
                 if sub.name not in doc:
                     missing.append(f"{init.relative_to(REPO)}: {sub.name}/")
     assert not missing, "modules not named in their package docstring: " + ", ".join(missing)
+
+
+def _doc_sections(path: Path) -> set[str]:
+    """Section numbers ("3", "3.8") and appendix letters ("A") of a markdown file's headings."""
+    found = set()
+    for line in path.read_text(encoding="utf-8").splitlines():
+        m = re.match(r"#+ (?:(\d+(?:\.\d+)*)\.?|Appendix ([A-Z]))[ :]", line)
+        if m:
+            found.add(m.group(1) or m.group(2))
+    return found
+
+
+def test_algorithm_citations_point_into_the_repository():
+    """Every ``ALGORITHM.md <section>`` cited by the code names a heading of docs/ALGORITHM.md."""
+    sections = _doc_sections(REPO / "docs" / "ALGORITHM.md")
+    cite = re.compile(r"ALGORITHM\.md(?: section)? (?:(\d+(?:\.\d+)*)(?:-(\d+(?:\.\d+)*))?|Appendix ([A-Z]))")
+    missing = []
+    for path in [*_modules().values(), *sorted((REPO / "tests").glob("*.py")), *sorted((REPO / "scripts").glob("*"))]:
+        if not path.is_file():
+            continue
+        for m in cite.finditer(path.read_text(encoding="utf-8")):
+            for ref in filter(None, m.groups()):
+                if ref not in sections:
+                    missing.append(f"{path.relative_to(REPO)}: {ref}")
+    assert not missing, "citations of sections docs/ALGORITHM.md does not have: " + ", ".join(missing)

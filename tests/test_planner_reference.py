@@ -8,7 +8,7 @@ from aclm_planner.glide.model import Wind
 
 pytestmark = pytest.mark.reference
 
-SHIPPED = (38.84782705, -76.98221300, 7403.84, 1.5)  # ALGORITHM.md Appendix B
+SHIPPED = (38.84782705, -76.98221300, 7403.84, 1.5)  # docs/ALGORITHM.md Appendix B
 
 
 @pytest.fixture(scope="module")

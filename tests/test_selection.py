@@ -1,4 +1,4 @@
-"""Site selection: the reference ranking (ALGORITHM 6.4), utility terms, reachability, bad input."""
+"""Site selection: the reference ranking (docs/ALGORITHM.md 6.4), utility terms, reachability, bad input."""
 from __future__ import annotations
 
 import json

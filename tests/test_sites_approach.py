@@ -1,4 +1,4 @@
-"""Approach fix: ALGORITHM.md Appendix A regression and bad input."""
+"""Approach fix: docs/ALGORITHM.md Appendix A regression and bad input."""
 from __future__ import annotations
 
 import math

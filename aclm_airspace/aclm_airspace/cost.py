@@ -1,4 +1,4 @@
-"""Point airspace cost g_a (paper Eq. ga; ALGORITHM.md 4.1), ground-risk eta and no-fly membership.
+"""Point airspace cost g_a (paper Eq. ga; docs/ALGORITHM.md 4.1), ground-risk eta and no-fly membership.
 
 ``g_a = w_kappa * kappa + w_corridor * Xi_corridor + w_nofly * Xi_nofly`` with default
 weights 0.5 / 0.25 / 0.25, all terms in [0, 1]. ``kappa`` is the cell value of the traffic

@@ -8,7 +8,7 @@ Inputs (WGS84 degrees; altitude feet MSL inside the library):
   points (counted) and splits each aircraft's track into flights at time gaps > ``max_gap_s``.
 * Per-flight CSV: ``flight_id, lat_deg, lon_deg, alt_ft`` in flight order.
 
-Construction (paper section III / ALGORITHM.md 5.1): each flight is resampled every
+Construction (paper section III / docs/ALGORITHM.md 5.1): each flight is resampled every
 ``d_step_ft`` (100 ft) of 3-D length in the metric local frame, the samples are counted
 per cell, and ``kappa = count / count_max`` (or ``min(count / norm_count, 1)``).
 """

@@ -5,7 +5,7 @@ Geometry is evaluated in a **metric** local frame: east/north metres from the sc
 up = ``alt_ft * 0.3048`` metres. It is isotropic, so ``d_max`` = 500 ft means 500 ft in every
 direction. (The reference code measures in a pseudo-ECEF frame that shrinks north-south
 distances by sin(lat) = 0.63, so its 500-ft buffer reaches ~797 ft north and south:
-ALGORITHM.md section 1.4; :mod:`aclm_airspace.reference` reproduces that frame only for the
+docs/ALGORITHM.md section 1.4; :mod:`aclm_airspace.reference` reproduces that frame only for the
 cross-check against ``nofly.bin``.)
 
 Every polyhedron is a right prism: a convex polygon (the footprint) x [floor, ceiling].

@@ -5,13 +5,13 @@
 * :func:`reference_manifest` - the ``ggs-reference`` scenario as a manifest (read at run time,
   never copied into the repository).
 * :func:`pseudo_ecef_nm` and :func:`emulate_nofly_layer0` - the reference code's own frame and
-  cost (ALGORITHM.md 1.4, 5.4-5.6), used only to cross-check against ``nofly.bin``.
+  cost (docs/ALGORITHM.md 1.4, 5.4-5.5), used only to cross-check against ``nofly.bin``.
 
 Cross-check of ``nofly.bin`` layer 0 (tests/test_airspace_reference.py), on the 250 x 250 nodes:
 
 * exact emulation in pseudo-ECEF (exact point-to-face distance): 516 non-zero nodes as in the file,
   max |difference| 0.018 (181 nodes differ by > 1e-6). The residue comes from the upstream face
-  test's 1e-3 NM^2 overlap tolerance and its edge-index bug (ALGORITHM.md 5.4), which we do not copy;
+  test's 1e-3 NM^2 overlap tolerance and its edge-index bug (docs/ALGORITHM.md 5.4), which we do not copy;
   10 nodes just outside a footprint are 1 in the file and 0.977-0.999 in the emulation.
 * our metric model: the 335 nodes inside a footprint are 1 in both. Outside, the reference buffer is
   wider north-south (pseudo-ECEF shrinks N-S distances by sin(lat) = 0.63, and its walls lean because
@@ -136,7 +136,7 @@ def reference_manifest(ref_dir: str | Path) -> dict:
 
 
 def pseudo_ecef_nm(lat_deg: np.ndarray, lon_deg: np.ndarray, alt_ft: np.ndarray) -> np.ndarray:
-    """The reference code's pseudo-ECEF frame (NM): X, Y true-ECEF-like, Z = altitude (ALGORITHM.md 1.4)."""
+    """The reference code's pseudo-ECEF frame (NM): X, Y true-ECEF-like, Z = altitude (docs/ALGORITHM.md 1.4)."""
     phi, lam = np.radians(lat_deg), np.radians(lon_deg)
     b = WGS84_A_M * (1 - WGS84_F)
     n = WGS84_A_M**2 / np.sqrt(WGS84_A_M**2 * np.cos(phi) ** 2 + b**2 * np.sin(phi) ** 2)
@@ -169,7 +169,7 @@ def emulate_nofly_layer0(path: str | Path, lat_nodes: np.ndarray, lon_nodes: np.
     """The reference cost of ``prohibited.dat`` at 0 ft on a lat x lon node lattice (nlat, nlon).
 
     Distance = exact point-to-face minimum in pseudo-ECEF NM (the upstream algorithm where it is
-    correct, ALGORITHM.md 5.4); no inside test (all floors are at 0 ft, so interior nodes lie on the floor).
+    correct, docs/ALGORITHM.md 5.4); no inside test (all floors are at 0 ft, so interior nodes lie on the floor).
     """
     la, lo = np.meshgrid(np.asarray(lat_nodes, float), np.asarray(lon_nodes, float), indexing="ij")
     p = pseudo_ecef_nm(la.ravel(), lo.ravel(), np.zeros(la.size))

@@ -1,4 +1,4 @@
-"""Shared path representation and the one uniform-in-time sampler (ALGORITHM.md 8 [REC]).
+"""Shared path representation and the one uniform-in-time sampler (docs/ALGORITHM.md 8 [REC]).
 
 A planned path (search or Dubins) is a chain of :class:`Segment` s, each a straight line
 or a circular arc **in the planner's local frame**: ``x`` = east, ``y`` = north, feet
@@ -10,7 +10,7 @@ right/clockwise) at radius ``length / |turn|``.
 Both planners build paths with :class:`PathBuilder`; risk metrics, the validator, the
 message, the exports and the plots read them. Time along a path is always computed from
 the **ground speed** (wind triangle at the segment's airspeed and the local course),
-never from the airspeed (ALGORITHM.md 11.1 item 17 is fixed here).
+never from the airspeed (docs/ALGORITHM.md 11.1 item 17 is fixed here).
 
 >>> b = PathBuilder(0.0, 0.0, 0.0, 5000.0)
 >>> _ = b.straight(1000.0, 4.0, 90.0).arc(3000.0, 90.0, 4.5, 90.0)
@@ -108,7 +108,7 @@ class FlightPath:
 
     ``approach_index`` is the index of the first segment of the final approach (the
     straight from the approach-fix end point E to the threshold); segments before it are
-    the manoeuvre that the risk metrics integrate (to T(s_N), ALGORITHM.md 8).
+    the manoeuvre that the risk metrics integrate (to T(s_N), docs/ALGORITHM.md 8).
     ``meta`` carries planner facts (word, S-turn side, final-turn shifts, ...).
     """
 
@@ -197,7 +197,7 @@ def time_profile(segments, ground_speed_kt: GroundSpeedFn, fine_step_ft: float =
 
 def sample_uniform_time(segments, dt_s: float, ground_speed_kt: GroundSpeedFn,
                         fine_step_ft: float = 5.0) -> PathSamples:
-    """Sample segments at times 0, dt, 2 dt, ... and the end (ALGORITHM.md 8 [REC]).
+    """Sample segments at times 0, dt, 2 dt, ... and the end (docs/ALGORITHM.md 8 [REC]).
 
     ``segments``: sequence of :class:`Segment` (e.g. ``path.manoeuvre().segments``);
     ``ground_speed_kt(course_deg (N,), airspeed_kt (N,)) -> (N,) kt`` (e.g.

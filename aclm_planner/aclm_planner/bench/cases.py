@@ -1,7 +1,7 @@
-"""Benchmark initial states: Halton sampling in a box, filtered (ALGORITHM.md 9.1).
+"""Benchmark initial states: Halton sampling in a box, filtered (docs/ALGORITHM.md 9.1).
 
 Protocol (the paper does not publish its sampler; this is the reconstruction of
-ALGORITHM.md 9.1 [REC], an assumption stated in every report):
+docs/ALGORITHM.md 9.1 [REC], an assumption stated in every report):
 
 * Halton bases (2, 3, 5, 7) for (lat, lon, alt, course): ``lat = lat_min + u_0 (lat_max -
   lat_min)`` and so on, each coordinate affine in its Halton coordinate.
@@ -70,7 +70,7 @@ class SamplingBox:
         return {k: float(v) for k, v in self.__dict__.items()}
 
 
-#: The reference heatmap box of ALGORITHM.md 9.1 [REC].
+#: The reference heatmap box of docs/ALGORITHM.md 9.1 [REC].
 REFERENCE_BOX = SamplingBox(38.6, 39.0361, -77.2422, -76.8319)
 
 
@@ -131,7 +131,7 @@ CaseFilterFn = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray], np.nda
 
 
 class ScenarioCaseFilter:
-    """The ALGORITHM.md 9.1 filter over one scenario.
+    """The docs/ALGORITHM.md 9.1 filter over one scenario.
 
     Parameters
     ----------

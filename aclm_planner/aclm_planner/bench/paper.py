@@ -1,4 +1,4 @@
-"""The paper's published benchmark numbers ([P] Section V, transcribed in ALGORITHM.md 9.2-9.4).
+"""The paper's published benchmark numbers ([P] Section V, transcribed in docs/ALGORITHM.md 9.2-9.4).
 
 All risks in seconds (sigma_a at kappa-bar = 1 unless noted), runtimes in milliseconds;
 C/C++ on an Apple M2, 1000 cases per campaign, wind 7 kt from 290 deg. Statistic rows are

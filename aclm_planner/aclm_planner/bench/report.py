@@ -66,7 +66,7 @@ def _header(s: dict) -> list[str]:
     if machine:
         lines.append(f"- machine: {machine.get('cpu', '?')}, {machine.get('cpus', '?')} CPUs, "
                      f"Python {machine.get('python', '?')}, {machine.get('platform', '?')}")
-    lines.append("- paper: C/C++ on an Apple M2, 1000 cases per campaign (ALGORITHM.md 9); ours: this run")
+    lines.append("- paper: C/C++ on an Apple M2, 1000 cases per campaign (docs/ALGORITHM.md 9); ours: this run")
     lines.append("")
     proto = s.get("sampling")
     if proto:
@@ -80,7 +80,7 @@ def _header(s: dict) -> list[str]:
                   f"{proto['accepted']} accepted; rejected: "
                   + ", ".join(f"{k} {v}" for k, v in proto["rejected"].items())
                   + f" (clearance from prohibited areas {fmt(s.get('min_nofly_distance_ft'), 0)} ft, exact "
-                    "3-D distance). This sampler is a reconstruction (ALGORITHM.md 9.1 [REC]); the paper's is "
+                    "3-D distance). This sampler is a reconstruction (docs/ALGORITHM.md 9.1 [REC]); the paper's is "
                     "not published.", ""]
     return lines
 

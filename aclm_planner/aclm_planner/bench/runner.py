@@ -116,7 +116,7 @@ def build_planner(config: BenchConfig, scenario: Any = None, warm: bool = True) 
 
 
 def case_filter(config: BenchConfig, scenario: Any, planner: Any = None) -> ScenarioCaseFilter:
-    """ALGORITHM.md 9.1 filter: clearance of one turn radius from prohibited areas, a reachable site.
+    """docs/ALGORITHM.md 9.1 filter: clearance of one turn radius from prohibited areas, a reachable site.
 
     Reachability is the planner's own site ranking (:func:`aclm_planner.sites.selection.rank_sites`
     with the planner's glide model in the campaign wind, its runway list and selection

@@ -1,6 +1,6 @@
 """Campaign statistics from case records: outcome counts, epsilon classification, risk and runtime tables.
 
-Definitions (ALGORITHM.md 8, 9):
+Definitions (docs/ALGORITHM.md 8, 9):
 
 * ``search_failures`` / ``dubins_failures``: cases where that method produced no path at the
   returned site; ``converged``: both did; ``unsolved``: neither (no plan at all).
@@ -92,7 +92,7 @@ def _risk_tables(records: list[CaseRecord]) -> dict:
 
 
 def _useful_within(records: list[CaseRecord], metric: str, t_ms: float) -> dict:
-    """F(t, E1 | E2) of ALGORITHM.md 9.4 at ``t_ms``."""
+    """F(t, E1 | E2) of docs/ALGORITHM.md 9.4 at ``t_ms``."""
     e2 = [r for r in records if r.converged and r.best_site
           and compare(r.sigma("search", metric), r.sigma("dubins", metric), EPSILON).verdict != "comparable"]
     e1 = [r for r in e2 if compare(r.sigma("search", metric), r.sigma("dubins", metric), EPSILON).verdict

@@ -2,7 +2,7 @@
 
     aclm-fly --cases 200 --wind 7@290 [--seed 0] [--scenario dc] [--workers 2] [--json]
 
-Cases: the benchmark's Halton sampler (``aclm_planner.bench``, ALGORITHM.md 9.1 [REC]: the
+Cases: the benchmark's Halton sampler (``aclm_planner.bench``, docs/ALGORITHM.md 9.1 [REC]: the
 reference box clipped to the scenario region, 1000-10,000 ft, any course; at least one turn
 radius clear of prohibited areas and a reachable site), or, if that package is absent, a
 seeded uniform sampler over the same box with the same filter (the output says which).

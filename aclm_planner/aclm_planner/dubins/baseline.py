@@ -1,4 +1,4 @@
-"""Minimum-risk 3-D Dubins baseline (ALGORITHM.md 7; [C] ``minRiskDubins``).
+"""Minimum-risk 3-D Dubins baseline (docs/ALGORITHM.md 7; [C] ``minRiskDubins``).
 
 Horizontal geometry: planar CSC words (RSR, RSL, LSR, LSL) at radius R in the local
 frame (:mod:`aclm_planner.kernels.dubins_csc`) from the start pose s_0 to the approach fix s_N on
@@ -20,7 +20,7 @@ Per word, the altitude error ``err = dh - dh*`` (dh* = h_0 - h_N) decides:
 * too low (``err > 3 ft``): **slope reduction** of the straight, accepted only within
   [gamma_bg, gamma_FE] of its course, with altitudes re-propagated (fixes [BUG] 7.2).
 
-Goal extension (ALGORITHM.md 7.2 step 2): while the start is closer than 2R to the end,
+Goal extension (docs/ALGORITHM.md 7.2 step 2): while the start is closer than 2R to the end,
 the end moves 0.1 R back along chi_t + 180 and its altitude rises by 0.1 R tan gamma_opt(chi_t).
 The end altitude is then clipped into the final-glide window [gamma_bg, gamma_FE](chi_t) to
 the threshold (the search's goal-test window), because h_N = z + d_f tan gamma_bg^site
@@ -97,7 +97,7 @@ def dubins_end(p: SiteProblem, extra_ft: float = 0.0) -> tuple[float, float, flo
     """End pose of the Dubins baseline: (x_ft, y_ft, h_ft, goal extension ft), heading chi_N.
 
     The approach fix, moved back along chi_t + 180 in steps of 0.1 R while the start is closer
-    than 2R to it (ALGORITHM.md 7.2 step 2), its altitude raised along gamma_opt(chi_t); then
+    than 2R to it (docs/ALGORITHM.md 7.2 step 2), its altitude raised along gamma_opt(chi_t); then
     clipped into the final-glide window [gamma_bg, gamma_FE](chi_t) to the threshold (the
     search's goal-test window): h_N = z + d_f tan gamma_bg^site uses the bearing s_0 -> threshold
     and can give a final shallower than best glide (a tailwind bearing, a headwind runway).

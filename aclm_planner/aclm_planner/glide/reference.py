@@ -1,4 +1,4 @@
-"""The reference code's glide tables, with its interpolation (ALGORITHM.md 2.2-2.3).
+"""The reference code's glide tables, with its interpolation (docs/ALGORITHM.md 2.2-2.3).
 
 Readers for the authors' files (``../shared/ggs_aclm``) and ``ReferenceGlideTables``, a glide
 model with the same interface as :class:`aclm_planner.glide.model.GlideModel` whose angles are the

@@ -5,7 +5,7 @@ Frame: the planner's local tangent plane, ``x`` = east, ``y`` = north, both in *
 clockwise from north, so the unit vector of course chi is ``(sin chi, cos chi)``.
 Turns are signed: **positive = right (clockwise)**, negative = left.
 
-Words (ALGORITHM.md 7.1; the CCC words are never used by the method): ``0 = RSR``,
+Words (docs/ALGORITHM.md 7.1; the CCC words are never used by the method): ``0 = RSR``,
 ``1 = RSL``, ``2 = LSR``, ``3 = LSL``. A word is arc 1 (signed ``delta1_deg``) at radius
 R, a straight of length ``L`` on course ``psi_s``, arc 2 (``delta2_deg``). Arc angles are
 in [0, 360) in their turn direction, with no extra full turns (the reference ``nturn = 0``).

@@ -1,4 +1,4 @@
-"""Numba kernel of the gradient-guided search (ALGORITHM.md 3-4); see :mod:`aclm_planner.search.driver`.
+"""Numba kernel of the gradient-guided search (docs/ALGORITHM.md 3-4); see :mod:`aclm_planner.search.driver`.
 
 Everything here is ``njit(cache=True)`` on plain arrays; :mod:`aclm_planner.search.driver` packs
 the inputs and documents the method and every paper-vs-code choice. The kernel is
@@ -127,7 +127,7 @@ def _pop(hf, hi, st):
 
 @njit(cache=True)
 def final_turn(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
-    """Final-turn Dubins from the popped node onto the approach fix (ALGORITHM.md 3.8 steps 3-5).
+    """Final-turn Dubins from the popped node onto the approach fix (docs/ALGORITHM.md 3.8 steps 3-5).
 
     Writes ``out``: [0] S pull-back ft, [1] E shift toward the threshold ft, [2] word,
     [3] delta1 deg, [4] straight ft, [5] delta2 deg, [6] psi_s deg, [7] h_S, [8] h_E,
@@ -190,7 +190,7 @@ def final_turn(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
 
 @njit(cache=True)
 def goal_test(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
-    """Goal test on pop (ALGORITHM.md 3.8): behind the fix, R..3R from it, below the ceiling, turn ok."""
+    """Goal test on pop (docs/ALGORITHM.md 3.8): behind the fix, R..3R from it, below the ceiling, turn ok."""
     x, y, h = nf[node, 0], nf[node, 1], nf[node, 2]
     d = math.hypot(x - cfg[C_XN], y - cfg[C_YN])
     if _hchi(cfg, x, y, h, d) != 0.0:

@@ -26,7 +26,7 @@ on_provisional=None)``:
 
 Outcomes (values = reference exit flags): 0 best site, 1 alternate site (the search
 succeeded at a later site), 2 Dubins fallback (the search failed everywhere or ran out of
-time; the fallback goes to the **best** site, ALGORITHM.md 3.10 [REC]), -1 no reachable
+time; the fallback goes to the **best** site, docs/ALGORITHM.md 3.10 [REC]), -1 no reachable
 site / no Dubins path, -2 near prohibited airspace (start or every Dubins candidate),
 -3 open list exhausted and no Dubins path. A plan is returned only if the validator
 passed it (``error_code == NONE``).
@@ -127,7 +127,7 @@ class Planner:
     ----------
     scenario : aclm_airspace Scenario (frame, grids, nofly, region, sites).
     airframe : name or Airframe for the polar-based GlideModel.
-    campaign : "airspace" or "joint" (weights of ALGORITHM.md 9.1).
+    campaign : "airspace" or "joint" (weights of docs/ALGORITHM.md 9.1).
     runways : runway ends to choose from (default: the scenario's site source).
     glide_factory : callable(Wind) -> glide model (default GlideModel(airframe, wind));
         e.g. ``lambda w: ReferenceGlideTables(ref_dir, w)`` for the paper's exact tables.

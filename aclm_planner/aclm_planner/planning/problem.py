@@ -1,15 +1,15 @@
 """Per-site planning problem in the local frame, shared by the search and the Dubins baseline.
 
-A :class:`SiteProblem` holds the start state, the approach fix s_N (ALGORITHM.md 6.2) and
+A :class:`SiteProblem` holds the start state, the approach fix s_N (docs/ALGORITHM.md 6.2) and
 the runway threshold, all in the planner's local frame (x east, y north, ft; altitudes ft
 MSL; courses deg true), together with the glide model and the per-site angles of
-ALGORITHM.md 2.5 (gamma_opt^site, gamma_bg^site at the bearing s_0 -> touchdown,
+docs/ALGORITHM.md 2.5 (gamma_opt^site, gamma_bg^site at the bearing s_0 -> touchdown,
 possibly lowered for limited reachability).
 
 Glide helpers used by both planners:
 
 * :func:`turn_gamma_deg` - turn glide angle gamma_turn(chi_start, dchi) of the glide model
-  (which splits long turns as ALGORITHM.md 2.3 ``updateOptimalGammaTurn``).
+  (which splits long turns as docs/ALGORITHM.md 2.3 ``updateOptimalGammaTurn``).
 * :func:`airspeed_for_gamma_kt` - the airspeed schedule: a straight flown at gamma is
   flown at the airspeed interpolated piecewise-linearly through (gamma_bg, v_bg),
   (gamma_ref, v_ref), (gamma_FE, v_FE) of its course (the tables are monotone in airspeed
@@ -52,8 +52,8 @@ class SiteProblem:
     xN_ft, yN_ft, hN_ft, chiN_deg : approach fix s_N (chi_N = runway heading chi_t).
     xt_ft, yt_ft, zt_ft : runway threshold and elevation.
     glide : GlideModel (gamma_bg/fe/ref_deg, gamma_turn_deg, ground_speed_kt, speeds, R).
-    gamma_opt_site_deg, gamma_bg_site_deg : per-site angles (ALGORITHM.md 2.5).
-    limited : limited reachability (straights at gamma_bg, ALGORITHM.md 3.1).
+    gamma_opt_site_deg, gamma_bg_site_deg : per-site angles (docs/ALGORITHM.md 2.5).
+    limited : limited reachability (straights at gamma_bg, docs/ALGORITHM.md 3.1).
     turn_radius_ft : R.
     """
 

@@ -1,18 +1,18 @@
 """Risk metrics for evaluation: sigma_a, sigma_g, sigma_t and the relative difference epsilon.
 
-ALGORITHM.md 8 / [P] Eqs. (risks, total_risk, relative_error):
+docs/ALGORITHM.md 8 / [P] Eqs. (risks, total_risk, relative_error):
 
 * ``sigma_a`` (airspace exposure, s at g_a = 1) = integral over the manoeuvre (start to
   the approach-fix end point E, i.e. T(s_N)) of the point airspace cost
   ``g_a = w_kappa kappa + w_u Xi_u + w_n Xi_n``, trapezoid rule on samples uniform in time,
   ``dt = 0.05 s``. Infinite if any sample has ``Xi_n > 0.5`` (the reference hard
-  constraint, ALGORITHM.md 4.1). No altitude weight w_a.
+  constraint, docs/ALGORITHM.md 4.1). No altitude weight w_a.
 * ``sigma_g`` (ground exposure, s at eta = 1) = the same integral of the normalised
   population density eta, ``dt = 0.5 s``, with eta = 0 at samples at or above
   ``h_cross = 5000 ft MSL``.
 * ``sigma_t = a sigma_a + (1 - a) sigma_g`` with ``a = 0.9075`` (= 1 - w_gp).
 * ``epsilon = |s1 - s2| / max(s1, s2)``; "comparable" when <= 0.02, and 0/0 is comparable
-  (ALGORITHM.md 8 [AMB]/[REC]).
+  (docs/ALGORITHM.md 8 [AMB]/[REC]).
 
 Times come from the **ground speed** along the path, one sampler for search and Dubins paths
 alike: the sampler of :func:`aclm_planner.paths.sample_uniform_time` (dense points every

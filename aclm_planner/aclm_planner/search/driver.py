@@ -1,4 +1,4 @@
-"""Gradient-guided search ([P] II-A / IV-B; ALGORITHM.md 3-4), driver around the numba kernel.
+"""Gradient-guided search ([P] II-A / IV-B; docs/ALGORITHM.md 3-4), driver around the numba kernel.
 
 State s = (x, y, h, chi) in the local frame (ft east/north, ft MSL, local course deg) - the
 WGS84 (lat, lon) of [P] Eq. 1 is recovered at the end. Actions dchi in {-30, -15, 0, +15,
@@ -7,14 +7,14 @@ duplicate tolerance only). Minimum leg l_min = 2 R tan 15 = 1607.695 ft; above 1
 when the creating leg had no airspace cost and the look-ahead at the node is 0, legs grow
 to l_min + 0.1 (h - 1000) ft. Fly-by geometry: the turn happens at the parent vertex, the
 two tangent stubs d_c = R tan(|dchi|/2) replaced by the arc R|dchi| at gamma_turn(chi_parent,
-dchi) (ALGORITHM.md 3.4); straights at gamma_opt(chi') (gamma_bg if limited reachability).
+dchi) (docs/ALGORITHM.md 3.4); straights at gamma_opt(chi') (gamma_bg if limited reachability).
 
 f = g + sigma H, g = sum over legs of w_a(leg start) * integral of g_a dt (s),
 H = w . [h_d1, h_d2, h_chi, h_p, h_a]; prunes: h' < h_N, the reach prune with r_id = 9000
 ft, prohibited samples (Xi_n > 0.5) on legs and look-ahead rays; duplicates dropped;
 greedy best-first with the goal test on pop, at most ``max_expansions`` (20000) pops.
 
-Paper-vs-code choices (ALGORITHM.md 11.1 numbering):
+Paper-vs-code choices (docs/ALGORITHM.md 11.1 numbering):
 
 1. w_a **off** by default (``altitude_weight="off"``: w_a = 1, exposure counts at every altitude,
    as sigma_a counts it). [P]'s linear ramp in (dh - 1000)/500 and the code's square remain
@@ -39,7 +39,7 @@ Paper-vs-code choices (ALGORITHM.md 11.1 numbering):
    is measured to that crossing point, and the final turn's straight is re-angled so the
    final glide aims at the middle of [gamma_bg, gamma_FE](chi_t) (the kernel: anywhere in
    the window, an edge when re-angled), see :meth:`SearchRun._final_connection`. The fix
-   s_N itself (h_N = z + d_f tan gamma_bg, ALGORITHM.md 6.2) is unchanged.
+   s_N itself (h_N = z + d_f tan gamma_bg, docs/ALGORITHM.md 6.2) is unchanged.
 16. h_chi's ratio is clipped at 1 always (code: unclipped above 1.1, a bug); h_d1 unclipped.
 17. Leg times (g) use the **ground speed** on the leg's course, not the airspeed.
 Other choices: time in g and metrics from ground speed; a turn at the root is flown as an

@@ -5,7 +5,7 @@ c(s_N) = Direct(threshold, d_f, reciprocal of the landing heading) on the WGS84 
 1e-8 deg here), altitude h_N = z + d_f tan(gamma_bg) with d_f in feet, heading chi_N = chi_t.
 
 >>> fix = approach_fix(38.84983333, -77.03216667, 10.3, 323.0, 4.426124)
->>> round(fix.lat_deg, 8), round(fix.lon_deg, 8), round(fix.alt_ft, 2)  # ALGORITHM: 480.618
+>>> round(fix.lat_deg, 8), round(fix.lon_deg, 8), round(fix.alt_ft, 2)  # docs/ALGORITHM.md Appendix A: 480.618
 (38.83650914, -77.01932986, 480.62)
 """
 from __future__ import annotations

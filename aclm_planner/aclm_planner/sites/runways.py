@@ -61,7 +61,7 @@ MILITARY_KEYWORDS = ("AIR FORCE", "AFB", "ARMY", "AAF", "NAVAL", "NAS ", "JOINT 
                      "MCAS", "AIR NATIONAL GUARD", "ANGB", "AIR RESERVE", "MILITARY", "ARMY AIRFIELD")
 _AIRPORT_TYPES = frozenset({"large_airport", "medium_airport", "small_airport"})
 
-#: reference ident -> (OurAirports ident, name) of landing_sites.bin (ALGORITHM.md 6.1, 11.3)
+#: reference ident -> (OurAirports ident, name) of landing_sites.bin (docs/ALGORITHM.md 6.1, 11.3)
 REFERENCE_AIRPORTS = {1: ("KDCA", "Ronald Reagan Washington National"), 2: ("KDAA", "Davison Army Airfield"),
                       3: ("KCGS", "College Park"), 4: ("W00", "Freeway"), 5: ("VKX", "Potomac Airfield"),
                       6: ("KADW", "Joint Base Andrews")}

@@ -1,4 +1,4 @@
-"""Landing-site selection: reachability, headwind and the utility ranking ([P] Sec. IV-A, ALGORITHM 6).
+"""Landing-site selection: reachability, headwind and the utility ranking ([P] Sec. IV-A, docs/ALGORITHM.md 6).
 
 For each runway end (site) seen from the state s_0 = (lat, lon, h_0):
 
@@ -21,7 +21,7 @@ Utility (terms normalised by their maxima over all sites, reachable or not):
 
 with U_d = (l/l_max + w/w_max)/2 in the paper ([P] Eq. util, ``PAPER_WEIGHTS``) and
 U_d = l/l_max + w/w_max in the reference code (``CODE_WEIGHTS``, weights sum to 1.05;
-ALGORITHM 6.4). v_hw,max <= 0 (no headwind anywhere, e.g. calm) gives U_w = 0.
+docs/ALGORITHM.md 6.4). v_hw,max <= 0 (no headwind anywhere, e.g. calm) gives U_w = 0.
 ``CODE_COMPATIBLE`` also reproduces the code's ranking-time choices: h_N from gamma_opt at
 course 0 and reachability gamma_{0->N} >= gamma_bg(0 deg) with no margin.
 """

@@ -7,7 +7,7 @@ description: >-
 provenance: >-
   ../shared/ggs_aclm/c182.dat fields 1-5 and 9 (mass, S, CD0, k, bank limit); v_bg from its
   "Init Sp" 41.1556 m/s; v_FE from the table name gamma_straight_100kts.dat; v* = (v_bg+v_FE)/2
-  = 90 kt = cfg AIRSPEED; R = cfg TURN_RAD; gamma_T = cfg GAMMA_OPT_TURN (ALGORITHM.md 2.1, 0.1).
+  = 90 kt = cfg AIRSPEED; R = cfg TURN_RAD; gamma_T = cfg GAMMA_OPT_TURN (docs/ALGORITHM.md 2.1, 0.1).
 mass_kg: 1202.019781          # 2650 lb gross
 wing_area_m2: 16.1651         # 174 ft^2
 cd0: 0.027                    # zero-lift drag coefficient, clean
