@@ -174,3 +174,41 @@ def test_algorithm_citations_point_into_the_repository():
                 if ref not in sections:
                     missing.append(f"{path.relative_to(REPO)}: {ref}")
     assert not missing, "citations of sections docs/ALGORITHM.md does not have: " + ", ".join(missing)
+
+
+def _diagram_entries(text: str) -> tuple[set[str], set[str]]:
+    """Files and folders of the tree diagram between ``<!-- layout:begin/end -->`` (repo paths)."""
+    block = text.split("<!-- layout:begin -->", 1)[1].split("<!-- layout:end -->", 1)[0]
+    files: set[str] = set()
+    folders: set[str] = set()
+    stack: list[tuple[int, str]] = []
+    for line in block.splitlines():
+        if line.startswith("aclm_"):
+            root = line.split()[0].rstrip("/")
+            stack = [(0, root)]
+            folders.add(stack[0][1])
+            continue
+        stripped = line.lstrip("│├└─ ")
+        if not stripped or stripped.startswith("```") or not stack:
+            continue
+        depth = (len(line) - len(stripped)) // 4
+        while len(stack) > 1 and stack[-1][0] >= depth:
+            stack.pop()
+        parent = stack[-1][1]
+        tokens = stripped.split()
+        if tokens[0].endswith("/"):
+            path = parent + "/" + tokens[0].rstrip("/")
+            folders.add(path)
+            stack.append((depth, path))
+            continue
+        files.update(parent + "/" + t for t in tokens if t.endswith(".py"))
+    return files, folders
+
+
+def test_architecture_diagram_matches_the_folders():
+    files, folders = _diagram_entries((REPO / "docs" / "ARCHITECTURE.md").read_text(encoding="utf-8"))
+    actual = {str(p.relative_to(REPO)) for p in _modules().values() if p.name != "__init__.py"}
+    packages = {str(p.parent.relative_to(REPO)) for p in _modules().values() if p.name == "__init__.py"}
+    assert files == actual, f"not in the diagram: {sorted(actual - files)}; not on disk: {sorted(files - actual)}"
+    assert packages <= folders, f"packages missing from the diagram: {sorted(packages - folders)}"
+    assert all((REPO / f).is_dir() for f in folders), [f for f in folders if not (REPO / f).is_dir()]
