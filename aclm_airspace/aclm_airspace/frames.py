@@ -54,7 +54,7 @@ class LocalFrame:
 
     >>> f = LocalFrame(38.85, -77.04)
     >>> e, n = f.to_local(38.85, -77.04)
-    >>> float(e), float(n)
+    >>> round(float(e), 6), round(float(n), 6)  # the centre maps to the origin (to ~1e-9 m)
     (0.0, 0.0)
     """
 

@@ -420,8 +420,12 @@ def final_approach(p: SiteProblem, b: PathBuilder, crossing_height_ft: float = T
 class GradientSearch:
     """The search for one scenario and campaign; ``start(problem)`` begins a resumable run.
 
-    >>> # gs = GradientSearch(scenario, "airspace"); run = gs.start(problem)
-    >>> # while run.advance(500) == 0: ...   # check the deadline between chunks
+    Use (``scenario`` a loaded scenario, ``problem`` a :class:`~aclm_planner.planning.problem.SiteProblem`)::
+
+        gs = GradientSearch(scenario, "airspace")
+        run = gs.start(problem)
+        while run.advance(500) == 0:   # check the deadline between chunks
+            ...
     """
 
     def __init__(self, scenario, campaign: str = "airspace", options: SearchOptions | None = None):

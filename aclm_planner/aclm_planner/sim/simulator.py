@@ -1,9 +1,11 @@
 """Engine-out C182 simulator on JSBSim: cruise, engine failure, mission flight.
 
->>> sim = Simulator(SimWind(7.0, 290.0), InitState(38.95, -77.10, 6000.0, 140.0, 90.0),
-...                 engine_fail_at_s=5.0)                                   # doctest: +SKIP
->>> log = sim.fly_mission(waypoints, until="threshold")                   # doctest: +SKIP
->>> log.metrics(80.0, 100.0).airspeed_max_kt                              # doctest: +SKIP
+Use (a JSBSim run takes seconds, so this is an outline, not a doctest)::
+
+    sim = Simulator(SimWind(7.0, 290.0), InitState(38.95, -77.10, 6000.0, 140.0, 90.0),
+                    engine_fail_at_s=5.0)
+    log = sim.fly_mission(waypoints, until="threshold")
+    log.metrics(80.0, 100.0).airspeed_max_kt
 
 Time is simulation time (s) from the start; the simulation is stepped as fast
 as the CPU allows (no real-time pacing), typically a few hundred times real time.
