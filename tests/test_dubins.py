@@ -12,7 +12,7 @@ from aclm_planner.dubins.baseline import ALT_MATCH_FT, min_risk_dubins
 from aclm_planner.glide.model import GlideModel, Wind
 from aclm_planner.kernels.dubins_csc import WORDS, arc_point, csc_word, shortest_csc
 from aclm_planner.paths import PathBuilder
-from aclm_planner.planning.problem import SiteProblem
+from aclm_planner.problem import SiteProblem
 
 R = 3000.0
 
@@ -128,7 +128,7 @@ def test_compiled_two_leg_loss_matches_built_segments():
     from aclm_planner.glide.model import GlideModel, Wind
     from aclm_planner.glide.tables import tables_for
     from aclm_planner.kernels.dubins_loss import two_leg_loss
-    from aclm_planner.planning.problem import SiteProblem
+    from aclm_planner.problem import SiteProblem
 
     g = GlideModel("c182_paper", Wind(7.0, 290.0))
     r = g.turn_radius_ft

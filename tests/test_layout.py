@@ -212,3 +212,29 @@ def test_architecture_diagram_matches_the_folders():
     assert files == actual, f"not in the diagram: {sorted(actual - files)}; not on disk: {sorted(files - actual)}"
     assert packages <= folders, f"packages missing from the diagram: {sorted(packages - folders)}"
     assert all((REPO / f).is_dir() for f in folders), [f for f in folders if not (REPO / f).is_dir()]
+
+
+def _group(module: str) -> str:
+    """A module's layer: its package for cross-package edges, else its subpackage (or top module)."""
+    parts = module.split(".")
+    return ".".join(parts[:2])
+
+
+def test_no_cycle_between_packages_or_subpackages():
+    """Layers point one way: aclm_msgs_json <- aclm_airspace <- aclm_planner, and inside each
+    package no two subpackages (or top-level modules) need each other."""
+    graph = import_graph(_modules())
+    packages: dict[str, set[str]] = {p: set() for p in PACKAGES}
+    layers: dict[str, set[str]] = {}
+    for mod, deps in graph.items():
+        layers.setdefault(_group(mod), set())
+        for dep in deps:
+            a, b = mod.split(".")[0], dep.split(".")[0]
+            if a != b:
+                packages[a].add(b)
+            elif _group(mod) != _group(dep):
+                layers[_group(mod)].add(_group(dep))
+                layers.setdefault(_group(dep), set())
+    assert packages["aclm_msgs_json"] == set() and packages["aclm_airspace"] <= {"aclm_msgs_json"}, packages
+    found = cycles(layers)
+    assert not found, "subpackages that import each other: " + "; ".join(" <-> ".join(c) for c in found)

@@ -16,6 +16,8 @@ Subpackages, by concept (``docs/ARCHITECTURE.md`` has the diagram):
 * ``cli`` - the ``aclm-plan``, ``aclm-sites`` and ``aclm-fly`` commands;
 * ``bench`` - the benchmark harness (``aclm-bench``).
 
-Top-level modules: ``units`` (conversions and constants), ``paths`` (segments, flight
-paths, densification and time sampling), ``validate`` (the independent plan validator).
+Top-level modules, the vocabulary the subpackages share: ``units`` (conversions and
+constants), ``paths`` (segments, flight paths, densification and time sampling), ``problem``
+(``SiteProblem``, the per-site problem of search, Dubins and site selection, and their glide
+helpers), ``validate`` (the independent plan validator).
 """

@@ -39,7 +39,7 @@ from aclm_planner.glide.tables import tables_for
 from aclm_planner.kernels.dubins_csc import WORDS, csc_word, shortest_csc
 from aclm_planner.kernels.dubins_loss import two_leg_loss
 from aclm_planner.paths import FlightPath, PathBuilder, Segment
-from aclm_planner.planning.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_deg
+from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_deg
 
 __all__ = ["DubinsResult", "min_risk_dubins", "csc_segments", "append_final_approach", "dubins_end", "dubins_reach",
            "ALT_MATCH_FT"]

@@ -12,7 +12,7 @@ import math
 
 from pyproj import Geod
 
-from aclm_planner.planning.problem import SiteProblem
+from aclm_planner.problem import SiteProblem
 from aclm_planner.validate import RunwayGeometry
 
 __all__ = ["to_local", "local_course_deg", "build_problem", "runway_geometry", "warm_up_kernels"]

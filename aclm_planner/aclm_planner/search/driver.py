@@ -70,7 +70,7 @@ from aclm_planner.kernels import search_expand as K
 from aclm_planner.kernels.dubins_csc import shortest_csc
 from aclm_planner.kernels.grid_lookup import frame_params, grid_params
 from aclm_planner.paths import FT_PER_S_PER_KT, FlightPath, PathBuilder
-from aclm_planner.planning.problem import SiteProblem, airspeed_for_gamma_kt
+from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt
 from aclm_planner.sites.approach import THRESHOLD_CROSSING_HEIGHT_FT as TCH_FT
 
 __all__ = ["CAMPAIGN_WEIGHTS", "GROUND_RISK_WEIGHT", "SearchOptions", "PackedAirspace", "SearchRun",
@@ -420,7 +420,7 @@ def final_approach(p: SiteProblem, b: PathBuilder, crossing_height_ft: float = T
 class GradientSearch:
     """The search for one scenario and campaign; ``start(problem)`` begins a resumable run.
 
-    Use (``scenario`` a loaded scenario, ``problem`` a :class:`~aclm_planner.planning.problem.SiteProblem`)::
+    Use (``scenario`` a loaded scenario, ``problem`` a :class:`~aclm_planner.problem.SiteProblem`)::
 
         gs = GradientSearch(scenario, "airspace")
         run = gs.start(problem)

@@ -35,7 +35,7 @@ from typing import Any
 from aclm_msgs_json.error_codes import PlanErrorCode
 from aclm_planner.dubins.baseline import dubins_reach
 from aclm_planner.glide.tables import tables_for
-from aclm_planner.planning.problem import SiteProblem
+from aclm_planner.problem import SiteProblem
 from aclm_planner.sites.approach import WGS84, ApproachFix, approach_fix
 from aclm_planner.sites.runways import RunwayEnd
 from aclm_planner.units import FT_TO_M
