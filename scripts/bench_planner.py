@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Planner benchmark (not a test): median / p95 planning time over Halton-sampled cases.
 
-Cases (ALGORITHM.md 9.1 [REC], an assumption: the paper does not give its box): Halton
+Cases (docs/ALGORITHM.md 9.1 [REC], an assumption: the paper does not give its box): Halton
 bases (2, 3, 5, 7) for (lat, lon, alt, course), the first point skipped; lat 38.6..39.0361,
 lon -77.2422..-76.8319, altitude 1000..10000 ft MSL, course 0..360; kept if at least one
 site is reachable and the start is at least one turn radius (3000 ft) from prohibited
@@ -29,7 +29,7 @@ def radical_inverse(i: int, base: int) -> float:
 
 
 def halton_cases(n: int, scenario, planner, glide, max_tries: int = 5000):
-    from aclm_planner.selection import rank_sites
+    from aclm_planner.sites.selection import rank_sites
 
     box = (38.6, 39.0361, -77.2422, -76.8319, 1000.0, 10000.0)
     out, i = [], 1
@@ -57,14 +57,14 @@ def main() -> None:
     ap.add_argument("--json", help="write per-case rows to this file")
     args = ap.parse_args()
     from aclm_airspace.scenario import load_scenario, reference_dir
-    from aclm_planner.glide import Wind
-    from aclm_planner.planner import Planner
-    from aclm_planner.risk import compare
+    from aclm_planner.glide.model import Wind
+    from aclm_planner.planning.planner import Planner
+    from aclm_planner.risk.metrics import compare
 
     scn = load_scenario(args.scenario)
     factory = None
     if args.scenario == "ggs-reference":
-        from aclm_planner.glide_reference import ReferenceGlideTables
+        from aclm_planner.glide.reference import ReferenceGlideTables
 
         factory = lambda w: ReferenceGlideTables(reference_dir(), w)  # noqa: E731
     t = time.perf_counter()

@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from aclm_planner.glide import GlideModel, GlideModelError, Wind, WindOutOfRange
-from aclm_planner.glide_reference import (
+from aclm_planner.glide.model import GlideModel, GlideModelError, Wind, WindOutOfRange
+from aclm_planner.glide.reference import (
     STRAIGHT_TABLE_FILES,
     TURN_TABLE_FILE,
     ReferenceGlideTables,
@@ -98,7 +98,7 @@ def test_gamma_turn_deg__nan_course_raises(glide):
 
 # --- reference tables -------------------------------------------------------------------------
 
-# Regression values of ALGORITHM.md 2.2, 2.3 and Appendix A.2 (7 kt from 290 deg).
+# Regression values of docs/ALGORITHM.md 2.2, 2.3 and Appendix A (7 kt from 290 deg).
 STRAIGHT_REGRESSION = [(0, 4.1885, 4.7985, 4.3758), (90, 3.7802, 4.4127, 4.0025), (180, 3.9788, 4.5879, 4.1672),
                        (290, 4.4820, 5.0304, 4.6345), (323, 4.3738, 4.9619, 4.5475),
                        (272.9553, 4.426124, 4.995051, 4.589540)]
@@ -111,7 +111,7 @@ TURN_REGRESSION = [(0, BENCH_WIND, (4.6410, 4.5726, 4.4549, 4.4415)),
 
 @pytest.mark.reference
 def test_reference_tables__straight_regression(reference_dir):
-    ref = GlideModel.from_reference(reference_dir, BENCH_WIND)
+    ref = ReferenceGlideTables(reference_dir, BENCH_WIND)
     assert isinstance(ref, ReferenceGlideTables)
     for course, bg, fe, opt in STRAIGHT_REGRESSION:
         tol = 1e-6 if course == 272.9553 else 1e-4

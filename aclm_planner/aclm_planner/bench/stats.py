@@ -1,6 +1,6 @@
 """Campaign statistics from case records: outcome counts, epsilon classification, risk and runtime tables.
 
-Definitions (ALGORITHM.md 8, 9):
+Definitions (docs/ALGORITHM.md 8, 9):
 
 * ``search_failures`` / ``dubins_failures``: cases where that method produced no path at the
   returned site; ``converged``: both did; ``unsolved``: neither (no plan at all).
@@ -22,7 +22,7 @@ from collections import Counter
 import numpy as np
 
 from aclm_planner.bench.records import CaseRecord
-from aclm_planner.risk import compare
+from aclm_planner.risk.metrics import compare
 
 __all__ = ["describe", "runtime_stats", "classify", "objective_metric", "campaign_summary", "EPSILON",
            "T_MAX_MS", "KAPPA_BAR"]
@@ -92,7 +92,7 @@ def _risk_tables(records: list[CaseRecord]) -> dict:
 
 
 def _useful_within(records: list[CaseRecord], metric: str, t_ms: float) -> dict:
-    """F(t, E1 | E2) of ALGORITHM.md 9.4 at ``t_ms``."""
+    """F(t, E1 | E2) of docs/ALGORITHM.md 9.4 at ``t_ms``."""
     e2 = [r for r in records if r.converged and r.best_site
           and compare(r.sigma("search", metric), r.sigma("dubins", metric), EPSILON).verdict != "comparable"]
     e1 = [r for r in e2 if compare(r.sigma("search", metric), r.sigma("dubins", metric), EPSILON).verdict
