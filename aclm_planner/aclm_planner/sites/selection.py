@@ -32,6 +32,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
+import numpy as np
+
 from aclm_msgs_json.error_codes import PlanErrorCode
 from aclm_planner.dubins.baseline import dubins_reach
 from aclm_planner.glide.tables import tables_for
@@ -195,6 +197,24 @@ def _validate_state(lat_deg: float, lon_deg: float, alt_ft: float, region: Any) 
             f"{region.lon_min_deg}..{region.lon_max_deg} E")
 
 
+_FIX_POSITIONS: dict[tuple[float, float, float, float], ApproachFix] = {}
+
+
+def _fix_at(rw: RunwayEnd, gamma_bg_deg: float) -> ApproachFix:
+    """The runway end's approach fix with h_N from ``gamma_bg_deg``; the fix position (a geodesic of
+    d_f from the threshold) does not depend on the state, so it is computed once per runway end."""
+    key = (rw.lat_deg, rw.lon_deg, rw.elevation_ft, rw.heading_deg)
+    base = _FIX_POSITIONS.get(key)
+    if base is None:
+        base = approach_fix(rw.lat_deg, rw.lon_deg, rw.elevation_ft, rw.heading_deg, 4.0)
+        if len(_FIX_POSITIONS) > 4096:
+            _FIX_POSITIONS.clear()
+        _FIX_POSITIONS[key] = base
+    if not 0.0 < gamma_bg_deg < 45.0:
+        raise ValueError(f"approach fix: glide angle {gamma_bg_deg} deg out of range")
+    return replace(base, alt_ft=rw.elevation_ft + base.final_length_ft * math.tan(math.radians(gamma_bg_deg)))
+
+
 def _aeqd_problem(lat_deg, lon_deg, alt_ft, course_deg, rw, fix, glide, bearing, g_bg, drop, distance_ft):
     """The site's SiteProblem in an azimuthal-equidistant plane about s_0 (ft; courses in that plane).
 
@@ -244,17 +264,27 @@ def rank_sites(lat_deg: float, lon_deg: float, alt_ft: float, glide: Any, runway
     tan_bg_min = math.tan(math.radians(float(min(tab.tab_bg))))  # shallowest best glide of any course
     wind = glide.wind
     sites = []
-    for rw in runways:
-        az, _, _ = WGS84.inv(lon_deg, lat_deg, rw.lon_deg, rw.lat_deg)
-        bearing = az % 360.0
-        g_bg = glide.gamma_bg_deg(bearing)
-        fix = approach_fix(rw.lat_deg, rw.lon_deg, rw.elevation_ft, rw.heading_deg, g_bg)
+    runways = list(runways)
+    if not runways:
+        return SiteRanking([], [])
+    # every geodesic and glide look-up of the state at once (pyproj and the glide model are vectorised)
+    n = len(runways)
+    here_lon, here_lat = np.full(n, float(lon_deg)), np.full(n, float(lat_deg))
+    az, _, _ = WGS84.inv(here_lon, here_lat, [rw.lon_deg for rw in runways], [rw.lat_deg for rw in runways])
+    bearings = np.mod(np.asarray(az, dtype=float), 360.0)
+    g_bgs = np.atleast_1d(np.asarray(glide.gamma_bg_deg(bearings), dtype=float))
+    g_fes = np.atleast_1d(np.asarray(glide.gamma_fe_deg(bearings), dtype=float))
+    fixes = [_fix_at(rw, float(g)) for rw, g in zip(runways, g_bgs)]
+    dists = np.asarray(WGS84.inv(here_lon, here_lat, [f.lon_deg for f in fixes], [f.lat_deg for f in fixes])[2],
+                       dtype=float) / FT_TO_M
+    g_ref0 = float(glide.gamma_ref_deg(0.0)) if options.ranking_fix_gamma == "ref_course0" else 0.0
+    for rw, bearing, g_bg, g_fe, fix, dist in zip(runways, bearings.tolist(), g_bgs.tolist(), g_fes.tolist(), fixes,
+                                                  dists.tolist()):
         if options.ranking_fix_gamma == "ref_course0":
-            rank_alt = approach_fix(rw.lat_deg, rw.lon_deg, rw.elevation_ft, rw.heading_deg,
-                                    glide.gamma_ref_deg(0.0)).alt_ft
+            rank_alt = _fix_at(rw, g_ref0).alt_ft
         else:
             rank_alt = fix.alt_ft
-        distance_ft = max(WGS84.inv(lon_deg, lat_deg, fix.lon_deg, fix.lat_deg)[2] / FT_TO_M, 1.0)
+        distance_ft = max(dist, 1.0)
         drop = alt_ft - rank_alt
         required = glide.gamma_bg_deg(0.0) if options.reach == "bg_course0" else g_bg
         excess = drop - distance_ft * math.tan(math.radians(required)) - margin
@@ -271,7 +301,7 @@ def rank_sites(lat_deg: float, lon_deg: float, alt_ft: float, glide: Any, runway
         sites.append(RankedSite(
             runway=rw, fix=fix, ranking_fix_alt_ft=rank_alt, bearing_deg=bearing, distance_ft=distance_ft,
             slope_deg=math.degrees(math.atan2(drop, distance_ft)), gamma_bg_deg=g_bg,
-            gamma_fe_deg=glide.gamma_fe_deg(bearing), required_gamma_deg=required, margin_ft=margin,
+            gamma_fe_deg=g_fe, required_gamma_deg=required, margin_ft=margin,
             altitude_excess_ft=excess, reachable=excess >= 0.0, reach_test=test,
             headwind_kt=wind.speed_kt * math.cos(beta), crosswind_kt=-wind.speed_kt * math.sin(beta)))
     if not sites:
