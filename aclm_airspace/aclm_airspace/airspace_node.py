@@ -14,7 +14,6 @@ The planner does not query through this node: it calls the same library in-proce
 """
 from __future__ import annotations
 
-import json
 import time
 from typing import Any
 
@@ -25,6 +24,7 @@ from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
+from aclm_msgs_json.codec import parse_json
 from aclm_msgs_json.convert import FT_PER_M, ft_to_m
 from aclm_msgs_json.node_support import Diagnostics, declare, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
@@ -167,8 +167,8 @@ def _floats(values: Any) -> list[float]:
 def _lenient_request_id(text: str) -> str:
     """Best-effort ``request_id`` of a rejected query, so its sender still gets an answer."""
     try:
-        payload = json.loads(text) if isinstance(text, str) and len(text) < 4_000_000 else None
-    except (ValueError, RecursionError):
+        payload = parse_json(text)  # the same bounds as decode: size, depth, digits, surrogates
+    except MessageError:
         return ""
     rid = payload.get("request_id") if isinstance(payload, dict) else None
     return rid if isinstance(rid, str) and 0 < len(rid) <= 64 else ""

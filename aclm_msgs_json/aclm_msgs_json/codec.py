@@ -6,11 +6,20 @@
 :func:`decode` accepts a ``std_msgs/String`` (anything with a ``data`` attribute) or a
 ``str``/``bytes``; it raises :class:`MessageError` naming the field (as a JSON path) and the
 rule broken, and never anything else. Validators are compiled once, at import.
+
+Decoding is bounded before the JSON parser runs, so no input can exhaust the interpreter:
+at most :data:`MAX_PAYLOAD_BYTES`, nesting at most :data:`MAX_DEPTH` arrays/objects deep
+(checked on the raw text, before ``json.loads`` recurses), integer literals of at most
+:data:`MAX_INT_DIGITS` digits (Python refuses to convert more than 4300), and no lone UTF-16
+surrogate in any key or string (``"\\ud800"`` decodes to text that cannot be encoded as
+UTF-8, so it could not be logged or re-published).
 """
 from __future__ import annotations
 
 import json
 import math
+import re
+from itertools import accumulate
 from functools import lru_cache
 from importlib import resources
 from typing import Any
@@ -21,6 +30,14 @@ from referencing.jsonschema import DRAFT202012
 
 #: Largest payload accepted, in bytes. A landing plan with 20 000 waypoints is ~3 MB.
 MAX_PAYLOAD_BYTES = 4_000_000
+#: Deepest nesting of arrays/objects accepted (a landing plan needs 5).
+MAX_DEPTH = 32
+#: Longest integer literal accepted, in digits (an int64 has 19).
+MAX_INT_DIGITS = 40
+#: Longest string accepted in any field, in characters (the schemas allow at most 2000).
+MAX_STRING_CHARS = 100_000
+#: Longest schema version number accepted, in digits.
+MAX_VERSION_DIGITS = 6
 SCHEMA_BASE = "https://aclm.dev/schemas/"
 
 
@@ -29,10 +46,87 @@ class MessageError(ValueError):
     the rule broken ("maximum", "required", "json", "schema", ...)."""
 
     def __init__(self, field: str, rule: str, message: str):
+        # The text can quote hostile input (a key with a lone surrogate): keep it encodable and short,
+        # so that logging or publishing the error can never raise in turn.
+        field, message = _printable(field, 200), _printable(message, 500)
         super().__init__(f"{field}: {message} [{rule}]")
         self.field = field
         self.rule = rule
         self.detail = message
+
+
+def _printable(text: str, limit: int) -> str:
+    text = str(text)[:limit]
+    return text.encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+_STRING_RE = re.compile(r'"[^"\\]*(?:\\.[^"\\]*)*"', re.DOTALL)
+_BRACKET_RE = re.compile(r"[\[\]{}]")
+_BIG_INT_RE = re.compile(r"(?:\"((?:[^\"\\]|\\.){0,64})\"\s*:\s*)?-?\d{%d,}" % (MAX_INT_DIGITS + 1))
+_SURROGATE_RE = re.compile("[\ud800-\udfff]")
+
+
+def _check_text_bounds(text: str) -> None:
+    """Depth and integer-size limits on the raw JSON text (strings blanked out first)."""
+    bare = _STRING_RE.sub('""', text)
+    brackets = _BRACKET_RE.findall(bare)
+    if brackets:
+        depth = max(accumulate(1 if b in "[{" else -1 for b in brackets))
+        if depth > MAX_DEPTH:
+            raise MessageError("$", "depth", f"nesting {depth} levels deep exceeds {MAX_DEPTH}")
+    big = _BIG_INT_RE.search(bare)
+    if big is not None:
+        # the key is blanked in ``bare``: find the literal in the original text to name it
+        named = _BIG_INT_RE.search(text)
+        key = named.group(1) if named is not None and named.group(1) else ""
+        raise MessageError(f"$..{key}" if key else "$", "integer_digits",
+                           f"integer literal of more than {MAX_INT_DIGITS} digits")
+
+
+def _check_strings(value: Any, path: str = "$") -> None:
+    """Reject lone surrogates in keys and strings, naming the field. Depth is already bounded."""
+    if isinstance(value, str):
+        if len(value) > MAX_STRING_CHARS:
+            raise MessageError(path, "maxLength", f"string of {len(value)} characters exceeds {MAX_STRING_CHARS}")
+        if _SURROGATE_RE.search(value):
+            raise MessageError(path, "unicode", "string holds a lone UTF-16 surrogate (not valid Unicode text)")
+    elif isinstance(value, dict):
+        for k, v in value.items():
+            if _SURROGATE_RE.search(k):
+                raise MessageError(f"{path}.{k}", "unicode", "key holds a lone UTF-16 surrogate")
+            _check_strings(v, f"{path}.{k}")
+    elif isinstance(value, list):
+        for i, v in enumerate(value):
+            _check_strings(v, f"{path}[{i}]")
+
+
+def parse_json(text: str | bytes) -> Any:
+    """Parse JSON text within every bound of the module docstring; raise :class:`MessageError`.
+
+    No schema validation: for callers that need a field of a message that failed it (e.g. the
+    ``request_id`` of a rejected query, so that its sender still gets an answer).
+    """
+    if isinstance(text, (bytes, bytearray)):
+        if len(text) > MAX_PAYLOAD_BYTES:
+            raise MessageError("$", "size", f"payload of {len(text)} bytes exceeds {MAX_PAYLOAD_BYTES}")
+        try:
+            text = bytes(text).decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise MessageError("$", "unicode", f"not UTF-8: {exc}") from None
+    if not isinstance(text, str):
+        raise MessageError("$", "type", f"expected JSON text, got {type(text).__name__}")
+    if len(text) > MAX_PAYLOAD_BYTES:
+        raise MessageError("$", "size", f"payload of {len(text)} characters exceeds {MAX_PAYLOAD_BYTES}")
+    if _SURROGATE_RE.search(text):  # a raw (unescaped) surrogate: rclpy hands these through as-is
+        raise MessageError("$", "unicode", "text holds a lone UTF-16 surrogate")
+    _check_text_bounds(text)
+    try:
+        # NaN/Infinity tokens parse to floats so that _check_finite can name the field.
+        payload = json.loads(text)
+    except (ValueError, RecursionError) as exc:
+        raise MessageError("$", "json", f"malformed JSON: {str(exc)[:200]}") from None
+    _check_strings(payload)
+    return payload
 
 
 def _load_schemas() -> dict[str, dict]:
@@ -90,8 +184,9 @@ def _parse_schema_field(value: Any) -> tuple[str, int]:
     if not isinstance(value, str):
         raise MessageError("$.schema", "schema", "missing or not a string")
     parts = value.split("/")
-    if len(parts) != 3 or parts[0] != "aclm" or not parts[2].startswith("v") or not parts[2][1:].isdigit():
-        raise MessageError("$.schema", "schema", f"{value!r} is not of the form aclm/<name>/v<N>")
+    if (len(parts) != 3 or parts[0] != "aclm" or not parts[2].startswith("v") or not parts[2][1:].isdigit()
+            or len(parts[2]) > MAX_VERSION_DIGITS + 1 or not parts[2][1:].isascii()):
+        raise MessageError("$.schema", "schema", f"{value[:80]!r} is not of the form aclm/<name>/v<N>")
     return parts[1], int(parts[2][1:])
 
 
@@ -139,24 +234,14 @@ def encode(payload: dict):
 
 
 def decode_dict(text: str | bytes, expect: str | None = None) -> dict:
-    """Parse JSON text and validate it (see :func:`decode`)."""
-    if isinstance(text, bytes):
-        if len(text) > MAX_PAYLOAD_BYTES:
-            raise MessageError("$", "size", f"payload of {len(text)} bytes exceeds {MAX_PAYLOAD_BYTES}")
-        try:
-            text = text.decode("utf-8")
-        except UnicodeDecodeError as exc:
-            raise MessageError("$", "json", f"not UTF-8: {exc}") from None
-    if not isinstance(text, str):
-        raise MessageError("$", "type", f"expected JSON text, got {type(text).__name__}")
-    if len(text) > MAX_PAYLOAD_BYTES:
-        raise MessageError("$", "size", f"payload of {len(text)} characters exceeds {MAX_PAYLOAD_BYTES}")
+    """Parse JSON text within the bounds and validate it (see :func:`decode`)."""
+    payload = parse_json(text)
     try:
-        # NaN/Infinity tokens parse to floats so that _check_finite can name the field.
-        payload = json.loads(text)
-    except (ValueError, RecursionError) as exc:
-        raise MessageError("$", "json", f"malformed JSON: {str(exc)[:200]}") from None
-    return validate(payload, expect=expect)
+        return validate(payload, expect=expect)
+    except MessageError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - decoding is total: anything else is a contract error too
+        raise MessageError("$", "internal", f"payload could not be validated: {type(exc).__name__}: {exc}") from None
 
 
 def decode(msg: Any, expect: str | None = None) -> dict:

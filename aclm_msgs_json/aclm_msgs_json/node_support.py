@@ -5,6 +5,8 @@ Keeps each ``*_node.py`` a thin adapter (parse, call the library, publish).
 from __future__ import annotations
 
 import signal
+import threading
+import traceback
 from collections.abc import Callable
 from typing import Any
 
@@ -48,19 +50,45 @@ class Diagnostics:
         self.level = "ok"
         self.message = "starting"
         self.values: dict[str, Any] = {}
+        self.callback_errors = 0
+        self._lock = threading.Lock()
         self._timer = node.create_timer(period_s, self.publish)
 
     def set(self, level: str, message: str, **values: Any) -> None:
-        self.level, self.message = level, message
-        self.values.update(values)
+        with self._lock:
+            self.level, self.message = level, message
+            self.values.update(values)
+
+    def clear_values(self, *keys: str) -> None:
+        """Drop values that no longer apply (a warning's counters once it has cleared)."""
+        with self._lock:
+            for key in keys:
+                self.values.pop(key, None)
+
+    def record_callback_error(self, text: str) -> None:
+        """A callback raised and the executor carried on: count it, say what it was."""
+        with self._lock:
+            self.callback_errors += 1
+            self.values["callback_errors"] = self.callback_errors
+            self.values["last_callback_error"] = text[:300]
+            if self.level == "ok":
+                self.level, self.message = "warn", f"a callback raised (survived): {text[:200]}"
 
     def publish(self) -> None:
-        status = DiagnosticStatus(level=DIAG_LEVEL[self.level], name=self._node.get_fully_qualified_name(),
-                                  message=self.message[:500], hardware_id=self._hardware_id,
-                                  values=[KeyValue(key=k, value=str(v)) for k, v in self.values.items()])
+        with self._lock:
+            status = DiagnosticStatus(level=DIAG_LEVEL[self.level], name=self._node.get_fully_qualified_name(),
+                                      message=safe_text(self.message, 500), hardware_id=self._hardware_id,
+                                      values=[KeyValue(key=k, value=safe_text(str(v), 500))
+                                              for k, v in self.values.items()])
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self._node.get_clock().now().to_msg()
-        self._pub.publish(msg)
+        if self._node.context.ok():
+            self._pub.publish(msg)
+
+
+def safe_text(text: str, limit: int = 2000) -> str:
+    """``text`` cut to ``limit`` characters and made encodable as UTF-8 (for logs and messages)."""
+    return str(text)[:limit].encode("utf-8", "backslashreplace").decode("utf-8")
 
 
 class WarnOnce:
@@ -74,6 +102,24 @@ class WarnOnce:
         if key not in self._seen:
             self._seen.add(key)
             self._node.get_logger().warning(text)
+
+
+def spin_surviving_errors(executor: Any, node: Node, poll_s: float = 0.5) -> None:
+    """``executor.spin()`` that outlives a callback exception: log it (with its traceback), count
+    it on ``/diagnostics`` (``callback_errors``, when the node has a :class:`Diagnostics` as
+    ``node.diag``) and go on serving. Returns when the context shuts down."""
+    log = node.get_logger()
+    while node.context.ok():
+        try:
+            executor.spin_once(timeout_sec=poll_s)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except Exception as exc:  # noqa: BLE001 - one bad message or bug must not end the node
+            text = safe_text(f"{type(exc).__name__}: {exc}", 500)
+            log.error(f"callback raised, node continues: {text}\n{safe_text(traceback.format_exc(), 4000)}")
+            diag = getattr(node, "diag", None)
+            if isinstance(diag, Diagnostics):
+                diag.record_callback_error(text)
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads: int = 2,
@@ -95,7 +141,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads
             raise SystemExit(2) from None
         executor = MultiThreadedExecutor(num_threads=threads)
         executor.add_node(node)
-        executor.spin()
+        spin_surviving_errors(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:
