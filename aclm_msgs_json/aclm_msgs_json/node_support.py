@@ -7,6 +7,7 @@ from __future__ import annotations
 import signal
 import threading
 import traceback
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -109,12 +110,16 @@ def spin_surviving_errors(executor: Any, node: Node, poll_s: float = 0.5) -> Non
     it on ``/diagnostics`` (``callback_errors``, when the node has a :class:`Diagnostics` as
     ``node.diag``) and go on serving. Returns when the context shuts down."""
     log = node.get_logger()
+    seen: deque = deque(maxlen=16)  # rclpy can re-raise one callback's exception from two places
     while node.context.ok():
         try:
             executor.spin_once(timeout_sec=poll_s)
         except (KeyboardInterrupt, ExternalShutdownException):
             raise
         except Exception as exc:  # noqa: BLE001 - one bad message or bug must not end the node
+            if any(exc is old for old in seen):
+                continue
+            seen.append(exc)
             text = safe_text(f"{type(exc).__name__}: {exc}", 500)
             log.error(f"callback raised, node continues: {text}\n{safe_text(traceback.format_exc(), 4000)}")
             diag = getattr(node, "diag", None)
