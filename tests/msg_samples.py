@@ -64,3 +64,6 @@ SAMPLES = {
 def sample(name: str) -> dict:
     """A deep copy of the valid sample payload of message ``name``."""
     return copy.deepcopy(SAMPLES[name])
+SAMPLES["node_state"] = {"schema": "aclm/node_state/v1", "stamp_s": 1765650000.0, "node": "/aclm/planner",
+                         "lifecycle": "active", "ready": True, "error_code": 0, "error_name": "NONE",
+                         "detail": "ready for emergencies", "pid": 4242, "info": {"plans_published": 2}}

@@ -25,11 +25,11 @@ from ros_testing import RosHarness
 from std_msgs.msg import String
 
 from aclm_msgs_json import encode, make
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 
 pytestmark = [pytest.mark.ros]
 REPO = Path(__file__).resolve().parents[1]
-QOS = {"aircraft/state": STATE_QOS, "emergency": RELIABLE_QOS, "airspace/cost_query": RELIABLE_QOS,
+QOS = {"aircraft/state": STATE_QOS, "emergency": EMERGENCY_PUB_QOS, "airspace/cost_query": RELIABLE_QOS,
        "plan": LATCHED_QOS}
 STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_deg=1.5, airspeed_mps=46.3)
 

@@ -12,7 +12,7 @@ from ros_testing import RosHarness
 from std_msgs.msg import String
 
 from aclm_msgs_json import PlanErrorCode, encode, make
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 
 pytestmark = pytest.mark.ros
 
@@ -48,7 +48,7 @@ def _statuses(h, eid):
 
 def test_emergency_gives_a_provisional_then_a_valid_final_plan(harness):
     h = harness
-    pub = h.publisher("emergency", RELIABLE_QOS)
+    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
     assert h.spin_until(lambda: pub.get_subscription_count() > 0, 10)
     pub.publish(_emergency("eo-main"))
     assert h.spin_until(lambda: any(p["emergency_id"] == "eo-main" and not p["provisional"] for p in h.plans), 30)
@@ -65,7 +65,7 @@ def test_emergency_gives_a_provisional_then_a_valid_final_plan(harness):
 
 def test_state_outside_region_is_a_precise_error_status(harness):
     h = harness
-    pub = h.publisher("emergency", RELIABLE_QOS)
+    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
     pub.publish(_emergency("eo-far", lat_deg=45.0, lon_deg=-60.0))
     assert h.spin_until(lambda: any(s["phase"] == "failed" for s in _statuses(h, "eo-far")), 10)
     failed = next(s for s in _statuses(h, "eo-far") if s["phase"] == "failed")
@@ -74,7 +74,7 @@ def test_state_outside_region_is_a_precise_error_status(harness):
 
 def test_stale_state_is_refused_with_its_age(harness):
     h = harness
-    pub = h.publisher("emergency", RELIABLE_QOS)
+    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
     old = encode(make("emergency", stamp_s=time.time(), emergency_id="eo-stale", kind="engine_out",
                       state=dict(stamp_s=time.time() - 30.0, **STATE)))
     pub.publish(old)
@@ -85,7 +85,7 @@ def test_stale_state_is_refused_with_its_age(harness):
 
 def test_second_emergency_supersedes_the_first(harness):
     h = harness
-    pub = h.publisher("emergency", RELIABLE_QOS)
+    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
     pub.publish(_emergency("eo-first", alt_msl_m=2800.0))
     pub.publish(_emergency("eo-second", alt_msl_m=2700.0))
     assert h.spin_until(lambda: any(p["emergency_id"] == "eo-second" and not p["provisional"] for p in h.plans), 30)
@@ -95,7 +95,7 @@ def test_second_emergency_supersedes_the_first(harness):
 
 def test_malformed_emergency_is_reported_and_the_node_keeps_planning(harness):
     h = harness
-    pub = h.publisher("emergency", RELIABLE_QOS)
+    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
     n_before = len(h.status)
     pub.publish(String(data='{"schema": "aclm/emergency/v1", "emergency_id": "eo-bad"}'))
     assert h.spin_until(lambda: any(s["error_code"] == PlanErrorCode.INVALID_MESSAGE for s in h.status[n_before:]), 10)
@@ -113,7 +113,7 @@ def test_malformed_emergency_is_reported_and_the_node_keeps_planning(harness):
               st.just("aclm/emergency/v1")), max_size=5).map(json.dumps)))
 def test_fuzzed_emergency_and_state_topics_never_stop_the_node(harness, junk):
     h = harness
-    h.publisher("emergency", RELIABLE_QOS).publish(String(data=junk))
+    h.publisher("emergency", EMERGENCY_PUB_QOS).publish(String(data=junk))
     h.publisher("aircraft/state", STATE_QOS).publish(String(data=junk))
     h.spin_for(0.05)
     assert h.node.planner is not None and h.node._active

@@ -9,7 +9,7 @@ from ros_testing import RosHarness
 from std_msgs.msg import String
 
 from aclm_msgs_json import encode, make
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, STATE_QOS
 
 pytestmark = pytest.mark.ros
 
@@ -33,7 +33,7 @@ def harness():
 
 def test_emergency_is_ranked_immediately_best_first(harness):
     h = harness
-    pub = h.publisher("emergency", RELIABLE_QOS)
+    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
     assert h.spin_until(lambda: pub.get_subscription_count() > 0, 10)
     pub.publish(encode(make("emergency", stamp_s=time.time(), emergency_id="eo-rank", kind="engine_out",
                             state=dict(stamp_s=time.time(), **STATE))))
@@ -62,7 +62,7 @@ def test_state_stream_is_throttled(harness):
 def test_bad_states_are_ignored_and_the_node_keeps_ranking(harness):
     h = harness
     pub = h.publisher("aircraft/state", STATE_QOS)
-    epub = h.publisher("emergency", RELIABLE_QOS)
+    epub = h.publisher("emergency", EMERGENCY_PUB_QOS)
     assert h.spin_until(lambda: epub.get_subscription_count() > 0, 10)
     for junk in ["{", '{"schema": "aclm/aircraft_state/v1", "lat_deg": NaN}', "[]", "x" * 10000]:
         pub.publish(String(data=junk))

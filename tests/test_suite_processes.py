@@ -15,7 +15,7 @@ import pytest
 from ros_testing import RosHarness
 
 from aclm_msgs_json import encode, make
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
+from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, RELIABLE_QOS
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[1]
@@ -43,7 +43,7 @@ def suite():
 
 def _engine_out(h, eid: str) -> tuple[float, float]:
     """Publish one emergency; return (trigger→provisional, trigger→final) in seconds."""
-    pub = h.publisher(f"{h.ns}/emergency", RELIABLE_QOS)
+    pub = h.publisher(f"{h.ns}/emergency", EMERGENCY_PUB_QOS)
     t0 = time.monotonic()
     pub.publish(encode(make("emergency", stamp_s=time.time(), emergency_id=eid, kind="engine_out",
                             state=dict(stamp_s=time.time(), **STATE))))
@@ -64,7 +64,7 @@ def _engine_out(h, eid: str) -> tuple[float, float]:
 
 def test_three_node_processes_plan_an_engine_out(suite):
     h = suite
-    pub = h.publisher(f"{h.ns}/emergency", RELIABLE_QOS)
+    pub = h.publisher(f"{h.ns}/emergency", EMERGENCY_PUB_QOS)
     assert h.spin_until(lambda: pub.get_subscription_count() >= 2, 60), "planner and site selection not up"
     # The planner warms up after joining the graph: wait until it answers ready (not NOT_READY).
     ready = False

@@ -9,6 +9,7 @@
   ``marker_frame_id`` = local east/north/up metres about the scenario frame's origin
   (``aclm_airspace.frames.LocalFrame``; RViz fixed frame = that id).
 - ``airspace/summary`` (latched): what is loaded and the provenance of every layer.
+- ``airspace/state`` (latched ``aclm/node_state/v1``): ready once the scenario is loaded.
 
 The planner does not query through this node: it calls the same library in-process.
 """
@@ -26,7 +27,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.codec import parse_json
 from aclm_msgs_json.convert import FT_PER_M, ft_to_m
-from aclm_msgs_json.node_support import Diagnostics, declare, run_node
+from aclm_msgs_json.node_support import Diagnostics, NodeState, declare, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
 
 
@@ -57,6 +58,8 @@ class AirspaceNode(Node):
         self.frame_id = declare(self, "marker_frame_id", "aclm_enu",
                                 "Frame of the markers: local east/north/up metres about the scenario origin")
         self.diag = Diagnostics(self)
+        self.state = NodeState(self, "airspace/state")
+        self.state.set("configuring", False, "loading the scenario", PlanErrorCode.NOT_READY)
         from aclm_airspace.scenario import load_scenario
 
         t0 = time.monotonic()
@@ -72,6 +75,7 @@ class AirspaceNode(Node):
         self.summary_pub.publish(encode(self.build_summary()))
         self.diag.set("ok", f"scenario {self.scenario_name!r} loaded in {self.load_time_s:.2f} s")
         self.get_logger().info(f"scenario {self.scenario_name!r} loaded in {self.load_time_s:.2f} s")
+        self.state.set("active", True, f"scenario {self.scenario_name!r} loaded", scenario=self.scenario_name)
 
     # ------------------------------------------------------------------ queries
     def _reply_error(self, request_id: str, code: PlanErrorCode, message: str) -> None:

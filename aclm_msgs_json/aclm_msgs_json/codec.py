@@ -19,9 +19,9 @@ from __future__ import annotations
 import json
 import math
 import re
-from itertools import accumulate
 from functools import lru_cache
 from importlib import resources
+from itertools import accumulate
 from typing import Any
 
 import jsonschema

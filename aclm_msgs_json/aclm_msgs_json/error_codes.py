@@ -60,10 +60,13 @@ class PlanPhase(str, Enum):
     FINAL = "final"
     FAILED = "failed"
     SUPERSEDED = "superseded"
+    CANCELED = "canceled"
 
 
 class HandoffStep(str, Enum):
     REJECTED_PLAN = "rejected_plan"
+    EXPORT = "export"  # QGC WPL file export (beside the upload, never instead of it)
+    VERIFYING = "verifying"  # reading the mission back when the final MISSION_ACK was lost
     CONNECTING = "connecting"
     CLEARING = "clearing"
     UPLOADING = "uploading"

@@ -87,9 +87,67 @@ class Diagnostics:
             self._pub.publish(msg)
 
 
+def publish_if_alive(node: Node, publisher: Any, msg: Any) -> bool:
+    """Publish unless the node's context is shut down; a worker thread that finishes during
+    shutdown has nobody left to tell (and rclpy raises "publisher's context is invalid")."""
+    if not node.context.ok():
+        return False
+    try:
+        publisher.publish(msg)
+    except Exception:  # noqa: BLE001 - the context went down between the check and the publish
+        if node.context.ok():
+            raise
+        return False
+    return True
+
+
 def safe_text(text: str, limit: int = 2000) -> str:
     """``text`` cut to ``limit`` characters and made encodable as UTF-8 (for logs and messages)."""
     return str(text)[:limit].encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+class NodeState:
+    """The node's current state on a latched topic (``aclm/node_state/v1``, :data:`NODE_STATE_QOS`).
+
+    Readiness used to be one volatile ``plan/status`` message, lost by anyone whose discovery had
+    not completed when it was sent. Here the last state is kept by DDS (TRANSIENT_LOCAL) and
+    delivered to every subscriber whenever it joins. :meth:`set` publishes only on a change of
+    lifecycle, readiness, code or info, so it can be called freely.
+    """
+
+    def __init__(self, node: Node, topic: str) -> None:
+        from std_msgs.msg import String
+
+        from aclm_msgs_json.qos import NODE_STATE_QOS
+
+        self._node = node
+        self._string = String
+        self._pub = node.create_publisher(String, topic, NODE_STATE_QOS)
+        self._lock = threading.Lock()
+        self._last: tuple | None = None
+        self.current: dict | None = None
+
+    def set(self, lifecycle: str, ready: bool, detail: str, code: Any = None, **info: Any) -> None:
+        import os
+        import time
+
+        from aclm_msgs_json import encode, make
+        from aclm_msgs_json.error_codes import PlanErrorCode
+
+        code = PlanErrorCode.NONE if code is None else code
+        key = (lifecycle, ready, int(code), tuple(sorted(info.items())))
+        with self._lock:
+            if key == self._last:
+                return
+            self._last = key
+            payload = make("node_state", stamp_s=time.time(), node=self._node.get_fully_qualified_name()[:128],
+                           lifecycle=lifecycle, ready=ready, error_code=int(code), error_name=code.name,
+                           detail=safe_text(detail, 2000), pid=os.getpid(),
+                           info={k: v if isinstance(v, (bool, int, float)) else safe_text(str(v), 500)
+                                 for k, v in info.items()})
+            self.current = payload
+            if self._node.context.ok():
+                self._pub.publish(encode(payload))
 
 
 class WarnOnce:

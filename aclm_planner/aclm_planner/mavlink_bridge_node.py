@@ -8,6 +8,10 @@ A newer plan cancels an upload in progress. Publishes ``handoff/status``
 (aclm/handoff_status/v1, RELIABLE_QOS) at every step and ``/diagnostics``. Service
 ``handoff/export_wpl`` (std_srvs/Trigger) writes the last mission as QGC WPL 110 to
 ``wpl_export_path``; with ``wpl_export_on_plan`` every final plan's mission is written too.
+A failed export (read-only or full disk: ``OSError``) is a ``handoff/status`` with step
+``export`` and ``ok`` false, and a failed service response; the upload happens regardless.
+``handoff/state`` (latched ``aclm/node_state/v1``) carries the last hand-off's outcome, so a
+late joiner knows what the vehicle holds without having seen the one-shot ``done``.
 """
 from __future__ import annotations
 
@@ -19,7 +23,7 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
 from aclm_msgs_json import HandoffStep, MessageError, decode, encode, make
-from aclm_msgs_json.node_support import Diagnostics, declare, run_node
+from aclm_msgs_json.node_support import Diagnostics, NodeState, declare, publish_if_alive, run_node
 from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS
 from aclm_planner.mavlink.handoff import Handoff, HandoffConfig, HandoffProgress
 from aclm_planner.mavlink.link import endpoint_host, open_link, run_exchange
@@ -46,6 +50,9 @@ class MavlinkBridgeNode(Node):
         self.create_service(Trigger, "handoff/export_wpl", self._on_export)
         self.diag = Diagnostics(self, hardware_id=self.url)
         self.diag.set("ok", "waiting for a final plan", connection=self.url)
+        self.state = NodeState(self, "handoff/state")
+        self._counts = {"handoffs_done": 0, "handoffs_failed": 0, "exports_failed": 0}
+        self.state.set("active", True, "waiting for a final plan", connection=self.url, **self._counts)
         self._cv = threading.Condition()
         self._pending: tuple[str, list[MissionItem]] | None = None
         self._stop = False
@@ -98,31 +105,42 @@ class MavlinkBridgeNode(Node):
                                                    str(exc), 0, 0))
             return
         self._last_items = items
-        if self.params["wpl_export_on_plan"] and self.params["wpl_export_path"]:
-            self._export(items)
-        with self._cv:
+        with self._cv:  # queue the upload first: an export failure must not delay or stop it
             self._pending = (plan_id, items)
             self._cv.notify_all()
+        if self.params["wpl_export_on_plan"] and self.params["wpl_export_path"]:
+            self._export(items, plan_id)
 
     def _on_export(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         if not self.params["wpl_export_path"] or not self._last_items:
             response.success = False
             response.message = "no wpl_export_path set" if not self.params["wpl_export_path"] else "no plan yet"
             return response
-        response.success, response.message = True, str(self._export(self._last_items))
+        path, error = self._export(self._last_items, "")
+        response.success, response.message = path is not None, str(path) if path is not None else error
         return response
 
-    def _export(self, items: list[MissionItem]):
-        path = write_wpl(items, self.params["wpl_export_path"])
+    def _export(self, items: list[MissionItem], plan_id: str) -> tuple[object, str]:
+        """Write the QGC WPL file; (path, "") or (None, the error), which is also a status."""
+        try:
+            path = write_wpl(items, self.params["wpl_export_path"])
+        except OSError as exc:
+            error = f"QGC WPL export to {self.params['wpl_export_path']!r} failed: {exc}"
+            self.get_logger().error(error)
+            self._counts["exports_failed"] += 1
+            self.diag.set("warn", error)
+            self._publish(plan_id, HandoffProgress(HandoffStep.EXPORT, False, "EXPORT_FAILED", error, 0,
+                                                   len(items)))
+            return None, error
         self.get_logger().info(f"mission written as QGC WPL 110 to {path}")
-        return path
+        return path, ""
 
     # -- worker ----------------------------------------------------------------------------
     def _publish(self, plan_id: str, p: HandoffProgress) -> None:
         payload = make("handoff_status", stamp_s=time.time(), plan_id=plan_id, step=p.step.value,
                        items_sent=p.items_sent, items_total=p.items_total, ok=p.ok,
                        result=p.result[:64], detail=p.detail[:2000])
-        self.status_pub.publish(encode(payload))
+        publish_if_alive(self, self.status_pub, encode(payload))
 
     def _superseded(self) -> bool:
         return self._stop or self._pending is not None
@@ -168,6 +186,10 @@ class MavlinkBridgeNode(Node):
         if r is not None:
             self.diag.set("ok" if r.ok else "error", f"{plan_id}: {r.step.value} {r.result}",
                           last_step=r.step.value, last_result=r.result, vehicle_mission=r.vehicle_mission)
+            self._counts["handoffs_done" if r.ok else "handoffs_failed"] += 1
+            self.state.set("active", True, f"{plan_id}: {r.step.value} {r.result}", connection=self.url,
+                           last_plan_id=plan_id, last_step=r.step.value, last_result=r.result,
+                           last_ok=r.ok, vehicle_mission=r.vehicle_mission, **self._counts)
 
     def destroy_node(self) -> None:
         with self._cv:

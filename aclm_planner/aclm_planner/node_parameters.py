@@ -36,15 +36,41 @@ def declare_planning_parameters(node: Node, airframe_description: str) -> Planni
     )
 
 
-class StateStream:
-    """The ``aircraft/state`` input of a planning node: decode, drop malformed and out-of-order
-    states (one warning each kind), keep the newest. Thread-safe."""
+#: A state or emergency stamped further than this ahead of the local clock is refused (seconds).
+MAX_FUTURE_STAMP_S = 5.0
 
-    def __init__(self, warn_once: Callable[[str, str], None]):
+
+@dataclass(frozen=True)
+class StreamParameters:
+    max_future_stamp_s: float
+
+
+def declare_stream_parameters(node: Node) -> StreamParameters:
+    """Declare ``max_future_stamp_s``: how far ahead of this clock an input stamp may be."""
+    return StreamParameters(max_future_stamp_s=declare(
+        node, "max_future_stamp_s", MAX_FUTURE_STAMP_S,
+        "A state or emergency stamped more than this many seconds ahead of the local clock is refused "
+        "(clock skew allowance; one far-future stamp would otherwise shadow every real state after it)",
+        min_value=0.0, max_value=3600.0))
+
+
+class StateStream:
+    """The ``aircraft/state`` input of a planning node: decode, drop malformed, out-of-order and
+    future-stamped states (one warning each kind), keep the newest. Thread-safe.
+
+    A state stamped more than ``max_future_s`` ahead of ``clock()`` is refused: accepted, it
+    would make every real state after it look out of order (stream poisoning).
+    """
+
+    def __init__(self, warn_once: Callable[[str, str], None], max_future_s: float = MAX_FUTURE_STAMP_S,
+                 clock: Callable[[], float] = time.time):
         self._warn_once = warn_once
         self._lock = threading.Lock()
         self._latest: dict | None = None
         self._latest_wall_s = 0.0
+        self.max_future_s = max_future_s
+        self._clock = clock
+        self.rejected_future = 0
 
     def accept(self, msg: Any) -> dict | None:
         """The decoded payload if it is valid and not older than the newest, else None."""
@@ -52,6 +78,12 @@ class StateStream:
             payload = decode(msg, expect="aircraft_state")
         except MessageError as exc:
             self._warn_once("bad_state", f"ignoring malformed aircraft/state: {exc}")
+            return None
+        ahead_s = float(payload["stamp_s"]) - self._clock()
+        if ahead_s > self.max_future_s:
+            self.rejected_future += 1
+            self._warn_once("future_state", f"ignoring aircraft/state stamped {ahead_s:.3g} s in the future "
+                            f"(max_future_stamp_s = {self.max_future_s:.1f} s)")
             return None
         with self._lock:
             if self._latest is not None and payload["stamp_s"] < self._latest["stamp_s"]:

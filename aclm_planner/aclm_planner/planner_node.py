@@ -12,11 +12,20 @@ Thin adapter around :class:`aclm_planner.planner.Planner` (the algorithm knows n
   baseline is published at once on the latched ``plan`` topic as provisional, the final plan
   when the search finishes or the deadline passes. A second emergency supersedes the first.
 - Every outcome is on ``plan/status`` with an enumerated ``error_code`` and a message.
+- The lifecycle state is readable at any time: the ``planner/get_state`` service
+  (``lifecycle_msgs/srv/GetState``, as Nav2's lifecycle manager asks it) and the latched
+  ``planner/state`` topic (``aclm/node_state/v1``; ``ready`` is true while active).
+- Job identity: the current job is checked and its plans published under one lock, so a
+  superseded or cancelled job never publishes (not even a plan it had finished computing).
+- A state or emergency stamped more than ``max_future_stamp_s`` ahead of this clock is
+  refused (one ``stamp_s = 1e308`` used to shadow every real state after it), and an
+  emergency is planned once per ``emergency_id``.
 """
 from __future__ import annotations
 
 import threading
 import time
+from collections import OrderedDict
 from typing import Any
 
 from rclpy.event_handler import SubscriptionEventCallbacks
@@ -24,10 +33,22 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from std_msgs.msg import String
 
 from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
-from aclm_msgs_json.node_support import Diagnostics, WarnOnce, declare, run_node
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
+from aclm_msgs_json.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.node_inputs import StateInputError, planning_inputs
-from aclm_planner.node_parameters import StateStream, declare_planning_parameters
+from aclm_planner.node_parameters import StateStream, declare_planning_parameters, declare_stream_parameters
+
+#: Emergency ids remembered to plan each one once (a latched emergency is re-delivered to a
+#: restarted planner; DDS may duplicate it).
+SEEN_EMERGENCIES = 256
+
+
+class _Job:
+    """One emergency being planned; compared by identity under ``PlannerNode._lock``."""
+
+    def __init__(self, emergency_id: str) -> None:
+        self.emergency_id = emergency_id
+        self.cancel = threading.Event()
 
 
 class PlannerNode(LifecycleNode):
@@ -45,24 +66,35 @@ class PlannerNode(LifecycleNode):
                                      "A state older than this (seconds) is stale: warn, and do not plan from it",
                                      min_value=0.1, max_value=120.0)
         self.autostart = declare(self, "autostart", True, "Configure and activate at start-up")
+        stream = declare_stream_parameters(self)
+        self.max_future_stamp_s = stream.max_future_stamp_s
+        self.emergency_max_age_s = declare(self, "emergency_max_age_s", 300.0,
+                                           "An emergency declared longer ago than this (seconds) is not planned "
+                                           "(e.g. a latched one re-delivered long after)", min_value=1.0,
+                                           max_value=86400.0)
         if self.campaign not in ("airspace", "joint"):
             raise ValueError(f"parameter campaign must be 'airspace' or 'joint', got {self.campaign!r}")
 
         self.planner: Any = None
         self.scenario: Any = None
         self._active = False
-        self._lock = threading.Lock()
-        self._job: tuple[str, threading.Event] | None = None
+        self._lock = threading.Lock()  # guards _job and every plan publication
+        self._job: _Job | None = None
+        self._seen: OrderedDict[str, None] = OrderedDict()
         self._warn_once = WarnOnce(self)
-        self._states = StateStream(self._warn_once)
+        self._states = StateStream(self._warn_once, max_future_s=self.max_future_stamp_s)
         self._plans_published = 0
+        self._stream_warning = ""  # set while aircraft/state is stale or missed its deadline
+        self._diag_base = ("warn", "not configured")  # the status a cleared stream warning returns to
 
         self.diag = Diagnostics(self)
+        self.state = NodeState(self, "planner/state")
+        self.state.set("unconfigured", False, "node created, not configured", PlanErrorCode.NOT_READY)
         self.status_pub = self.create_publisher(String, "plan/status", RELIABLE_QOS)
         self.plan_pub = self.create_lifecycle_publisher(String, "plan", LATCHED_QOS)
         self.create_subscription(String, "aircraft/state", self._on_state, STATE_QOS,
                                  event_callbacks=SubscriptionEventCallbacks(deadline=self._on_state_deadline))
-        self.create_subscription(String, "emergency", self._on_emergency, RELIABLE_QOS)
+        self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
         self._publish_status("unconfigured", PlanErrorCode.NOT_READY, "node created, not configured")
         self.create_timer(1.0, self._check_state_stream)
         if self.autostart:
@@ -75,9 +107,18 @@ class PlannerNode(LifecycleNode):
         if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
             self.trigger_activate()
 
+    def _set_diag(self, level: str, message: str, **values: Any) -> None:
+        """Set the node's own diagnostic status; a stream warning in force stays on top."""
+        self._diag_base = (level, message)
+        if self._stream_warning and level == "ok":
+            self.diag.set("warn", self._stream_warning, **values)
+        else:
+            self.diag.set(level, message, **values)
+
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._publish_status("warming_up", PlanErrorCode.NOT_READY, "loading scenario and warming up the planner")
-        self.diag.set("warn", "warming up")
+        self.state.set("configuring", False, "loading scenario and warming up the planner", PlanErrorCode.NOT_READY)
+        self._set_diag("warn", "warming up")
         t0 = time.monotonic()
         try:
             from aclm_airspace.scenario import load_scenario
@@ -86,10 +127,13 @@ class PlannerNode(LifecycleNode):
             self.scenario = load_scenario(self.scenario_name)
             self.planner = Planner(self.scenario, airframe=self.airframe_name, campaign=self.campaign)
         except Exception as exc:  # noqa: BLE001 - any load failure is reported, node stays unconfigured
+            self.planner = self.scenario = None  # nothing half-built stays behind
             self.get_logger().error(f"configure failed: {exc}")
-            self._publish_status("failed", PlanErrorCode.NOT_READY, f"configure failed: {exc}")
-            self.diag.set("error", f"configure failed: {exc}")
+            self._publish_status("failed", PlanErrorCode.SCENARIO_NOT_LOADED, f"configure failed: {exc}")
+            self.state.set("unconfigured", False, f"configure failed: {exc}", PlanErrorCode.SCENARIO_NOT_LOADED)
+            self._set_diag("error", f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE
+        self.state.set("inactive", False, "configured, not active", PlanErrorCode.NOT_READY)
         dt = time.monotonic() - t0
         self.get_logger().info(f"scenario {self.scenario_name!r}, airframe {self.airframe_name!r}, "
                                f"campaign {self.campaign}: ready in {dt:.1f} s")
@@ -97,36 +141,52 @@ class PlannerNode(LifecycleNode):
 
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._active = True
+        result = super().on_activate(state)
         self._publish_status("ready", PlanErrorCode.NONE, "ready for emergencies")
-        self.diag.set("ok", "ready", scenario=self.scenario_name, airframe=self.airframe_name)
-        return super().on_activate(state)
+        self.state.set("active", True, "ready for emergencies", scenario=self.scenario_name,
+                       airframe=self.airframe_name)
+        self._set_diag("ok", "ready", scenario=self.scenario_name, airframe=self.airframe_name)
+        return result
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._active = False
-        self._cancel_job("node deactivated")
+        self._cancel_job("node deactivated", PlanErrorCode.CANCELED)
+        self.state.set("inactive", False, "deactivated", PlanErrorCode.NOT_READY)
         return super().on_deactivate(state)
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.planner = None
         self.scenario = None
+        self.state.set("unconfigured", False, "cleaned up", PlanErrorCode.NOT_READY)
         return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._cancel_job("node shutting down")
+        self._active = False
+        self._cancel_job("node shutting down", PlanErrorCode.CANCELED)
+        self.state.set("finalized", False, "shut down", PlanErrorCode.NOT_READY)
         return TransitionCallbackReturn.SUCCESS
 
     # ------------------------------------------------------------------ inputs
     def _on_state(self, msg: String) -> None:
-        self._states.accept(msg)
+        if self._states.accept(msg) is not None and self._stream_warning:
+            self._clear_stream_warning()
 
     def _check_state_stream(self) -> None:
         _, last = self._states.latest()
         if last > 0.0 and time.monotonic() - last > self.stale_state_s:
-            self.diag.set("warn", f"aircraft/state stale: nothing new for {time.monotonic() - last:.1f} s")
+            self._stream_warning = f"aircraft/state stale: nothing new for {time.monotonic() - last:.1f} s"
+            self.diag.set("warn", self._stream_warning)
 
     def _on_state_deadline(self, event: Any) -> None:
-        self.diag.set("warn", "aircraft/state deadline missed: state stream stale or absent",
-                      missed_deadlines=event.total_count)
+        self._stream_warning = "aircraft/state deadline missed: state stream stale or absent"
+        self.diag.set("warn", self._stream_warning, missed_deadlines=event.total_count)
+
+    def _clear_stream_warning(self) -> None:
+        """A fresh state arrived: the stream has recovered, the warning no longer applies."""
+        self._stream_warning = ""
+        self.get_logger().info("aircraft/state stream recovered")
+        self.diag.clear_values("missed_deadlines")
+        self.diag.set(*self._diag_base)
 
     def _on_emergency(self, msg: String) -> None:
         try:
@@ -136,6 +196,21 @@ class PlannerNode(LifecycleNode):
             self._publish_status("failed", PlanErrorCode.INVALID_MESSAGE, f"malformed emergency: {exc}")
             return
         emergency_id = payload["emergency_id"]
+        now = time.time()
+        future_s = max(float(payload["stamp_s"]), float(payload["state"]["stamp_s"])) - now
+        if future_s > self.max_future_stamp_s:
+            self._publish_status("failed", PlanErrorCode.INVALID_MESSAGE,
+                                 f"emergency stamped {future_s:.3g} s in the future (max_future_stamp_s = "
+                                 f"{self.max_future_stamp_s:.1f} s): refused", emergency_id)
+            return
+        if now - float(payload["stamp_s"]) > self.emergency_max_age_s:
+            self._publish_status("failed", PlanErrorCode.STALE_STATE,
+                                 f"emergency declared {now - float(payload['stamp_s']):.0f} s ago "
+                                 f"(emergency_max_age_s = {self.emergency_max_age_s:.0f} s): not planned", emergency_id)
+            return
+        if emergency_id in self._seen:
+            self.get_logger().info(f"emergency {emergency_id} already handled: duplicate ignored")
+            return
         if not self._active or self.planner is None:
             self._publish_status("failed", PlanErrorCode.NOT_READY, "planner not active yet", emergency_id)
             return
@@ -156,77 +231,105 @@ class PlannerNode(LifecycleNode):
         except StateInputError as exc:
             self._publish_status("failed", exc.code, str(exc), emergency_id)
             return
-        event = threading.Event()
-        self._cancel_job(f"superseded by emergency {emergency_id}")
+        self._seen[emergency_id] = None
+        while len(self._seen) > SEEN_EMERGENCIES:
+            self._seen.popitem(last=False)
+        job = _Job(emergency_id)
         with self._lock:
-            self._job = (emergency_id, event)
-        threading.Thread(target=self._plan_job, args=(emergency_id, inputs, event), daemon=True,
+            old, self._job = self._job, job
+            if old is not None:
+                old.cancel.set()  # under the lock: from here on the old job cannot publish
+        if old is not None:
+            self._publish_status("superseded", PlanErrorCode.SUPERSEDED, f"superseded by emergency {emergency_id}",
+                                 old.emergency_id)
+        threading.Thread(target=self._plan_job, args=(job, inputs), daemon=True,
                          name=f"plan-{emergency_id}").start()
 
-    def _cancel_job(self, reason: str) -> None:
+    def _cancel_job(self, reason: str, code: PlanErrorCode) -> None:
         with self._lock:
             job, self._job = self._job, None
-        if job is not None and not job[1].is_set():
-            job[1].set()
-            self._publish_status("superseded", PlanErrorCode.SUPERSEDED, reason, job[0])
+            if job is not None:
+                job.cancel.set()
+        if job is not None:
+            phase = "superseded" if code == PlanErrorCode.SUPERSEDED else "canceled"
+            self._publish_status(phase, code, reason, job.emergency_id)
 
     # ------------------------------------------------------------------ planning
-    def _plan_job(self, emergency_id: str, inputs: Any, cancel: threading.Event) -> None:
+    def _plan_job(self, job: _Job, inputs: Any) -> None:
         t0 = time.monotonic()
+        emergency_id = job.emergency_id
         self._publish_status("planning", PlanErrorCode.NONE, "ranking sites, Dubins baseline first", emergency_id,
                              progress=0.0)
 
         def on_provisional(result: Any) -> None:
-            if cancel.is_set():
-                return
-            self._publish_plan(result, emergency_id, provisional=True)
-            self._publish_status("provisional", PlanErrorCode.NONE, "Dubins baseline published; searching",
-                                 emergency_id, progress=0.3, plan_id=f"{emergency_id}.provisional",
-                                 elapsed_s=time.monotonic() - t0)
+            if self._publish_plan_if_current(job, result, provisional=True):
+                self._publish_status("provisional", PlanErrorCode.NONE, "Dubins baseline published; searching",
+                                     emergency_id, progress=0.3, plan_id=f"{emergency_id}.provisional",
+                                     elapsed_s=time.monotonic() - t0)
 
         try:
             result = self.planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
-                                       should_cancel=cancel.is_set, on_provisional=on_provisional)
+                                       should_cancel=job.cancel.is_set, on_provisional=on_provisional)
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
-            self._publish_status("failed", PlanErrorCode.UNKNOWN, f"planner error: {exc!r}", emergency_id)
-            return
-        if cancel.is_set():
+            if self._finish_job(job):
+                self._publish_status("failed", PlanErrorCode.UNKNOWN, f"planner error: {exc!r}", emergency_id)
             return
         elapsed = time.monotonic() - t0
         if result.chosen is None:
-            self._publish_status("failed", PlanErrorCode(int(result.error_code)), result.message, emergency_id,
-                                 elapsed_s=elapsed)
-            self.diag.set("warn", f"last emergency failed: {result.message}")
-        else:
-            self._publish_plan(result, emergency_id, provisional=False)
+            if self._finish_job(job):
+                self._publish_status("failed", PlanErrorCode(int(result.error_code)), result.message, emergency_id,
+                                     elapsed_s=elapsed)
+                self._set_diag("warn", f"last emergency failed: {result.message}")
+            return
+        if self._publish_plan_if_current(job, result, provisional=False, finish=True):
             self._publish_status("final", PlanErrorCode.NONE, result.message, emergency_id, progress=1.0,
                                  plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
-            self.diag.set("ok", "last emergency planned", last_plan=f"{emergency_id}.final",
-                          planning_time_s=f"{result.planning_time_s:.3f}")
-        with self._lock:
-            if self._job is not None and self._job[0] == emergency_id:
-                self._job = None
+            self._set_diag("ok", "last emergency planned", last_plan=f"{emergency_id}.final",
+                           planning_time_s=f"{result.planning_time_s:.3f}")
 
-    def _publish_plan(self, result: Any, emergency_id: str, provisional: bool) -> None:
+    def _finish_job(self, job: _Job) -> bool:
+        """End ``job`` if it is still the current one; False if it was superseded or cancelled."""
+        with self._lock:
+            if self._job is not job or job.cancel.is_set():
+                return False
+            self._job = None
+            return True
+
+    def _publish_plan_if_current(self, job: _Job, result: Any, provisional: bool, finish: bool = False) -> bool:
+        """Publish ``job``'s plan only if it is still the current job, atomically with that check.
+
+        Returns whether it was published. A newer emergency takes the lock to replace the job,
+        so it either waits for this publication (which then precedes its "superseded" status)
+        or has already cancelled the job (and nothing is published).
+        """
+        emergency_id = job.emergency_id
         plan_id = f"{emergency_id}.{'provisional' if provisional else 'final'}"
         try:
             payload = result.to_message(plan_id=plan_id, provisional=provisional)
             payload["emergency_id"] = emergency_id
-            if self.context.ok():
-                self.plan_pub.publish(encode(payload))  # encode re-validates the whole payload
-            self._plans_published += 1
+            msg = encode(payload)  # encode re-validates the whole payload
         except (MessageError, ValueError) as exc:  # the contract is a safety net: report, never publish garbage
             self.get_logger().error(f"plan {plan_id} broke the message contract: {exc}")
-            self._publish_status("failed", PlanErrorCode.VALIDATION_FAILED, f"plan message invalid: {exc}",
-                                 emergency_id)
+            if not finish or self._finish_job(job):
+                self._publish_status("failed", PlanErrorCode.VALIDATION_FAILED, f"plan message invalid: {exc}",
+                                     emergency_id)
+            return False
+        with self._lock:
+            if self._job is not job or job.cancel.is_set():
+                return False
+            if finish:
+                self._job = None
+            if self.context.ok():
+                self.plan_pub.publish(msg)
+            self._plans_published += 1
+        return True
 
     def _publish_status(self, phase: str, code: PlanErrorCode, message: str, emergency_id: str = "",
                         **extra: Any) -> None:
         payload = make("plan_status", stamp_s=time.time(), emergency_id=emergency_id, phase=phase,
                        error_code=int(code), error_name=code.name, error_msg=message[:2000], **extra)
-        if self.context.ok():  # a worker finishing after shutdown has nobody left to tell
-            self.status_pub.publish(encode(payload))
+        publish_if_alive(self, self.status_pub, encode(payload))
 
 
 def main(args: list[str] | None = None) -> None:

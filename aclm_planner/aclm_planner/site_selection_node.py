@@ -3,7 +3,9 @@
 Thin adapter around :func:`aclm_planner.selection.rank_sites`. On ``aircraft/state`` it
 re-ranks at most every ``throttle_period_s``; on every ``emergency`` it ranks immediately from
 the state at onset. The result goes on the latched ``sites/ranked`` topic: reachable sites best
-first with every utility term, then the unreachable ones with the reason.
+first with every utility term, then the unreachable ones with the reason. ``site_selection/state``
+(latched ``aclm/node_state/v1``) says it is ready once the runways are loaded. Inputs stamped more
+than ``max_future_stamp_s`` ahead of this clock are refused.
 """
 from __future__ import annotations
 
@@ -13,11 +15,11 @@ from typing import Any
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from aclm_msgs_json import MessageError, decode, encode
-from aclm_msgs_json.node_support import Diagnostics, WarnOnce, declare, run_node
-from aclm_msgs_json.qos import LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode
+from aclm_msgs_json.node_support import Diagnostics, NodeState, WarnOnce, declare, run_node
+from aclm_msgs_json.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, STATE_QOS
 from aclm_planner.node_inputs import StateInputError, planning_inputs
-from aclm_planner.node_parameters import StateStream, declare_planning_parameters
+from aclm_planner.node_parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 from aclm_planner.site_messages import ranked_sites_payload
 
 
@@ -31,23 +33,27 @@ class SiteSelectionNode(Node):
         self.throttle_s = declare(self, "throttle_period_s", 2.0,
                                   "Re-rank on aircraft/state at most this often, seconds", min_value=0.0,
                                   max_value=600.0)
+        self.max_future_stamp_s = declare_stream_parameters(self).max_future_stamp_s
         from aclm_airspace.scenario import load_scenario
         from aclm_planner.aircraft import load_airframe
         from aclm_planner.sites import load_runway_ends
 
         self.diag = Diagnostics(self)
+        self.state = NodeState(self, "site_selection/state")
+        self.state.set("configuring", False, "loading scenario and runways", PlanErrorCode.NOT_READY)
         self.scenario = load_scenario(self.scenario_name)
         self.airframe = load_airframe(self.airframe_name)
         self.runways = load_runway_ends(self.scenario.sites, self.scenario.region)
         self.pub = self.create_publisher(String, "sites/ranked", LATCHED_QOS)
         self._warn_once = WarnOnce(self)
-        self._states = StateStream(self._warn_once)
+        self._states = StateStream(self._warn_once, max_future_s=self.max_future_stamp_s)
         self.create_subscription(String, "aircraft/state", self._on_state, STATE_QOS)
-        self.create_subscription(String, "emergency", self._on_emergency, RELIABLE_QOS)
+        self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
         self._last_rank_s = -1e9
         self.rankings = 0
         self.diag.set("ok", f"{len(self.runways)} runway ends loaded", scenario=self.scenario_name)
         self.get_logger().info(f"{len(self.runways)} runway ends in scenario {self.scenario_name!r}")
+        self.state.set("active", True, f"{len(self.runways)} runway ends loaded", scenario=self.scenario_name)
 
     def _on_state(self, msg: String) -> None:
         payload = self._states.accept(msg)
@@ -65,6 +71,10 @@ class SiteSelectionNode(Node):
             payload = decode(msg, expect="emergency")
         except MessageError as exc:
             self.get_logger().warning(f"rejecting malformed emergency: {exc}")
+            return
+        ahead_s = max(float(payload["stamp_s"]), float(payload["state"]["stamp_s"])) - time.time()
+        if ahead_s > self.max_future_stamp_s:
+            self._warn_once("future_emergency", f"rejecting emergency stamped {ahead_s:.3g} s in the future")
             return
         self._last_rank_s = time.monotonic()
         self.rank_and_publish(payload["state"], payload["emergency_id"])

@@ -191,9 +191,13 @@ class Handoff(Exchange):
         return self._done()
 
     def _done(self) -> list[Message]:
-        up = self.upload
-        self.outcome = HandoffResult(HandoffStep.DONE, True, "MAV_MISSION_ACCEPTED",
-                                     f"{up.items_total} items accepted, current and AUTO",
+        up, c = self.upload, self.config
+        done = [f"{up.items_total} items accepted"]  # say only what was asked and confirmed
+        if c.set_current:
+            done.append(f"item {c.current_seq} current")
+        if c.set_mode:
+            done.append("AUTO")
+        self.outcome = HandoffResult(HandoffStep.DONE, True, "MAV_MISSION_ACCEPTED", ", ".join(done),
                                      up.items_sent, up.items_total, None, -1, "accepted",
                                      list(up.warnings))
         self.active = None

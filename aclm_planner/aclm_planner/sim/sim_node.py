@@ -32,7 +32,7 @@ from std_msgs.msg import String
 from aclm_msgs_json import encode, make
 from aclm_msgs_json.convert import ft_to_m, kt_to_mps
 from aclm_msgs_json.node_support import Diagnostics, declare, run_node
-from aclm_msgs_json.qos import RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.aircraft import load_airframe
 from aclm_planner.mavlink.link import local_port, open_link
 from aclm_planner.mavlink.vehicle import VehicleLink
@@ -67,7 +67,7 @@ class C182SimNode(Node):
         self.params = p
         self.emergency_id = f"sim-eo-{uuid.uuid4().hex[:8]}"
         self.state_pub = self.create_publisher(String, "aircraft/state", STATE_QOS)
-        self.emergency_pub = self.create_publisher(String, "emergency", RELIABLE_QOS)
+        self.emergency_pub = self.create_publisher(String, "emergency", EMERGENCY_PUB_QOS)
         self.event_pub = self.create_publisher(String, "sim/event", RELIABLE_QOS)
         self.diag = Diagnostics(self)
         self.state_seq = 0
