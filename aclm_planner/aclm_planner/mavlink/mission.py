@@ -172,7 +172,9 @@ def _arc_chunks(wps: list[dict], loc: list[tuple[float, float]]) -> list[tuple[i
     A pair of waypoints is an arc piece when their courses differ by more than
     :data:`ARC_MIN_TURN_DEG` and the chord between them bears the mean of the two courses
     (within :data:`ARC_CHORD_TOL_DEG`), as on a circle; a corner (a course that jumps at a
-    waypoint of a hand-made polyline) is not an arc and is kept as it is.
+    waypoint of a hand-made polyline) is not an arc and is kept as it is, and so is a single
+    piece turning more than :data:`MAX_VERTEX_TURN_DEG`. Always terminates: every step of the
+    outer loop advances ``k``.
     """
     turns = []
     for k in range(len(wps) - 1):
@@ -191,6 +193,12 @@ def _arc_chunks(wps: list[dict], loc: list[tuple[float, float]]) -> list[tuple[i
                and abs(total + turns[k]) <= MAX_VERTEX_TURN_DEG + ARC_MIN_TURN_DEG):
             total += turns[k]
             k += 1
+        if k == a:
+            # One arc piece alone turns more than one vertex may (91..180 deg between two
+            # samples): no vertex within the limit replaces it, so its waypoints stay as they are.
+            # (Without this step k never advanced: an endless loop that filled memory.)
+            k += 1
+            continue
         chunks.append((a, k))
     return chunks
 
