@@ -225,3 +225,58 @@ def test_handoff__cancel_mid_upload(items):
         vp.on_message(m, 0.1)
     r = ho.outcome
     assert r.result == "CANCELLED" and r.vehicle_mission == "possibly_partial" and not vp.receiving
+
+
+def test_handoff__lost_final_ack_is_verified_by_read_back_not_cleared(items):
+    """Issue 12: the vehicle stored every item but its MISSION_ACK was lost (every copy)."""
+    vp = VehicleMissionProtocol(atomic=False)
+    ho, steps = _handoff(items, step_timeout_s=0.5, retries=2)
+    wire, _ = run(ho, FaultyVehicle(vp, drop=[FaultRule("MISSION_ACK", times=1000)]))
+    r = ho.outcome
+    assert r.ok and r.step == HandoffStep.DONE and r.vehicle_mission == "accepted", r.detail
+    assert HandoffStep.VERIFYING in steps and HandoffStep.CLEARING not in steps
+    assert vp.mission == items, "a complete mission must never be cleared"
+    assert "G>MISSION_REQUEST_LIST" in wire.log and "G>MISSION_CLEAR_ALL" not in wire.log
+    assert any("verified by read-back" in w for w in r.warnings)
+
+
+def test_handoff__read_back_that_differs_is_cleared(items):
+    vp = VehicleMissionProtocol(atomic=False)
+    # the vehicle keeps a corrupted copy of item 2 and never acknowledges
+    lost_acks = FaultRule("MISSION_ACK", times=1000)
+    corrupt = FaultyVehicle(vp, drop=[lost_acks])
+    original = vp.on_message
+
+    def tamper(msg, now_s):
+        if msg.get_type() == "MISSION_ITEM_INT" and msg.seq == 2:
+            msg.z += 50.0
+        if msg.get_type() == "MISSION_REQUEST_LIST":
+            lost_acks.times = 0  # the link is fine again for the read-back and the clear
+        return original(msg, now_s)
+
+    vp.on_message = tamper
+    ho, steps = _handoff(items, step_timeout_s=0.5, retries=2)
+    run(ho, corrupt)
+    r = ho.outcome
+    assert not r.ok and HandoffStep.VERIFYING in steps and HandoffStep.CLEARING in steps
+    assert "read-back differs" in r.detail and "item 2" in r.detail
+    assert r.vehicle_mission == "cleared" and vp.mission == []
+
+
+def test_handoff__failed_read_back_leaves_the_mission_alone(items):
+    vp = VehicleMissionProtocol(atomic=False)
+    ho, steps = _handoff(items, step_timeout_s=0.3, retries=1)
+    faulty = FaultyVehicle(vp, drop=[FaultRule("MISSION_ACK", times=1000), FaultRule("MISSION_COUNT", times=1000)])
+    wire, _ = run(ho, faulty)
+    r = ho.outcome
+    assert not r.ok and r.vehicle_mission == "unverified" and "NOT cleared" in r.detail
+    assert "G>MISSION_CLEAR_ALL" not in wire.log and len(vp.mission) == len(items)
+
+
+def test_handoff__done_says_only_what_was_asked(items):
+    ho, _ = _handoff(items, set_mode=False)
+    run(ho, VehicleMissionProtocol())
+    assert ho.outcome.ok and "AUTO" not in ho.outcome.detail and "item 1 current" in ho.outcome.detail
+    ho, _ = _handoff(items)
+    run(ho, VehicleMissionProtocol())
+    assert ho.outcome.ok and "AUTO" in ho.outcome.detail

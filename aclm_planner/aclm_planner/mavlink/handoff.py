@@ -3,15 +3,25 @@
 Steps (:class:`aclm_msgs_json.HandoffStep`)::
 
     CONNECTING ─▶ UPLOADING ─▶ ACCEPTED ─▶ SET_CURRENT ─▶ MODE_AUTO ─▶ DONE
+                     │  │ every item sent, but no MISSION_ACK came back    ▲
+                     │  └──▶ VERIFYING (read the mission back) ── matches ─┘
+                     │                     │ differs
                      │ failure after the vehicle started storing items
                      └──▶ CLEARING (MISSION_CLEAR_ALL, best effort) ─▶ FAILED
+
+A lost final ``MISSION_ACK`` is the common failure on a lossy link (the vehicle stored every
+item; only its answer was lost). Clearing then would erase a complete landing plan, so the
+mission is read back first (:mod:`aclm_planner.mavlink.download`): if it matches what was
+sent the upload counts as accepted; if it differs it is cleared; if the read-back itself
+fails it is left alone (it may be complete) and the result says so.
 
 ``on_progress`` is called with a :class:`HandoffProgress` at every step and every newly
 sent item. The final :class:`HandoffResult` says which step failed (``failed_at``), the
 ``MAV_MISSION_RESULT`` / ``MAV_RESULT`` name or ``TIMEOUT`` (``result``), the item
 (``failed_seq``) and what the vehicle is left holding (``vehicle_mission``):
-``"accepted"`` (the whole mission, ACK ACCEPTED after every item), ``"cleared"``,
-``"unchanged"`` (the transfer never started) or ``"possibly_partial"``.
+``"accepted"`` (the whole mission: ACK ACCEPTED after every item, or read back identical),
+``"cleared"``, ``"unchanged"`` (the transfer never started), ``"possibly_partial"`` or
+``"unverified"`` (no ACK and no read-back: left as it is).
 """
 from __future__ import annotations
 
@@ -19,6 +29,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from aclm_msgs_json.error_codes import HandoffStep
+from aclm_planner.mavlink.download import MissionDownload, mission_differences
 from aclm_planner.mavlink.heartbeat import WaitHeartbeat
 from aclm_planner.mavlink.mission import FIRST_FLOWN_SEQ, MissionItem
 from aclm_planner.mavlink.mode import ARDUPLANE_MODE_AUTO, SetMissionCurrent, SetModeAuto
@@ -49,6 +60,7 @@ class HandoffConfig:
     custom_mode: int = ARDUPLANE_MODE_AUTO
     wait_heartbeat: bool = True
     clear_on_failure: bool = True
+    verify_on_lost_ack: bool = True
     set_current: bool = True
     set_mode: bool = True
 
@@ -149,6 +161,11 @@ class Handoff(Exchange):
                 return out + self._after_accept(now_s)
             self._failure = (HandoffStep.UPLOADING, ex.result,
                              f"upload failed at {ex.failed_step}: {ex.detail}", ex.failed_seq)
+            if ex.failed_step == "ack" and ex.result == "TIMEOUT" and c.verify_on_lost_ack:
+                self.vehicle_mission = "possibly_partial"
+                return out + self._enter(HandoffStep.VERIFYING, MissionDownload(
+                    c.target_system, c.target_component, step_timeout_s=c.step_timeout_s, retries=c.retries),
+                    now_s, "no MISSION_ACK after the last item: reading the mission back")
             if ex.transfer_started:
                 self.vehicle_mission = "possibly_partial"
                 if c.clear_on_failure:
@@ -157,6 +174,8 @@ class Handoff(Exchange):
                         now_s, "clearing the partial mission (MISSION_CLEAR_ALL)")
             self._conclude()
             return out
+        if isinstance(ex, MissionDownload):
+            return out + self._after_verify(ex, now_s)
         if isinstance(ex, MissionClear):
             self.vehicle_mission = "cleared" if ex.ok else "possibly_partial"
             self._conclude()
@@ -172,6 +191,32 @@ class Handoff(Exchange):
             self._emit(HandoffStep.MODE_AUTO, True, ex.result, ex.detail)
             return out + self._done()
         return out
+
+    def _after_verify(self, ex: MissionDownload, now_s: float) -> list[Message]:
+        c = self.config
+        if not ex.ok:
+            # Unknown content: it may be the complete mission, so it is not cleared.
+            self.vehicle_mission = "unverified"
+            step, result, detail, seq = self._failure  # type: ignore[misc]
+            self._failure = (step, result, f"{detail}; {ex.detail}", seq)
+            self._conclude()
+            return []
+        diffs = mission_differences(self.upload.items, ex.items)
+        if not diffs:
+            self.vehicle_mission = "accepted"
+            self.upload.warnings.append("final MISSION_ACK lost; mission verified by read-back")
+            self._failure = None
+            self._emit(HandoffStep.ACCEPTED, True, "MAV_MISSION_ACCEPTED",
+                       f"vehicle holds all {len(ex.items)} items (final MISSION_ACK lost; verified by read-back)")
+            return self._after_accept(now_s)
+        step, result, detail, seq = self._failure  # type: ignore[misc]
+        self._failure = (step, result, f"{detail}; read-back differs: {'; '.join(diffs[:3])}", seq)
+        if c.clear_on_failure:
+            return self._enter(HandoffStep.CLEARING, MissionClear(
+                c.target_system, c.target_component, step_timeout_s=c.step_timeout_s),
+                now_s, "read-back differs from the upload: clearing (MISSION_CLEAR_ALL)")
+        self._conclude()
+        return []
 
     def _after_accept(self, now_s: float) -> list[Message]:
         c = self.config
@@ -216,7 +261,9 @@ class Handoff(Exchange):
         held = {"accepted": "the vehicle holds the complete mission (accepted)",
                 "cleared": "partial mission cleared (MISSION_CLEAR_ALL acknowledged)",
                 "unchanged": "vehicle mission unchanged (transfer never started)",
-                "possibly_partial": "the vehicle MAY STILL HOLD A PARTIAL MISSION"}[self.vehicle_mission]
+                "possibly_partial": "the vehicle MAY STILL HOLD A PARTIAL MISSION",
+                "unverified": "the vehicle may hold the complete mission (read-back failed): NOT cleared"
+                }[self.vehicle_mission]
         up = self.upload
         self.outcome = HandoffResult(HandoffStep.FAILED, False, result, f"{detail}; {held}",
                                      up.items_sent, up.items_total, step, seq, self.vehicle_mission,
