@@ -189,8 +189,10 @@ def test_handoff__link_drop_mid_upload_says_partial_may_remain(items):
     run(ho, FaultyVehicle(vp, cut_after_items=4))
     r = ho.outcome
     assert not r.ok and r.failed_at == HandoffStep.UPLOADING and r.result == "TIMEOUT"
-    assert r.failed_seq == 4 and r.vehicle_mission == "possibly_partial"
+    assert r.vehicle_mission == "possibly_partial"
     assert "MAY STILL HOLD A PARTIAL MISSION" in r.detail
+    # the stall at item 4 restarted the upload (the cut link then kept MISSION_COUNT unanswered)
+    assert any("no request for item 4" in w for w in r.warnings), r.warnings
     assert len(vp.mission) == 3  # what the GCS warns about: 3 items stored before the cut
 
 
@@ -280,3 +282,14 @@ def test_handoff__done_says_only_what_was_asked(items):
     ho, _ = _handoff(items)
     run(ho, VehicleMissionProtocol())
     assert ho.outcome.ok and "AUTO" in ho.outcome.detail
+
+
+def test_handoff__upload_restarts_when_the_vehicle_abandons_the_transfer(items):
+    """MAVSDK gives up on a transfer after its own retries and then ignores our re-sent item."""
+    vp = VehicleMissionProtocol(atomic=False)
+    faulty = FaultyVehicle(vp, drop=[FaultRule("MISSION_REQUEST_INT", seq=5, times=4)])  # 4 requests lost
+    ho, steps = _handoff(items, step_timeout_s=0.5, retries=2)
+    run(ho, faulty)
+    r = ho.outcome
+    assert r.ok and r.vehicle_mission == "accepted", r.detail
+    assert ho.upload_attempt == 2 and vp.mission == items

@@ -15,6 +15,10 @@ mission is read back first (:mod:`aclm_planner.mavlink.download`): if it matches
 sent the upload counts as accepted; if it differs it is cleared; if the read-back itself
 fails it is left alone (it may be complete) and the result says so.
 
+When the vehicle stops requesting items mid-transfer (its own retries ran out and it
+abandoned the transfer: re-sending our last item then goes unanswered for ever), the upload
+starts again from ``MISSION_COUNT``, up to ``upload_attempts`` times in all.
+
 ``on_progress`` is called with a :class:`HandoffProgress` at every step and every newly
 sent item. The final :class:`HandoffResult` says which step failed (``failed_at``), the
 ``MAV_MISSION_RESULT`` / ``MAV_RESULT`` name or ``TIMEOUT`` (``result``), the item
@@ -29,7 +33,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from aclm_msgs_json.error_codes import HandoffStep
-from aclm_planner.mavlink.download import MissionDownload, mission_differences
+from aclm_planner.mavlink.download import REQUEST_TIMEOUT_S, MissionDownload, mission_differences
 from aclm_planner.mavlink.heartbeat import WaitHeartbeat
 from aclm_planner.mavlink.mission import FIRST_FLOWN_SEQ, MissionItem
 from aclm_planner.mavlink.mode import ARDUPLANE_MODE_AUTO, SetMissionCurrent, SetModeAuto
@@ -61,6 +65,8 @@ class HandoffConfig:
     wait_heartbeat: bool = True
     clear_on_failure: bool = True
     verify_on_lost_ack: bool = True
+    #: Whole uploads (from MISSION_COUNT) tried when the vehicle stops requesting items.
+    upload_attempts: int = 3
     set_current: bool = True
     set_mode: bool = True
 
@@ -99,6 +105,8 @@ class Handoff(Exchange):
         self._failure: tuple[HandoffStep, str, str, int] | None = None
         self._reported_items = -1
         self.vehicle_mission = "unchanged"
+        self.upload_attempt = 1
+        self._stored_before = False  # an earlier upload attempt had the vehicle storing items
 
     # -- exchange --------------------------------------------------------------------------
     def start(self, now_s: float) -> list[Message]:
@@ -123,7 +131,7 @@ class Handoff(Exchange):
         if self.finished:
             return []
         out = self.upload.cancel(reason) if self.active is self.upload else []
-        if self.upload.transfer_started and self.vehicle_mission != "accepted":
+        if (self.upload.transfer_started or self._stored_before) and self.vehicle_mission != "accepted":
             self.vehicle_mission = "possibly_partial"
         self._failure = (self.step, "CANCELLED", f"{self.step.value} cancelled: {reason}",
                          self.upload.failed_seq)
@@ -161,12 +169,26 @@ class Handoff(Exchange):
                 return out + self._after_accept(now_s)
             self._failure = (HandoffStep.UPLOADING, ex.result,
                              f"upload failed at {ex.failed_step}: {ex.detail}", ex.failed_seq)
+            if (ex.failed_step == "item" and ex.result in ("TIMEOUT", "MAV_MISSION_OPERATION_CANCELLED")
+                    and self.upload_attempt < c.upload_attempts):
+                self.upload_attempt += 1
+                self._stored_before = True
+                warnings = ex.warnings + [f"attempt {self.upload_attempt - 1}: {ex.detail}"]
+                self.upload = MissionUpload(ex.items, c.target_system, c.target_component,
+                                            step_timeout_s=c.step_timeout_s, retries=c.retries)
+                self.upload.warnings = warnings
+                self._failure = None
+                self._reported_items = -1
+                return out + self._enter(HandoffStep.UPLOADING, self.upload, now_s,
+                                         f"vehicle stopped requesting items ({ex.detail}); restarting the upload "
+                                         f"(attempt {self.upload_attempt} of {c.upload_attempts})")
             if ex.failed_step == "ack" and ex.result == "TIMEOUT" and c.verify_on_lost_ack:
                 self.vehicle_mission = "possibly_partial"
                 return out + self._enter(HandoffStep.VERIFYING, MissionDownload(
-                    c.target_system, c.target_component, step_timeout_s=c.step_timeout_s, retries=c.retries),
+                    c.target_system, c.target_component, step_timeout_s=min(c.step_timeout_s, REQUEST_TIMEOUT_S),
+                    retries=c.retries),
                     now_s, "no MISSION_ACK after the last item: reading the mission back")
-            if ex.transfer_started:
+            if ex.transfer_started or self._stored_before:
                 self.vehicle_mission = "possibly_partial"
                 if c.clear_on_failure:
                     return out + self._enter(HandoffStep.CLEARING, MissionClear(

@@ -43,6 +43,10 @@ __all__ = ["MissionClear", "MissionUpload", "UploadState"]
 _ACCEPTED = MAVLINK.MAV_MISSION_ACCEPTED
 _INVALID_SEQUENCE = MAVLINK.MAV_MISSION_INVALID_SEQUENCE
 _REQUEST_TYPES = ("MISSION_REQUEST_INT", "MISSION_REQUEST")
+#: Re-sends of the last item while waiting for the final MISSION_ACK. A vehicle that has stored
+#: everything does not answer a repeated last item (MAVSDK), so long waits here only delay the
+#: read-back that settles it (:class:`~aclm_planner.mavlink.handoff.Handoff`).
+ACK_RETRIES = 2
 
 
 class UploadState(str, Enum):
@@ -127,7 +131,8 @@ class MissionUpload(Exchange):
     def on_tick(self, now_s: float) -> list[Message]:
         if self.finished or self.state == UploadState.IDLE or now_s < self._deadline:
             return []
-        if self.retries_used >= self.retries:
+        limit = min(self.retries, ACK_RETRIES) if self.state == UploadState.WAIT_ACK else self.retries
+        if self.retries_used >= limit:
             self._timeout_failure()
             return []
         self.retries_used += 1
@@ -214,8 +219,8 @@ class MissionUpload(Exchange):
             self._fail_at("item", "TIMEOUT", f"item {self.last_sent} sent {tries} times, no request "
                           f"for item {nxt} ({len(self.sent)} of {n} items sent): link lost", nxt)
         else:
-            self._fail_at("ack", "TIMEOUT", f"all {n} items sent, no MISSION_ACK after {tries} "
-                          "tries of the last item", n - 1)
+            self._fail_at("ack", "TIMEOUT", f"all {n} items sent, no MISSION_ACK after "
+                          f"{min(self.retries, ACK_RETRIES) + 1} tries of the last item", n - 1)
 
     def _fail_at(self, step: str, result: str, detail: str, seq: int = -1) -> None:
         if self.state != UploadState.CANCELLED:
