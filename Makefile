@@ -5,7 +5,7 @@ VENV := .venv
 PY := $(VENV)/bin/python
 ROS_ENV = eval "$$($(PY) -m aclm_msgs_json.ros_env --sh)"
 
-.PHONY: setup test test-fast demo bench bench-ci lint clean
+.PHONY: setup test test-fast demo bench bench-ci lint chaos clean
 
 setup:
 	@./scripts/setup.sh
@@ -21,6 +21,9 @@ demo: setup
 
 bench: setup
 	@$(ROS_ENV) && ./scripts/bench.sh
+
+chaos: setup
+	@./scripts/chaos.sh
 
 lint: setup
 	@$(VENV)/bin/ruff check .

@@ -87,7 +87,7 @@ class Suite:
     """``aclm_bringup`` with the bridge on a pymavlink test vehicle, and a monitor node."""
 
     def __init__(self) -> None:
-        from ros_testing import RosHarness
+        from ros_testing import RosHarness, start_bringup
 
         from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, NODE_STATE_QOS, RELIABLE_QOS, STATE_QOS
         from aclm_planner.mavlink.link import local_port, open_link
@@ -97,13 +97,9 @@ class Suite:
         vconn = open_link("udpin:127.0.0.1:0", source_system=1, source_component=1)
         self.vlink = VehicleLink(self.vehicle, vconn).start()
         self.ns = f"/aclm_chaos_{uuid.uuid4().hex[:6]}"
-        cmd = [sys.executable, str(REPO / "launch_scripts" / "aclm_bringup"), "--namespace", self.ns,
-               "--set", f"mavlink_bridge_node.connection_url=udpout:127.0.0.1:{local_port(vconn)}",
-               "--set", "mavlink_bridge_node.step_timeout_s=0.5", "--set", "planner_node.deadline_s=1.0"]
-        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,
-                                     env=os.environ.copy())
-        self.log: list[str] = []
-        threading.Thread(target=self._pump, daemon=True).start()
+        self.proc, self.log = start_bringup(
+            self.ns, "--set", f"mavlink_bridge_node.connection_url=udpout:127.0.0.1:{local_port(vconn)}",
+            "--set", "mavlink_bridge_node.step_timeout_s=0.5", "--set", "planner_node.deadline_s=1.0")
         self.h = h = RosHarness()
         self.states: dict[str, dict] = {}
         for topic in NODE_STATES:
@@ -116,10 +112,6 @@ class Suite:
         self.spub = h.publisher(f"{self.ns}/aircraft/state", STATE_QOS)
         self.qos = {"aircraft/state": STATE_QOS, "emergency": EMERGENCY_PUB_QOS,
                     "airspace/cost_query": RELIABLE_QOS, "plan": LATCHED_QOS}
-
-    def _pump(self) -> None:
-        for raw in iter(self.proc.stdout.readline, b""):
-            self.log.append(raw.decode(errors="replace"))
 
     def _on_state(self, topic: str, msg) -> None:
         from aclm_msgs_json import MessageError, decode
@@ -151,13 +143,10 @@ class Suite:
         self.spub.publish(encode(make("aircraft_state", stamp_s=time.time(), source="chaos", **STATE)))
 
     def close(self) -> None:
+        from ros_testing import stop_bringup
+
         self.h.close()
-        if self.proc.poll() is None:
-            os.killpg(self.proc.pid, signal.SIGINT)
-            try:
-                self.proc.wait(timeout=40)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
+        stop_bringup(self.proc)
         self.vlink.stop()
 
 

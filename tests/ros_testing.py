@@ -64,3 +64,40 @@ class RosHarness:
         for node in list(self.executor.get_nodes()):
             node.destroy_node()
         rclpy.shutdown(context=self.context)
+
+
+def start_bringup(namespace: str, *extra: str):
+    """``launch_scripts/aclm_bringup`` in its own session; returns (process, list of its output lines)."""
+    import os
+    import subprocess
+    import sys
+    import threading
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "launch_scripts" / "aclm_bringup"
+    proc = subprocess.Popen([sys.executable, str(script), "--namespace", namespace, *extra],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,
+                            env=os.environ.copy())
+    log: list[str] = []
+
+    def pump() -> None:
+        for raw in iter(proc.stdout.readline, b""):
+            log.append(raw.decode(errors="replace"))
+
+    threading.Thread(target=pump, daemon=True).start()
+    return proc, log
+
+
+def stop_bringup(proc, timeout_s: float = 40.0) -> None:
+    """SIGINT the bring-up's process group (it stops every node), SIGKILL if it hangs."""
+    import os
+    import signal
+    import subprocess
+
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            proc.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()

@@ -8,27 +8,20 @@ and then checks that all four subscribing nodes still answer, and that no node p
 """
 from __future__ import annotations
 
-import os
-import signal
 import socket
-import subprocess
-import sys
-import threading
 import time
 import uuid
-from pathlib import Path
 
 import pytest
 from hostile_payloads import CLASSES, TOPICS, payloads
 from msg_samples import sample
-from ros_testing import RosHarness
+from ros_testing import RosHarness, start_bringup, stop_bringup
 from std_msgs.msg import String
 
 from aclm_msgs_json import encode, make
-from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, NODE_STATE_QOS, RELIABLE_QOS, STATE_QOS
 
 pytestmark = [pytest.mark.ros]
-REPO = Path(__file__).resolve().parents[1]
 QOS = {"aircraft/state": STATE_QOS, "emergency": EMERGENCY_PUB_QOS, "airspace/cost_query": RELIABLE_QOS,
        "plan": LATCHED_QOS}
 STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_deg=1.5, airspeed_mps=46.3)
@@ -43,18 +36,8 @@ def _free_udp_port() -> int:
 @pytest.fixture(scope="module")
 def suite():
     ns = f"/aclm_hostile_{uuid.uuid4().hex[:6]}"
-    cmd = [sys.executable, str(REPO / "launch_scripts" / "aclm_bringup"), "--namespace", ns,
-           "--set", f"mavlink_bridge_node.connection_url=udpout:127.0.0.1:{_free_udp_port()}",
-           "--set", "site_selection_node.throttle_period_s=0.2"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True,
-                            env=os.environ.copy())
-    log: list[str] = []
-
-    def pump():
-        for raw in iter(proc.stdout.readline, b""):
-            log.append(raw.decode(errors="replace"))
-
-    threading.Thread(target=pump, daemon=True).start()
+    proc, log = start_bringup(ns, "--set", f"mavlink_bridge_node.connection_url=udpout:127.0.0.1:{_free_udp_port()}",
+                              "--set", "site_selection_node.throttle_period_s=0.2")
     h = RosHarness()
     h.ns, h.proc, h.log = ns, proc, log
     h.status = h.record(f"{ns}/plan/status", RELIABLE_QOS, expect="plan_status")
@@ -62,25 +45,18 @@ def suite():
     h.replies = h.record(f"{ns}/airspace/cost_reply", RELIABLE_QOS, expect="airspace_cost_reply")
     h.handoff = h.record(f"{ns}/handoff/status", RELIABLE_QOS, expect="handoff_status")
     h.pubs = {t: h.publisher(f"{ns}/{t}", QOS[t]) for t in TOPICS}
+    h.node_states = {t: h.record(f"{ns}/{t}", NODE_STATE_QOS, expect="node_state")
+                     for t in ("planner/state", "site_selection/state", "airspace/state", "handoff/state")}
     counts = {"aircraft/state": 2, "emergency": 2, "airspace/cost_query": 1, "plan": 1}
     up = h.spin_until(lambda: all(h.pubs[t].get_subscription_count() >= n for t, n in counts.items()), 90)
     assert up, "suite did not come up:\n" + "".join(log[-50:])
-    ready = False
-    for attempt in range(120):  # the planner warms up (JIT) before it plans: wait until it is active
-        if not _alive(h, f"warmup{attempt}", 3.0) and any(
-                s.get("emergency_id") == f"probe-e-warmup{attempt}" and s["error_name"] == "STATE_OUTSIDE_REGION"
-                for s in h.status):
-            ready = True
-            break
-    assert ready, "suite never answered:\n" + "".join(log[-50:])
+    # every node's latched */state says when it is ready, whenever this probe joins
+    assert h.spin_until(lambda: all(h.node_states[t] and h.node_states[t][-1]["ready"] for t in h.node_states), 120), \
+        "suite never became ready:\n" + "".join(log[-50:])
+    assert not _alive(h, "warmup", 30), "suite never answered:\n" + "".join(log[-50:])
     yield h
     h.close()
-    if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(timeout=40)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
+    stop_bringup(proc)
 
 
 def _alive(h, tag: str, timeout_s: float = 15.0) -> list[str]:

@@ -4,8 +4,6 @@ from __future__ import annotations
 import os
 import re
 import signal
-import subprocess
-import sys
 import threading
 import time
 import uuid
@@ -16,6 +14,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.context import Context
 from rclpy.executors import MultiThreadedExecutor, SingleThreadedExecutor
+from ros_testing import start_bringup, stop_bringup
 from std_msgs.msg import String
 
 from aclm_msgs_json.node_support import Diagnostics, spin_surviving_errors
@@ -79,12 +78,7 @@ def test_executor_survives_callback_exceptions_and_counts_them():
 
 def test_bringup_restarts_a_killed_node_and_the_others_keep_running():
     ns = f"/aclm_respawn_{uuid.uuid4().hex[:6]}"
-    proc = subprocess.Popen([sys.executable, str(REPO / "launch_scripts" / "aclm_bringup"), "--namespace", ns,
-                             "--no-bridge"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            start_new_session=True, env=os.environ.copy())
-    log: list[str] = []
-    threading.Thread(target=lambda: [log.append(r.decode(errors="replace")) for r in iter(proc.stdout.readline, b"")],
-                     daemon=True).start()
+    proc, log = start_bringup(ns, "--no-bridge")
     ctx = Context()
     rclpy.init(context=ctx)
     probe = rclpy.create_node("respawn_probe", namespace=ns, context=ctx)
@@ -130,9 +124,4 @@ def test_bringup_restarts_a_killed_node_and_the_others_keep_running():
         executor.shutdown()
         probe.destroy_node()
         rclpy.shutdown(context=ctx)
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGINT)
-            try:
-                proc.wait(timeout=40)
-            except subprocess.TimeoutExpired:
-                os.killpg(proc.pid, signal.SIGKILL)
+        stop_bringup(proc)

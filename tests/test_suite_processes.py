@@ -15,7 +15,7 @@ import pytest
 from ros_testing import RosHarness
 
 from aclm_msgs_json import encode, make
-from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, RELIABLE_QOS
+from aclm_msgs_json.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, NODE_STATE_QOS, RELIABLE_QOS
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[1]
@@ -34,6 +34,7 @@ def suite():
     h.plans = h.record(f"{ns}/plan", LATCHED_QOS, expect="landing_plan")
     h.status = h.record(f"{ns}/plan/status", RELIABLE_QOS, expect="plan_status")
     h.sites = h.record(f"{ns}/sites/ranked", LATCHED_QOS, expect="ranked_sites")
+    h.planner_state = h.record(f"{ns}/planner/state", NODE_STATE_QOS, expect="node_state")
     yield h
     h.close()
     if proc.poll() is None:
@@ -65,18 +66,10 @@ def _engine_out(h, eid: str) -> tuple[float, float]:
 def test_three_node_processes_plan_an_engine_out(suite):
     h = suite
     pub = h.publisher(f"{h.ns}/emergency", EMERGENCY_PUB_QOS)
-    assert h.spin_until(lambda: pub.get_subscription_count() >= 2, 60), "planner and site selection not up"
-    # The planner warms up after joining the graph: wait until it answers ready (not NOT_READY).
-    ready = False
-    for attempt in range(60):
-        eid = f"probe-{attempt}"
-        pub.publish(encode(make("emergency", stamp_s=time.time(), emergency_id=eid, kind="engine_out",
-                                state=dict(stamp_s=time.time(), **STATE))))
-        h.spin_until(lambda eid=eid: any(s.get("emergency_id") == eid for s in h.status), 2)
-        if any(s.get("emergency_id") == eid and s["phase"] == "planning" for s in h.status):
-            ready = True
-            break
-    assert ready, "planner never became ready"
+    # Readiness is the planner's latched state: delivered whenever this probe's discovery completes.
+    assert h.spin_until(lambda: bool(h.planner_state) and h.planner_state[-1]["ready"], 120), \
+        f"planner never became ready: {h.planner_state[-1:]}"
+    assert h.spin_until(lambda: pub.get_subscription_count() >= 2, 30), "planner and site selection not matched"
     runs = int(os.environ.get("ACLM_LATENCY_RUNS", "5"))  # the issue note uses 20
     latencies = [_engine_out(h, f"eo-mp-{i}") for i in range(runs)]
     last = f"eo-mp-{runs - 1}"
