@@ -59,7 +59,7 @@ def graph(tmp_path):
         n.destroy_node()
     for link in made["links"]:
         link.stop()
-    rclpy.shutdown(context=ctx)
+    rclpy.try_shutdown(context=ctx)
 
 
 def spin_until(ex, cond, timeout_s=15.0):
@@ -135,3 +135,59 @@ def test_bridge_node__sigterm_shuts_down_cleanly():
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_bridge_node__export_error_is_a_status_and_the_upload_still_happens(graph):
+    """An OSError from the WPL export (read-only or full disk) used to escape the executor."""
+    vp = VehicleMissionProtocol()
+    bridge, peer, pub, statuses, ex = graph(vp, wpl_export_on_plan=True,
+                                            wpl_export_path="/proc/aclm-read-only/plan.waypoints")
+    pub.publish(encode(make_plan("final-ro")))
+    assert spin_until(ex, lambda: any(s["step"] in ("done", "failed") for s in statuses))
+    export = [s for s in statuses if s["step"] == "export"]
+    assert export and not export[0]["ok"] and export[0]["result"] == "EXPORT_FAILED"
+    assert "OSError" in export[0]["detail"] or "No such file" in export[0]["detail"] or "denied" in export[0]["detail"]
+    assert statuses[-1]["step"] == "done", statuses[-1]
+    assert vp.mission == plan_to_mission(make_plan("final-ro"))
+    client = peer.create_client(Trigger, "handoff/export_wpl")
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(Trigger.Request())
+    assert spin_until(ex, future.done, 5.0)
+    assert not future.result().success and "failed" in future.result().message
+
+
+def test_bridge_node__latched_state_reports_the_last_handoff(graph):
+    vp = VehicleMissionProtocol()
+    bridge, peer, pub, statuses, ex = graph(vp)
+    pub.publish(encode(make_plan("final-state")))
+    assert spin_until(ex, lambda: any(s["step"] == "done" for s in statuses))
+    late = []
+    from aclm_msgs_json.qos import NODE_STATE_QOS
+
+    peer.create_subscription(String, "handoff/state", lambda m: late.append(decode(m, expect="node_state")),
+                             NODE_STATE_QOS)
+    assert spin_until(ex, lambda: any(s["info"].get("last_plan_id") == "final-state" for s in late), 10)
+    info = late[-1]["info"]
+    assert info["last_ok"] and info["vehicle_mission"] == "accepted" and info["handoffs_done"] == 1
+
+
+def test_bridge_node__worker_publishing_after_shutdown_does_not_raise(graph):
+    """The hand-off thread finishing after the context is shut down used to raise
+    "publisher's context is invalid"."""
+    import threading
+
+    errors = []
+    old_hook = threading.excepthook
+    threading.excepthook = lambda args: errors.append(args)
+    try:
+        vp = VehicleMissionProtocol()
+        bridge, peer, pub, statuses, ex = graph(FaultyVehicle(vp, silent=True), step_timeout_s=0.2, retries=50)
+        pub.publish(encode(make_plan("at-shutdown")))
+        assert spin_until(ex, lambda: any(s["step"] == "connecting" for s in statuses))
+        rclpy.shutdown(context=bridge.context)  # the worker is mid hand-off
+        bridge.destroy_node()
+        bridge._worker.join(timeout=5.0)
+        assert not bridge._worker.is_alive()
+    finally:
+        threading.excepthook = old_hook
+    assert not errors, [repr(e.exc_value) for e in errors]
