@@ -383,8 +383,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--profile", choices=sorted(PROFILES), default="short")
     ap.add_argument("--report", type=Path, default=None, help="directory for report.md and summary.json")
     ap.add_argument("--phases", default="suite,lossy,demo")
+    ap.add_argument("--demos", type=int, default=None, help="demo runs under load (overrides the profile)")
+    ap.add_argument("--lossy-runs", type=int, default=None, help="hand-offs per condition (overrides the profile)")
     args = ap.parse_args(argv)
-    cfg = PROFILES[args.profile]
+    cfg = dict(PROFILES[args.profile])
+    if args.demos is not None:
+        cfg["demos"] = args.demos
+    if args.lossy_runs is not None:
+        cfg["lossy_runs"] = args.lossy_runs
     rng = random.Random(12)
     t0 = time.monotonic()
     report: dict = {"profile": args.profile, "config": {k: v for k, v in cfg.items() if k != "hostile_classes"},

@@ -236,3 +236,13 @@ def test_failed_configure_reports_scenario_not_loaded(tmp_path):
         assert node.state.current["error_name"] == "SCENARIO_NOT_LOADED"
     finally:
         h.close()
+
+
+def test_emergency_declared_long_ago_is_not_planned(harness):
+    """A latched emergency re-delivered long after (a planner started much later) is not planned."""
+    h = harness
+    old = time.time() - h.node.emergency_max_age_s - 60.0
+    h.epub.publish(_emergency("eo-ancient", stamp_s=old))
+    assert h.spin_until(lambda: "failed" in _phases(h, "eo-ancient"), 10)
+    failed = next(s for s in _statuses(h, "eo-ancient") if s["phase"] == "failed")
+    assert failed["error_code"] == PlanErrorCode.STALE_STATE and "declared" in failed["error_msg"]

@@ -107,6 +107,7 @@ class Handoff(Exchange):
         self.vehicle_mission = "unchanged"
         self.upload_attempt = 1
         self._stored_before = False  # an earlier upload attempt had the vehicle storing items
+        self._stall_seq = -1  # the item an earlier attempt stalled on
 
     # -- exchange --------------------------------------------------------------------------
     def start(self, now_s: float) -> list[Message]:
@@ -167,12 +168,15 @@ class Handoff(Exchange):
                 self.vehicle_mission = "accepted"
                 self._emit(HandoffStep.ACCEPTED, True, ex.result, ex.detail)
                 return out + self._after_accept(now_s)
+            # a retry that never got going (vehicle silent) reports where the transfer really stalled
+            seq = ex.failed_seq if ex.transfer_started or self._stall_seq < 0 else self._stall_seq
             self._failure = (HandoffStep.UPLOADING, ex.result,
-                             f"upload failed at {ex.failed_step}: {ex.detail}", ex.failed_seq)
+                             f"upload failed at {ex.failed_step}: {ex.detail}", seq)
             if (ex.failed_step == "item" and ex.result in ("TIMEOUT", "MAV_MISSION_OPERATION_CANCELLED")
                     and self.upload_attempt < c.upload_attempts):
                 self.upload_attempt += 1
                 self._stored_before = True
+                self._stall_seq = ex.failed_seq
                 warnings = ex.warnings + [f"attempt {self.upload_attempt - 1}: {ex.detail}"]
                 self.upload = MissionUpload(ex.items, c.target_system, c.target_component,
                                             step_timeout_s=c.step_timeout_s, retries=c.retries)
