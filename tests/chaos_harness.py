@@ -251,7 +251,6 @@ def suite_phase(cfg: dict, rng: random.Random) -> dict:
         for k in range(cfg["kills"]):
             for topic in ("planner/state", "handoff/state"):
                 old = s.pid(topic)
-                n_done = sum(1 for h in s.handoff if h["step"] == "done")
                 if topic == "planner/state":  # kill mid-plan
                     s.emergency(f"chaos-kill-{k}")
                     time.sleep(rng.uniform(0.0, 0.5))
@@ -263,8 +262,14 @@ def suite_phase(cfg: dict, rng: random.Random) -> dict:
                     recoveries += 1
                     recover_s.append(round(time.monotonic() - t_kill, 1))
                 if topic == "handoff/state" and ok:
-                    # the restarted bridge receives the latched plan and hands it off again
-                    if s.h.spin_until(lambda n=n_done: sum(1 for h in s.handoff if h["step"] == "done") > n, 60):
+                    # The restarted bridge receives the latched plan and hands it off again. Its
+                    # volatile handoff/status can precede this monitor's discovery of the new
+                    # process, so the outcome is read from the latched handoff/state.
+                    def handed_off(t=topic, o=old) -> bool:
+                        st = s.states.get(t, {})
+                        return st.get("pid") not in (o, None) and bool(st.get("info", {}).get("last_ok"))
+
+                    if s.h.spin_until(handed_off, 60):
                         handoffs_after_bridge_restart += 1
         s.emergency("chaos-after-kills")
         out["plans_after_kills"] = s.h.spin_until(

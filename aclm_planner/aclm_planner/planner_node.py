@@ -8,7 +8,8 @@ Thin adapter around :class:`aclm_planner.planner.Planner` (the algorithm knows n
   Nav2's lifecycle manager would.
 - ``aircraft/state`` (best effort, with a deadline) keeps the latest state; out-of-order,
   stale, malformed or out-of-region states are logged once and ignored.
-- ``emergency`` starts a plan in a worker thread (the executor keeps serving). The Dubins
+- ``emergency`` hands a plan to the one planning thread (the executor keeps serving; a burst
+  of emergencies never runs more than one search at a time, the newest waits). The Dubins
   baseline is published at once on the latched ``plan`` topic as provisional, the final plan
   when the search finishes or the deadline passes. A second emergency supersedes the first.
 - Every outcome is on ``plan/status`` with an enumerated ``error_code`` and a message.
@@ -78,8 +79,11 @@ class PlannerNode(LifecycleNode):
         self.planner: Any = None
         self.scenario: Any = None
         self._active = False
-        self._lock = threading.Lock()  # guards _job and every plan publication
+        self._lock = threading.Lock()  # guards _job, _next and every plan publication
+        self._wake = threading.Condition(self._lock)
         self._job: _Job | None = None
+        self._next: tuple[_Job, Any] | None = None  # the job the planning thread takes next
+        self._stopping = False
         self._seen: OrderedDict[str, None] = OrderedDict()
         self._warn_once = WarnOnce(self)
         self._states = StateStream(self._warn_once, max_future_s=self.max_future_stamp_s)
@@ -96,6 +100,8 @@ class PlannerNode(LifecycleNode):
                                  event_callbacks=SubscriptionEventCallbacks(deadline=self._on_state_deadline))
         self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
         self._publish_status("unconfigured", PlanErrorCode.NOT_READY, "node created, not configured")
+        self._worker = threading.Thread(target=self._work, daemon=True, name="planner-worker")
+        self._worker.start()
         self.create_timer(1.0, self._check_state_stream)
         if self.autostart:
             # One-shot timer so the executor is spinning (and status is visible) while we warm up.
@@ -235,19 +241,46 @@ class PlannerNode(LifecycleNode):
         while len(self._seen) > SEEN_EMERGENCIES:
             self._seen.popitem(last=False)
         job = _Job(emergency_id)
-        with self._lock:
+        with self._wake:
             old, self._job = self._job, job
             if old is not None:
                 old.cancel.set()  # under the lock: from here on the old job cannot publish
+            self._next = (job, inputs)  # a job still waiting is simply replaced
+            self._wake.notify_all()
         if old is not None:
             self._publish_status("superseded", PlanErrorCode.SUPERSEDED, f"superseded by emergency {emergency_id}",
                                  old.emergency_id)
-        threading.Thread(target=self._plan_job, args=(job, inputs), daemon=True,
-                         name=f"plan-{emergency_id}").start()
+
+    def _work(self) -> None:
+        """The planning thread: one search at a time, always the newest job."""
+        while True:
+            with self._wake:
+                while self._next is None and not self._stopping:
+                    self._wake.wait()
+                if self._stopping:
+                    return
+                job, inputs = self._next
+                self._next = None
+            if not job.cancel.is_set():  # superseded while it waited: its status is already out
+                try:
+                    self._plan_job(job, inputs)
+                except Exception as exc:  # noqa: BLE001 - the planning thread must outlive any job
+                    self.get_logger().error(f"plan job {job.emergency_id} crashed: {exc!r}")
+
+    def destroy_node(self) -> None:
+        with self._wake:
+            self._stopping = True
+            self._next = None
+            if self._job is not None:
+                self._job.cancel.set()
+            self._wake.notify_all()
+        self._worker.join(timeout=5.0)
+        super().destroy_node()
 
     def _cancel_job(self, reason: str, code: PlanErrorCode) -> None:
         with self._lock:
             job, self._job = self._job, None
+            self._next = None
             if job is not None:
                 job.cancel.set()
         if job is not None:
