@@ -246,14 +246,28 @@ def suite_phase(cfg: dict, rng: random.Random) -> dict:
         out["plans_after_hostile"] = s.h.spin_until(
             lambda: any(p["emergency_id"] == "chaos-after-hostile" and not p["provisional"] for p in s.plans), 60)
         # -- kill -9 planner and bridge at random moments; bring-up restarts them
-        recoveries, recover_s, handoffs_after_bridge_restart = 0, [], 0
+        recoveries, recover_s, handoffs_after_bridge_restart, replanned_after_restart = 0, [], 0, 0
         kills = 0
+        stop_stream.clear()  # the aircraft keeps reporting its state (10 Hz) while nodes die
+        def slow_stream() -> None:
+            while not stop_stream.is_set():
+                s.state()
+                time.sleep(0.1)
+
+        streamer = threading.Thread(target=slow_stream, daemon=True)
+        streamer.start()
         for k in range(cfg["kills"]):
             for topic in ("planner/state", "handoff/state"):
                 old = s.pid(topic)
                 if topic == "planner/state":  # kill mid-plan
                     s.emergency(f"chaos-kill-{k}")
                     time.sleep(rng.uniform(0.0, 0.5))
+                else:  # kill the bridge at a random moment after a final plan is latched
+                    eid = f"chaos-prebridge-{k}"
+                    s.emergency(eid)
+                    s.h.spin_until(lambda e=eid: any(p["emergency_id"] == e and not p["provisional"]
+                                                     for p in s.plans), 60)
+                    time.sleep(rng.uniform(0.0, 1.0))
                 os.kill(old, signal.SIGKILL)
                 kills += 1
                 t_kill = time.monotonic()
@@ -261,6 +275,11 @@ def suite_phase(cfg: dict, rng: random.Random) -> dict:
                 if ok:
                     recoveries += 1
                     recover_s.append(round(time.monotonic() - t_kill, 1))
+                if topic == "planner/state" and ok:
+                    # the restarted planner receives the latched emergency and plans it
+                    if s.h.spin_until(lambda k=k: any(p["emergency_id"] == f"chaos-kill-{k}" and not p["provisional"]
+                                                      for p in s.plans), 60):
+                        replanned_after_restart += 1
                 if topic == "handoff/state" and ok:
                     # The restarted bridge receives the latched plan and hands it off again. Its
                     # volatile handoff/status can precede this monitor's discovery of the new
@@ -274,7 +293,10 @@ def suite_phase(cfg: dict, rng: random.Random) -> dict:
         s.emergency("chaos-after-kills")
         out["plans_after_kills"] = s.h.spin_until(
             lambda: any(p["emergency_id"] == "chaos-after-kills" and not p["provisional"] for p in s.plans), 90)
+        stop_stream.set()
+        streamer.join()
         out.update(kills=kills, recoveries=recoveries, recovery_s=recover_s,
+                   emergencies_planned_after_planner_restart=replanned_after_restart,
                    handoffs_after_bridge_restart=handoffs_after_bridge_restart,
                    node_deaths=len(s.deaths()), unexpected_deaths=len(s.deaths()) - kills,
                    suite_alive=s.proc.poll() is None)
@@ -332,6 +354,8 @@ def violations(report: dict) -> list[str]:
     growth = s.get("planner_rss_growth")
     if growth is not None and growth >= 0.10:
         v.append(f"planner RSS grew {growth:.0%} after the burst")
+    if s.get("kills") and s.get("handoffs_after_bridge_restart") != s.get("kills") // 2:
+        v.append(f"{s.get('handoffs_after_bridge_restart')} hand-offs after {s.get('kills') // 2} bridge restarts")
     if s.get("recoveries") != s.get("kills"):
         v.append(f"{s.get('recoveries')} of {s.get('kills')} killed nodes came back ready")
     if s.get("late_joiner_states_seen") not in (None, f"{len(NODE_STATES)}/{len(NODE_STATES)}"):
@@ -356,7 +380,8 @@ def write_report(report: dict, directory: Path) -> None:
                 "states_streamed", "burst_publish_s", "burst_plans_received", "plans_for_superseded_after_newer",
                 "latched_plan_is_newest", "newest_final_plan", "planner_rss_kb_before", "planner_rss_kb_after",
                 "planner_rss_growth", "hostile_messages", "deaths_before_kills", "plans_after_hostile", "kills",
-                "recoveries", "recovery_s", "handoffs_after_bridge_restart", "plans_after_kills", "node_deaths",
+                "recoveries", "recovery_s", "emergencies_planned_after_planner_restart",
+                "handoffs_after_bridge_restart", "plans_after_kills", "node_deaths",
                 "unexpected_deaths", "suite_alive", "duration_s"):
         if key in s:
             lines.append(f"| {key} | {s[key]} |")

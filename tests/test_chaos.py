@@ -24,6 +24,6 @@ def test_short_chaos_run_has_no_violation(tmp_path):
     suite = summary["suite"]
     assert suite["kills"] == suite["recoveries"] == 2 and suite["unexpected_deaths"] == 0
     assert suite["late_joiner_states_seen"] == "4/4" and suite["plans_for_superseded_after_newer"] == 0
-    assert suite["handoffs_after_bridge_restart"] == 1
+    assert suite["handoffs_after_bridge_restart"] == 1 and suite["emergencies_planned_after_planner_restart"] == 1
     for cond in summary["lossy"]["conditions"].values():
         assert cond["erased_complete"] == 0
