@@ -246,3 +246,29 @@ def test_emergency_declared_long_ago_is_not_planned(harness):
     assert h.spin_until(lambda: "failed" in _phases(h, "eo-ancient"), 10)
     failed = next(s for s in _statuses(h, "eo-ancient") if s["phase"] == "failed")
     assert failed["error_code"] == PlanErrorCode.STALE_STATE and "declared" in failed["error_msg"]
+
+
+def test_emergency_received_before_activation_is_planned_once_active():
+    """A restarted planner gets the latched emergency while it is still warming up: it must plan
+    it when it becomes active, not drop it with NOT_READY."""
+    h = RosHarness()
+    try:
+        h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
+        h.plans = h.record("plan", LATCHED_QOS, expect="landing_plan")
+        node = _planner_node(h, autostart=False)
+        h.add(node)
+        pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
+        spub = h.publisher("aircraft/state", STATE_QOS)
+        assert h.spin_until(lambda: pub.get_subscription_count() > 0, 10)
+        pub.publish(_emergency("eo-early"))
+        assert h.spin_until(lambda: "warming_up" in _phases(h, "eo-early"), 10), _phases(h, "eo-early")
+        spub.publish(encode(make("aircraft_state", **{**STATE, "stamp_s": time.time()})))
+        h.spin_for(0.2)
+        node.trigger_configure()
+        spub.publish(encode(make("aircraft_state", **{**STATE, "stamp_s": time.time()})))
+        h.spin_for(0.2)
+        node.trigger_activate()
+        assert h.spin_until(lambda: "final" in _phases(h, "eo-early"), 30), _phases(h, "eo-early")
+        assert [p for p in h.plans if p["emergency_id"] == "eo-early" and not p["provisional"]]
+    finally:
+        h.close()

@@ -84,6 +84,7 @@ class PlannerNode(LifecycleNode):
         self._job: _Job | None = None
         self._next: tuple[_Job, Any] | None = None  # the job the planning thread takes next
         self._stopping = False
+        self._deferred: String | None = None  # the newest emergency that came before activation
         self._seen: OrderedDict[str, None] = OrderedDict()
         self._warn_once = WarnOnce(self)
         self._states = StateStream(self._warn_once, max_future_s=self.max_future_stamp_s)
@@ -149,6 +150,10 @@ class PlannerNode(LifecycleNode):
         self._active = True
         result = super().on_activate(state)
         self._publish_status("ready", PlanErrorCode.NONE, "ready for emergencies")
+        deferred, self._deferred = self._deferred, None
+        if deferred is not None:  # e.g. the latched emergency a restarted planner got while warming up
+            self.get_logger().info("planning the emergency that arrived before activation")
+            self._on_emergency(deferred)
         self.state.set("active", True, "ready for emergencies", scenario=self.scenario_name,
                        airframe=self.airframe_name)
         self._set_diag("ok", "ready", scenario=self.scenario_name, airframe=self.airframe_name)
@@ -218,7 +223,10 @@ class PlannerNode(LifecycleNode):
             self.get_logger().info(f"emergency {emergency_id} already handled: duplicate ignored")
             return
         if not self._active or self.planner is None:
-            self._publish_status("failed", PlanErrorCode.NOT_READY, "planner not active yet", emergency_id)
+            self._deferred = msg
+            self._publish_status("warming_up", PlanErrorCode.NOT_READY,
+                                 "planner not active yet: planned as soon as it is, unless a newer one comes",
+                                 emergency_id)
             return
         state = payload["state"]
         latest, _ = self._states.latest()
