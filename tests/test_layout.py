@@ -19,7 +19,7 @@ PACKAGES = ("aclm_msgs_json", "aclm_airspace", "aclm_planner")
 ROS_FOLDERS = ("nodes", "ros")
 #: package docstrings not checked yet: mavlink/__init__.py is being edited on branch ``reliability``
 #: (issue 12); it omits ``protocol``. Remove the entry once that branch is merged.
-DOC_PENDING = {"aclm_planner/aclm_planner/mavlink/__init__.py"}
+DOC_PENDING: set[str] = set()
 
 
 def _modules() -> dict[str, Path]:

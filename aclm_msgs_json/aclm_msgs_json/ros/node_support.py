@@ -5,6 +5,9 @@ Keeps each ``*_node.py`` a thin adapter (parse, call the library, publish).
 from __future__ import annotations
 
 import signal
+import threading
+import traceback
+from collections import deque
 from collections.abc import Callable
 from typing import Any
 
@@ -48,19 +51,103 @@ class Diagnostics:
         self.level = "ok"
         self.message = "starting"
         self.values: dict[str, Any] = {}
+        self.callback_errors = 0
+        self._lock = threading.Lock()
         self._timer = node.create_timer(period_s, self.publish)
 
     def set(self, level: str, message: str, **values: Any) -> None:
-        self.level, self.message = level, message
-        self.values.update(values)
+        with self._lock:
+            self.level, self.message = level, message
+            self.values.update(values)
+
+    def clear_values(self, *keys: str) -> None:
+        """Drop values that no longer apply (a warning's counters once it has cleared)."""
+        with self._lock:
+            for key in keys:
+                self.values.pop(key, None)
+
+    def record_callback_error(self, text: str) -> None:
+        """A callback raised and the executor carried on: count it, say what it was."""
+        with self._lock:
+            self.callback_errors += 1
+            self.values["callback_errors"] = self.callback_errors
+            self.values["last_callback_error"] = text[:300]
+            if self.level == "ok":
+                self.level, self.message = "warn", f"a callback raised (survived): {text[:200]}"
 
     def publish(self) -> None:
-        status = DiagnosticStatus(level=DIAG_LEVEL[self.level], name=self._node.get_fully_qualified_name(),
-                                  message=self.message[:500], hardware_id=self._hardware_id,
-                                  values=[KeyValue(key=k, value=str(v)) for k, v in self.values.items()])
+        with self._lock:
+            status = DiagnosticStatus(level=DIAG_LEVEL[self.level], name=self._node.get_fully_qualified_name(),
+                                      message=safe_text(self.message, 500), hardware_id=self._hardware_id,
+                                      values=[KeyValue(key=k, value=safe_text(str(v), 500))
+                                              for k, v in self.values.items()])
         msg = DiagnosticArray(status=[status])
         msg.header.stamp = self._node.get_clock().now().to_msg()
-        self._pub.publish(msg)
+        if self._node.context.ok():
+            self._pub.publish(msg)
+
+
+def publish_if_alive(node: Node, publisher: Any, msg: Any) -> bool:
+    """Publish unless the node's context is shut down; a worker thread that finishes during
+    shutdown has nobody left to tell (and rclpy raises "publisher's context is invalid")."""
+    if not node.context.ok():
+        return False
+    try:
+        publisher.publish(msg)
+    except Exception:  # noqa: BLE001 - the context went down between the check and the publish
+        if node.context.ok():
+            raise
+        return False
+    return True
+
+
+def safe_text(text: str, limit: int = 2000) -> str:
+    """``text`` cut to ``limit`` characters and made encodable as UTF-8 (for logs and messages)."""
+    return str(text)[:limit].encode("utf-8", "backslashreplace").decode("utf-8")
+
+
+class NodeState:
+    """The node's current state on a latched topic (``aclm/node_state/v1``, :data:`NODE_STATE_QOS`).
+
+    Readiness used to be one volatile ``plan/status`` message, lost by anyone whose discovery had
+    not completed when it was sent. Here the last state is kept by DDS (TRANSIENT_LOCAL) and
+    delivered to every subscriber whenever it joins. :meth:`set` publishes only on a change of
+    lifecycle, readiness, code or info, so it can be called freely.
+    """
+
+    def __init__(self, node: Node, topic: str) -> None:
+        from std_msgs.msg import String
+
+        from aclm_msgs_json.ros.qos import NODE_STATE_QOS
+
+        self._node = node
+        self._string = String
+        self._pub = node.create_publisher(String, topic, NODE_STATE_QOS)
+        self._lock = threading.Lock()
+        self._last: tuple | None = None
+        self.current: dict | None = None
+
+    def set(self, lifecycle: str, ready: bool, detail: str, code: Any = None, **info: Any) -> None:
+        import os
+        import time
+
+        from aclm_msgs_json import encode, make
+        from aclm_msgs_json.error_codes import PlanErrorCode
+
+        code = PlanErrorCode.NONE if code is None else code
+        key = (lifecycle, ready, int(code), tuple(sorted(info.items())))
+        with self._lock:
+            if key == self._last:
+                return
+            self._last = key
+            payload = make("node_state", stamp_s=time.time(), node=self._node.get_fully_qualified_name()[:128],
+                           lifecycle=lifecycle, ready=ready, error_code=int(code), error_name=code.name,
+                           detail=safe_text(detail, 2000), pid=os.getpid(),
+                           info={k: v if isinstance(v, (bool, int, float)) else safe_text(str(v), 500)
+                                 for k, v in info.items()})
+            self.current = payload
+            if self._node.context.ok():
+                self._pub.publish(encode(payload))
 
 
 class WarnOnce:
@@ -74,6 +161,28 @@ class WarnOnce:
         if key not in self._seen:
             self._seen.add(key)
             self._node.get_logger().warning(text)
+
+
+def spin_surviving_errors(executor: Any, node: Node, poll_s: float = 0.5) -> None:
+    """``executor.spin()`` that outlives a callback exception: log it (with its traceback), count
+    it on ``/diagnostics`` (``callback_errors``, when the node has a :class:`Diagnostics` as
+    ``node.diag``) and go on serving. Returns when the context shuts down."""
+    log = node.get_logger()
+    seen: deque = deque(maxlen=16)  # rclpy can re-raise one callback's exception from two places
+    while node.context.ok():
+        try:
+            executor.spin_once(timeout_sec=poll_s)
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except Exception as exc:  # noqa: BLE001 - one bad message or bug must not end the node
+            if any(exc is old for old in seen):
+                continue
+            seen.append(exc)
+            text = safe_text(f"{type(exc).__name__}: {exc}", 500)
+            log.error(f"callback raised, node continues: {text}\n{safe_text(traceback.format_exc(), 4000)}")
+            diag = getattr(node, "diag", None)
+            if isinstance(diag, Diagnostics):
+                diag.record_callback_error(text)
 
 
 def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads: int = 2,
@@ -95,7 +204,7 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads
             raise SystemExit(2) from None
         executor = MultiThreadedExecutor(num_threads=threads)
         executor.add_node(node)
-        executor.spin()
+        spin_surviving_errors(executor, node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     finally:

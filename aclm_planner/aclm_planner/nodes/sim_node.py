@@ -32,8 +32,8 @@ from std_msgs.msg import String
 from aclm_msgs_json import encode, make
 from aclm_msgs_json.convert import ft_to_m, kt_to_mps
 from aclm_msgs_json.ros.node_support import Diagnostics, declare, run_node
-from aclm_msgs_json.ros.qos import RELIABLE_QOS, STATE_QOS
-from aclm_planner.glide.aircraft import load_airframe
+from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_planner.glide.model.aircraft import load_airframe
 from aclm_planner.mavlink.link import local_port, open_link
 from aclm_planner.mavlink.vehicle import VehicleLink
 from aclm_planner.sim.sim_vehicle import SimEvent, SimVehicle
@@ -67,7 +67,7 @@ class C182SimNode(Node):
         self.params = p
         self.emergency_id = f"sim-eo-{uuid.uuid4().hex[:8]}"
         self.state_pub = self.create_publisher(String, "aircraft/state", STATE_QOS)
-        self.emergency_pub = self.create_publisher(String, "emergency", RELIABLE_QOS)
+        self.emergency_pub = self.create_publisher(String, "emergency", EMERGENCY_PUB_QOS)
         self.event_pub = self.create_publisher(String, "sim/event", RELIABLE_QOS)
         self.diag = Diagnostics(self)
         self.state_seq = 0
