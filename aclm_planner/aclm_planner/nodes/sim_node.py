@@ -33,7 +33,7 @@ from aclm_msgs_json import encode, make
 from aclm_msgs_json.convert import ft_to_m, kt_to_mps
 from aclm_msgs_json.ros.node_support import Diagnostics, declare, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, RELIABLE_QOS, STATE_QOS
-from aclm_planner.glide.model.aircraft import load_airframe
+from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.mavlink.link import local_port, open_link
 from aclm_planner.mavlink.vehicle import VehicleLink
 from aclm_planner.sim.sim_vehicle import SimEvent, SimVehicle

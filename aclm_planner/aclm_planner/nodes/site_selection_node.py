@@ -35,8 +35,8 @@ class SiteSelectionNode(Node):
                                   max_value=600.0)
         self.max_future_stamp_s = declare_stream_parameters(self).max_future_stamp_s
         from aclm_airspace.scenario import load_scenario
-        from aclm_planner.glide.model.aircraft import load_airframe
-        from aclm_planner.sites.runways.runways import load_runway_ends
+        from aclm_planner.glide.aircraft import load_airframe
+        from aclm_planner.sites.runways import load_runway_ends
 
         self.diag = Diagnostics(self)
         self.state = NodeState(self, "site_selection/state")
@@ -80,8 +80,8 @@ class SiteSelectionNode(Node):
         self.rank_and_publish(payload["state"], payload["emergency_id"])
 
     def rank_and_publish(self, state: dict, emergency_id: str) -> bool:
-        from aclm_planner.glide.model.model import GlideModel, GlideModelError
-        from aclm_planner.sites.runways.selection import InvalidState, StateOutsideRegion, rank_sites
+        from aclm_planner.glide.model import GlideModel, GlideModelError
+        from aclm_planner.sites.selection import InvalidState, StateOutsideRegion, rank_sites
 
         try:
             inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
