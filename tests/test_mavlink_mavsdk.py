@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import socket
 import threading
+import time
 
 import pytest
 from test_mavlink_mission import make_plan
@@ -70,7 +71,12 @@ def test_mavsdk__mission_arrives_item_by_item(mavsdk_vehicle):
         assert (got.param1, got.param2, got.param3, got.param4) == pytest.approx(
             (want.param1, want.param2, want.param3, want.param4), abs=1e-4)
         assert got.autocontinue == 1 and got.mission_type == 0
-    assert 1 in state["current"]  # made current through the MISSION_SET_CURRENT fallback
+    # made current through the MISSION_SET_CURRENT fallback; MAVSDK reports it from its own thread,
+    # which may run after hand_off returned (it has seen the vehicle's MISSION_CURRENT already)
+    deadline = time.monotonic() + 2.0
+    while 1 not in state["current"] and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert 1 in state["current"], state["current"]
 
 
 def test_mavsdk__auto_mode_unavailable_is_reported(mavsdk_vehicle):

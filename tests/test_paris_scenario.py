@@ -128,7 +128,7 @@ def test_node_suite_runs_with_scenario_paris():
     from ros_testing import RosHarness
 
     from aclm_msgs_json import encode, make
-    from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
+    from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, RELIABLE_QOS
 
     ns = f"/aclm_paris_{uuid.uuid4().hex[:6]}"
     proc = subprocess.Popen([sys.executable, str(REPO / "launch_scripts" / "aclm_bringup"), "--no-bridge",
@@ -139,7 +139,7 @@ def test_node_suite_runs_with_scenario_paris():
         plans = h.record(f"{ns}/plan", LATCHED_QOS, expect="landing_plan")
         status = h.record(f"{ns}/plan/status", RELIABLE_QOS, expect="plan_status")
         summary = h.record(f"{ns}/airspace/summary", LATCHED_QOS, expect="airspace_summary")
-        pub = h.publisher(f"{ns}/emergency", RELIABLE_QOS)
+        pub = h.publisher(f"{ns}/emergency", EMERGENCY_PUB_QOS)  # latched, as the subscribers ask (issue 12)
         assert h.spin_until(lambda: pub.get_subscription_count() >= 2 and summary, 90), "suite not up"
         assert summary[0]["scenario"] == "paris"
         assert {la["name"]: la["provenance"] for la in summary[0]["layers"]}["corridors"] == "absent"
