@@ -10,8 +10,10 @@ Thin adapter around :class:`aclm_planner.planning.planner.Planner` (the algorith
   stale, malformed or out-of-region states are logged once and ignored.
 - ``emergency`` hands a plan to the one planning thread (the executor keeps serving; a burst
   of emergencies never runs more than one search at a time, the newest waits). The Dubins
-  baseline is published at once on the latched ``plan`` topic as provisional, the final plan
-  when the search finishes or the deadline passes. A second emergency supersedes the first.
+  baseline is published at once on the latched ``plan`` topic as provisional
+  (``<id>.provisional``), then every better validated search plan as the anytime search finds it
+  (``<id>.provisional.2``, ``.3``, ...), the final plan (``<id>.final``) when the improvement
+  budget is spent or the deadline passes. A second emergency supersedes the first.
 - Every outcome is on ``plan/status`` with an enumerated ``error_code`` and a message.
 - The lifecycle state is readable at any time: the ``planner/get_state`` service
   (``lifecycle_msgs/srv/GetState``, as Nav2's lifecycle manager asks it) and the latched
@@ -44,12 +46,19 @@ from aclm_planner.nodes.parameters import StateStream, declare_planning_paramete
 SEEN_EMERGENCIES = 256
 
 
+def _provisional_id(job: "_Job") -> str:
+    """``<emergency>.provisional`` for the first provisional plan, ``.provisional.<n>`` after it."""
+    n = job.provisional_count
+    return f"{job.emergency_id}.provisional" + (f".{n}" if n > 1 else "")
+
+
 class _Job:
     """One emergency being planned; compared by identity under ``PlannerNode._lock``."""
 
     def __init__(self, emergency_id: str) -> None:
         self.emergency_id = emergency_id
         self.cancel = threading.Event()
+        self.provisional_count = 0  # provisional plans published: the Dubins baseline, then each better one
 
 
 class PlannerNode(LifecycleNode):
@@ -303,9 +312,14 @@ class PlannerNode(LifecycleNode):
                              progress=0.0)
 
         def on_provisional(result: Any) -> None:
+            # the anytime planner hands over the Dubins baseline first, then every better validated plan
             if self._publish_plan_if_current(job, result, provisional=True):
-                self._publish_status("provisional", PlanErrorCode.NONE, "Dubins baseline published; searching",
-                                     emergency_id, progress=0.3, plan_id=f"{emergency_id}.provisional",
+                first = job.provisional_count == 1
+                what = ("Dubins baseline published; searching" if first else
+                        f"better {result.chosen.method} plan published "
+                        f"(objective {result.chosen.risk.objective(self.planner.campaign):.2f} s); searching")
+                self._publish_status("provisional", PlanErrorCode.NONE, what, emergency_id,
+                                     progress=0.3 if first else 0.6, plan_id=_provisional_id(job),
                                      elapsed_s=time.monotonic() - t0)
 
         try:
@@ -345,7 +359,11 @@ class PlannerNode(LifecycleNode):
         or has already cancelled the job (and nothing is published).
         """
         emergency_id = job.emergency_id
-        plan_id = f"{emergency_id}.{'provisional' if provisional else 'final'}"
+        if provisional:
+            job.provisional_count += 1
+            plan_id = _provisional_id(job)
+        else:
+            plan_id = f"{emergency_id}.final"
         try:
             payload = result.to_message(plan_id=plan_id, provisional=provisional)
             payload["emergency_id"] = emergency_id
