@@ -87,3 +87,21 @@ def test_every_returned_plan_is_valid_and_never_climbs(planner, lat, lon, alt, c
         assert res.error_code != PlanErrorCode.NONE
     else:
         assert res.error_code == PlanErrorCode.NONE and math.isfinite(res.chosen.risk.sigma_a_s)
+
+
+def test_planner__a_raising_on_provisional_does_not_cost_the_plan():
+    """A consumer's bug in the provisional callback is reported in the message, the plan still comes."""
+    from aclm_airspace.scenario import load_scenario
+    from aclm_planner.glide.model import Wind
+    from aclm_planner.planning.planner import AnytimeOptions, Planner
+
+    planner = Planner(load_scenario("dc"), anytime=AnytimeOptions(budget_pops=500))
+    calls = []
+
+    def broken(result):
+        calls.append(result)
+        raise RuntimeError("publisher gone")
+
+    res = planner.plan((38.84782705, -76.98221300, 7403.84, 1.5), Wind(7.0, 290.0), on_provisional=broken)
+    assert calls and res.valid, res.message
+    assert "on_provisional call(s) raised" in res.message and "publisher gone" in res.message

@@ -315,9 +315,10 @@ class PlannerNode(LifecycleNode):
             # the anytime planner hands over the Dubins baseline first, then every better validated plan
             if self._publish_plan_if_current(job, result, provisional=True):
                 first = job.provisional_count == 1
+                risk = result.chosen.risk
                 what = ("Dubins baseline published; searching" if first else
-                        f"better {result.chosen.method} plan published "
-                        f"(objective {result.chosen.risk.objective(self.planner.campaign):.2f} s); searching")
+                        f"better {result.chosen.method} plan published (sigma_a {risk.sigma_a_s:.2f} s, "
+                        f"sigma_t {risk.sigma_t_s:.2f} s); searching")
                 self._publish_status("provisional", PlanErrorCode.NONE, what, emergency_id,
                                      progress=0.3 if first else 0.6, plan_id=_provisional_id(job),
                                      elapsed_s=time.monotonic() - t0)

@@ -222,6 +222,8 @@ class Planner:
         start = (lat, lon, alt, crs)
         best = ranking.ranked[0]
         baseline, base_k = self._first_dubins(ranking.ranked, start, glide, ev)
+        callback_errors: list[str] = []
+        on_provisional = _guarded(on_provisional, callback_errors)
         if baseline is not None and baseline.valid and on_provisional is not None:
             base_site = ranking.ranked[base_k]
             on_provisional(PlanResult(PlanOutcome.BEST_SITE if base_k == 0 else PlanOutcome.ALTERNATE_SITE,
@@ -276,6 +278,8 @@ class Planner:
         res = self._decide(ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start,
                            glide, ev)
         res.trace, res.dropped = improve.trace, dropped
+        if callback_errors:  # reported, never silently dropped; the plan itself is unaffected
+            res.message += f"; {len(callback_errors)} on_provisional call(s) raised, first: {callback_errors[0]}"
         return res
 
     def _first_dubins(self, ranked, start, glide, ev) -> tuple[CandidatePath | None, int]:
@@ -491,6 +495,21 @@ class _Improver:
                                                alternative=self.baseline, baseline=self.baseline, search=cand,
                                                site=site, method_reason=why,
                                                planning_time_s=time.perf_counter() - self.t0, wind=self.glide.wind))
+
+
+def _guarded(callback: Callable[[PlanResult], None] | None, errors: list[str]) -> Callable | None:
+    """``callback`` with its exceptions caught and recorded in ``errors``: a consumer's bug (a
+    publisher gone, a malformed message) must not cost the emergency its plan."""
+    if callback is None:
+        return None
+
+    def call(result: PlanResult) -> None:
+        try:
+            callback(result)
+        except Exception as exc:  # noqa: BLE001 - recorded and reported in the final result
+            errors.append(f"{type(exc).__name__}: {exc}")
+
+    return call
 
 
 def _inf_risk():
