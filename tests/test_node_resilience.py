@@ -125,3 +125,26 @@ def test_bringup_restarts_a_killed_node_and_the_others_keep_running():
         probe.destroy_node()
         rclpy.shutdown(context=ctx)
         stop_bringup(proc)
+
+
+def test_signal_while_the_node_is_built_is_a_clean_stop():
+    """SIGINT during a slow constructor shut the context down, create_publisher raised and the
+    process exited 1 with a traceback (seen in CI: site_selection_node loading its runways)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import rclpy\n"
+        "from rclpy.node import Node\n"
+        "from std_msgs.msg import String\n"
+        "from aclm_msgs_json.ros.node_support import run_node\n"
+        "def factory():\n"
+        "    node = Node('slow_start_probe')\n"
+        "    rclpy.try_shutdown()  # what the SIGINT handler does while the constructor runs\n"
+        "    node.create_publisher(String, 'x', 1)\n"
+        "    return node\n"
+        "run_node(factory, [])\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                          env=os.environ.copy())
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert "Traceback" not in proc.stderr

@@ -190,7 +190,9 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads
     """``rclpy.init``, build the node, spin until SIGINT/SIGTERM, then tear down cleanly.
 
     A node that cannot be built from its parameters (out of range, wrong type, a scenario that
-    does not load) logs one line naming the problem and the process exits with status 2.
+    does not load) logs one line naming the problem and the process exits with status 2. A
+    signal that arrives while the node is still being built (its context is then shut down, so
+    creating a publisher raises) ends the process cleanly, like one that arrives while spinning.
     """
     rclpy.init(args=args)
     # SIGTERM (what launchers and systemd send) becomes the same clean path as Ctrl-C.
@@ -199,7 +201,11 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads
     try:
         try:
             node = factory()
-        except (ParameterException, ValueError, FileNotFoundError) as exc:
+        except Exception as exc:
+            if not rclpy.ok():  # SIGINT/SIGTERM while the node was being built: a clean stop, not a failure
+                return
+            if not isinstance(exc, (ParameterException, ValueError, FileNotFoundError)):
+                raise
             rclpy.logging.get_logger("aclm").error(f"cannot start: {type(exc).__name__}: {exc}")
             raise SystemExit(2) from None
         executor = MultiThreadedExecutor(num_threads=threads)
