@@ -79,12 +79,13 @@ def csc_segments(p: SiteProblem, b: PathBuilder, d1: float, ls: float, d2: float
     return b
 
 
-def append_final_approach(p: SiteProblem, b: PathBuilder) -> PathBuilder:
-    """Mark E (current point) and append the straight final approach to the threshold."""
+def append_final_approach(p: SiteProblem, b: PathBuilder, crossing_height_ft: float = 0.0) -> PathBuilder:
+    """Mark E (current point) and append the straight final approach to the threshold, descending
+    to ``crossing_height_ft`` above its elevation (the baseline: 0; the search: 50 ft)."""
     b.mark_approach()
     d = p.final_distance_ft(b.x, b.y)
     if d > 1.0:
-        gamma = math.degrees(math.atan2(b.h - p.zt_ft, d))
+        gamma = math.degrees(math.atan2(b.h - (p.zt_ft + crossing_height_ft), d))
         b.straight(d, gamma, airspeed_for_gamma_kt(p.glide, b.c, gamma), "final")
     return b
 

@@ -255,7 +255,7 @@ class Planner:
                 status, reason = self._drive(run, improve, site, problem, deadline, budget_end, should_cancel)
                 expansions += run.expansions
                 label = f"{site.label} ({kind} {n_tree})" if kind else site.label
-                statuses.append((label, status if run.goals == [] else f"{len(run.goals)} goals", run.expansions))
+                statuses.append((label, f"{len(run.goals)} goals" if run.goals else status, run.expansions))
                 n_tree += 1
                 if reason:
                     stop_reason = reason
@@ -381,7 +381,7 @@ class Planner:
 
         problem = build_problem(self.scenario.frame, start, site, glide)
         obj = self.campaign
-        res = min_risk_dubins(problem, lambda segs: ev.coarse(SELECT_STEP_FT).objective(segs, obj, SELECT_DT_S))
+        res = min_risk_dubins(problem, _selection_risk(ev, obj))
         if res.path is None:
             return None if not res.candidates else CandidatePath(
                 "dubins", None, _inf_risk(), _no_report(res.reason), res.reason, site.label)
@@ -419,7 +419,6 @@ class _Improver:
         self.search: CandidatePath | None = None
         self.search_obj = math.inf
         self.invalid: CandidatePath | None = None
-        self.goals = 0
         self.pops = 0  # search pops so far, all runs
         self.first_plan_pops: int | None = None  # pops when the first valid search plan was found
 
@@ -432,7 +431,6 @@ class _Improver:
                 or time.perf_counter() >= budget_end)
 
     def offer(self, run, site, problem) -> None:
-        self.goals += 1
         self._consider(run.path(), site, problem,
                        f"gradient-guided search, goal {len(run.goals)} after {run.expansions} expansions")
 
@@ -446,8 +444,6 @@ class _Improver:
         validated like a goal.
         """
         from aclm_planner.dubins.baseline import min_risk_dubins
-        from aclm_planner.paths import PathBuilder
-
         best = self.search
         segs = best.path.manoeuvre().segments
         first = max(1, math.ceil(len(segs) * self.planner.anytime.shortcut_keep))
@@ -460,16 +456,12 @@ class _Improver:
                 return
             x, y, c, h = segs[i - 1].end()
             sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h)
-            tail = min_risk_dubins(sub, lambda ss: self.ev.coarse(SELECT_STEP_FT).objective(ss, obj, SELECT_DT_S)).path
+            tail = min_risk_dubins(sub, _selection_risk(self.ev, obj)).path
             if tail is None:
                 continue
-            b = PathBuilder(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft)
-            b.segments = list(segs[:i])
-            b.approach_index = i + tail.approach_index
-            b.segments += list(tail.segments)
-            b.x, b.y, b.c, b.h = tail.segments[-1].end()
             meta = dict(best.path.meta, tail_shortcut_segment=i, tail=tail.meta.get("candidate", ""))
-            self._consider(FlightPath(tuple(b.segments), "search", b.approach_index, meta), site, problem,
+            joined = FlightPath(tuple(segs[:i]) + tuple(tail.segments), "search", i + tail.approach_index, meta)
+            self._consider(joined, site, problem,
                            f"{best.reason}; tail from segment {i} by the minimum-risk Dubins "
                            f"({tail.meta.get('candidate', '')})")
 
@@ -495,6 +487,12 @@ class _Improver:
                                                alternative=self.baseline, baseline=self.baseline, search=cand,
                                                site=site, method_reason=why,
                                                planning_time_s=time.perf_counter() - self.t0, wind=self.glide.wind))
+
+
+def _selection_risk(ev: RiskEvaluator, campaign: str) -> Callable:
+    """The score that ranks Dubins candidates: the campaign objective on the coarse profile."""
+    coarse = ev.coarse(SELECT_STEP_FT)
+    return lambda segments: coarse.objective(segments, campaign, SELECT_DT_S)
 
 
 def _guarded(callback: Callable[[PlanResult], None] | None, errors: list[str]) -> Callable | None:

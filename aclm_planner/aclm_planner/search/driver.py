@@ -64,7 +64,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aclm_planner.dubins.baseline import csc_segments
+from aclm_planner.dubins.baseline import append_final_approach, csc_segments
 from aclm_planner.glide.tables import tables_for
 from aclm_planner.kernels import search_expand as K
 from aclm_planner.kernels.dubins_csc import shortest_csc
@@ -370,7 +370,7 @@ class SearchRun:
         gam = p.straight_gamma_deg(prev_course)
         b.straight(max(0.0, prev_len - prev_dc - pulled), gam, airspeed_for_gamma_kt(g, prev_course, gam), "leg")
         final_gamma = self._final_connection(b, o)
-        final_approach(p, b, self.tch_ft)
+        append_final_approach(p, b, self.tch_ft)
         meta = {"nodes": len(chain), "final_turn_pull_back_ft": pulled,
                 "final_turn_straight_gamma_deg": final_gamma, "final_turn_e_shift_ft": float(o[1]),
                 "expansions": self.expansions, "vertices": [(float(self.nf[i, 0]), float(self.nf[i, 1]),
@@ -404,17 +404,6 @@ class SearchRun:
         b.x, b.y, b.c, b.h = saved[1:]
         csc_segments(p, b, d1, ls, d2, psi, straight_gamma=g_new)
         return g_new
-
-
-def final_approach(p: SiteProblem, b: PathBuilder, crossing_height_ft: float = TCH_FT) -> PathBuilder:
-    """Mark E (the current point) and append the straight final E -> threshold, descending to
-    ``crossing_height_ft`` (default ``TCH_FT`` = 50 ft) above the threshold elevation."""
-    b.mark_approach()
-    d = p.final_distance_ft(b.x, b.y)
-    if d > 1.0:
-        gamma = math.degrees(math.atan2(b.h - (p.zt_ft + crossing_height_ft), d))
-        b.straight(d, gamma, airspeed_for_gamma_kt(p.glide, b.c, gamma), "final")
-    return b
 
 
 class GradientSearch:
