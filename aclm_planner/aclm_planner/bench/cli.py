@@ -49,6 +49,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="clearance from prohibited areas for a state to be used, ft (default: one turn radius)")
     p.add_argument("--search-option", action="append", default=[], metavar="NAME=VALUE",
                    help="a SearchOptions field, e.g. altitude_weight=square (repeatable)")
+    p.add_argument("--anytime-option", action="append", default=[], metavar="NAME=VALUE",
+                   help="a scalar AnytimeOptions field, e.g. completion_when=always (repeatable)")
     p.add_argument("--budget-pops", type=int, default=40000,
                    help="anytime budget per case in search pops (0 = one search, first goal only)")
     p.add_argument("--budget", type=float, default=3.0, help="anytime wall-clock cap per case, s")
@@ -56,21 +58,27 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def parse_search_options(items: list[str]) -> tuple[tuple[str, Any], ...]:
-    """``["altitude_weight=square", "alt_bin_ft=1530"]`` -> typed (name, value) pairs; ValueError names a bad item."""
+def parse_search_options(items: list[str], kind: str = "search") -> tuple[tuple[str, Any], ...]:
+    """``["altitude_weight=square", "alt_bin_ft=1530"]`` -> typed (name, value) pairs of
+    ``SearchOptions`` (``kind="search"``) or scalar ``AnytimeOptions`` fields (``kind="anytime"``);
+    ValueError names a bad item."""
+    from aclm_planner.planning.planner import AnytimeOptions
     from aclm_planner.search.driver import SearchOptions
 
-    types = {f.name: f.type for f in fields(SearchOptions)}
+    cls = SearchOptions if kind == "search" else AnytimeOptions
+    types = {f.name: str(f.type) for f in fields(cls)
+             if any(t in str(f.type) for t in ("str", "int", "float", "bool")) and "tuple" not in str(f.type)}
     out = []
     for item in items:
         name, sep, raw = item.partition("=")
         if not sep or name not in types:
-            raise ValueError(f"--search-option {item!r}: expected NAME=VALUE with NAME one of {', '.join(types)}")
-        kind = str(types[name])
+            raise ValueError(f"--{kind}-option {item!r}: expected NAME=VALUE with NAME one of {', '.join(types)}")
+        t = types[name]
         try:
-            value: Any = raw if "str" in kind else (int(raw) if kind.startswith("int") else float(raw))
+            value: Any = (raw if "str" in t else raw.lower() in ("1", "true", "yes", "on") if t.startswith("bool")
+                          else int(raw) if t.startswith("int") else float(raw))
         except ValueError as exc:
-            raise ValueError(f"--search-option {item!r}: {exc}") from None
+            raise ValueError(f"--{kind}-option {item!r}: {exc}") from None
         out.append((name, value))
     return tuple(out)
 
@@ -86,6 +94,7 @@ def main(argv: list[str] | None = None) -> int:
                              wind_kt=args.wind_kt, wind_from_deg=args.wind_from_deg % 360.0, deadline_s=args.deadline,
                              seed=args.seed, workers=args.workers, min_nofly_distance_ft=args.min_clearance_ft,
                              search_options=parse_search_options(args.search_option),
+                             anytime_options=parse_search_options(args.anytime_option, "anytime"),
                              budget_pops=args.budget_pops if args.budget_pops > 0 else None, budget_s=args.budget)
     except ValueError as exc:
         print(f"aclm-bench: {exc}", file=sys.stderr)
@@ -98,7 +107,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     rt = summary["runtime_ms"]
     print(f"aclm-bench {args.campaign}: {summary['cases']} cases on {args.scenario}; search failures "
-          f"{summary['search_failures']}, Dubins failures {summary['dubins_failures']}, converged "
+          f"{summary['search_failures']} (+{summary.get('search_completions', 0)} tree completions), "
+          f"Dubins failures {summary['dubins_failures']}, converged "
           f"{summary['converged']}; search better {summary['search_better']}, Dubins better "
           f"{summary['dubins_better']}, comparable {summary['comparable']}; runtime median "
           f"{rt['median'] or float('nan'):.1f} ms, p95 {rt['p95'] or float('nan'):.1f} ms; "

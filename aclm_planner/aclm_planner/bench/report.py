@@ -87,7 +87,9 @@ def _header(s: dict) -> list[str]:
 
 def _outcomes(s: dict, p: dict) -> list[str]:
     rows = [[name, fmt(p.get(key)), fmt(s.get(key))] for key, name in (
-        ("cases", "cases"), ("search_failures", "search failures"), ("dubins_failures", "Dubins failures"),
+        ("cases", "cases"), ("search_failures", "search failures"),
+        ("search_completions", "of the search plans: tree completions (no tree reached a goal)"),
+        ("dubins_failures", "Dubins failures"),
         ("converged", "converged (both methods)"), ("unsolved", "no plan at all"),
         ("best_site_converged", "converged at the best site"))]
     rows.append(["invalid plans", DASH, fmt(s.get("invalid_plans"))])

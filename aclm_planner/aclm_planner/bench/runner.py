@@ -65,6 +65,8 @@ class BenchConfig:
     #: anytime portfolio: one tuple of (name, value) SearchOptions overrides per extra run;
     #: None = the planner's default portfolio
     portfolio: tuple[tuple[tuple[str, Any], ...], ...] | None = None
+    #: further AnytimeOptions fields that differ from the defaults, as (name, value) pairs
+    anytime_options: tuple[tuple[str, Any], ...] = ()
 
     def __post_init__(self) -> None:
         if self.campaign not in CAMPAIGNS:
@@ -89,11 +91,11 @@ class BenchConfig:
         base = SearchOptions(**dict(self.search_options))
         if self.budget_pops is None:
             anytime = SINGLE_SHOT
-        elif self.portfolio is None:
-            anytime = AnytimeOptions(budget_pops=self.budget_pops, budget_s=self.budget_s)
         else:
-            anytime = AnytimeOptions(budget_pops=self.budget_pops, budget_s=self.budget_s,
-                                     portfolio=tuple(replace(base, **dict(m)) for m in self.portfolio))
+            extra = dict(self.anytime_options)
+            if self.portfolio is not None:
+                extra["portfolio"] = tuple(replace(base, **dict(m)) for m in self.portfolio)
+            anytime = AnytimeOptions(budget_pops=self.budget_pops, budget_s=self.budget_s, **extra)
         return {"search_options": base, "anytime": anytime}
 
 

@@ -45,6 +45,7 @@ from aclm_planner.paths import FlightPath
 from aclm_planner.planning.build import build_problem, runway_geometry, to_local
 from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoints
 from aclm_planner.risk.metrics import RiskEvaluator
+from aclm_planner.search.completion import completion_nodes
 from aclm_planner.search.driver import GradientSearch, SearchOptions
 from aclm_planner.sites.selection import SiteSelectionError, rank_sites
 from aclm_planner.validate import validate_plan
@@ -79,6 +80,11 @@ class AnytimeOptions:
         segment end replaced by the minimum-risk Dubins path from there); 0 = none.
     shortcut_keep : fraction of the plan's manoeuvre segments a tail shortcut keeps at least
         (0.5: the first half stays the search's own).
+    completion_nodes : where every tree of a site ends without a goal (pop limit, open list
+        exhausted), this many of its nodes are completed by the minimum-risk Dubins path from
+        the node (tree completion); 0 = none.
+    completion_when : "no_goal" (only where no tree reached a goal) or "always" (also as an
+        improvement of a site's search plans, before the tail shortcuts).
     """
 
     budget_pops: int = 40000
@@ -88,6 +94,8 @@ class AnytimeOptions:
     portfolio: tuple[SearchOptions, ...] | None = None
     tail_shortcuts: int = 8
     shortcut_keep: float = 0.5
+    completion_nodes: int = 24
+    completion_when: str = "no_goal"
     rescue: tuple[tuple[tuple[str, object], ...], ...] = ((("altitude_weight", "linear"),),)
 
     def __post_init__(self) -> None:
@@ -95,6 +103,9 @@ class AnytimeOptions:
             raise ValueError(f"AnytimeOptions.budget_s must be > 0 s, got {self.budget_s!r}")
         if self.budget_pops < 1:
             raise ValueError(f"AnytimeOptions.budget_pops must be >= 1, got {self.budget_pops!r}")
+        if self.completion_nodes < 0 or self.completion_when not in ("no_goal", "always"):
+            raise ValueError(f"AnytimeOptions: completion_nodes >= 0 and completion_when in ('no_goal', 'always') "
+                             f"required, got {self.completion_nodes!r}, {self.completion_when!r}")
         if self.max_goals_per_run < 1:
             raise ValueError(f"AnytimeOptions.max_goals_per_run must be >= 1, got {self.max_goals_per_run!r}")
 
@@ -106,7 +117,7 @@ DEFAULT_PORTFOLIO_OVERRIDES: tuple[dict, ...] = ({"altitude_weight": "square"}, 
 
 #: One search, first goal only: the method as published (no anytime improvement).
 SINGLE_SHOT = AnytimeOptions(budget_pops=1, budget_s=1e9, continue_after_goal=False, portfolio=(), tail_shortcuts=0,
-                             rescue=())
+                             rescue=(), completion_nodes=0)
 
 
 class AircraftState(tuple):
@@ -244,7 +255,7 @@ class Planner:
             # the primary tree; where it finds nothing, the rescue trees; once a plan exists, the
             # portfolio's trees (improvement only: a site without a plan costs at most 1 + rescues trees)
             queue = [("", primary)] + [("rescue", o) for o in rescues]
-            n_tree = 0
+            n_tree, runs = 0, []
             while queue:
                 kind, opts = queue.pop(0)
                 if kind == "rescue" and improve.search is not None:
@@ -252,6 +263,7 @@ class Planner:
                 if kind == "variant" and improve.spent(budget_end):
                     break
                 run = self.search.start(problem, opts)
+                runs.append(run)
                 status, reason = self._drive(run, improve, site, problem, deadline, budget_end, should_cancel)
                 expansions += run.expansions
                 label = f"{site.label} ({kind} {n_tree})" if kind else site.label
@@ -263,6 +275,13 @@ class Planner:
                 if improve.search is not None and not portfolio_queued:
                     queue += [("variant", o) for o in variants[1:]]
                     portfolio_queued = True
+            no_goal = improve.search is None
+            if (not stop_reason and self.anytime.completion_nodes > 0
+                    and (no_goal or self.anytime.completion_when == "always")):
+                improve.complete(runs, site, problem, self.anytime.completion_nodes,
+                                 deadline if no_goal else budget_end)
+                if no_goal and improve.search is not None:
+                    statuses.append((f"{site.label} (completion)", "completed", 0))
             if improve.search is not None:
                 if self.anytime.tail_shortcuts > 0 and time.perf_counter() < budget_end:  # not a pop budget
                     improve.refine(site, problem, self.anytime.tail_shortcuts, budget_end)
@@ -443,27 +462,53 @@ class _Improver:
         Dubins path from almost s_0), ``n_cuts`` of them spread evenly; each variant is scored and
         validated like a goal.
         """
-        from aclm_planner.dubins.baseline import min_risk_dubins
         best = self.search
         segs = best.path.manoeuvre().segments
         first = max(1, math.ceil(len(segs) * self.planner.anytime.shortcut_keep))
         if len(segs) - first < 1:
             return
         step = max(1, (len(segs) - first) // n_cuts)
-        obj = self.planner.campaign
         for i in range(len(segs) - 1, first - 1, -step):
             if time.perf_counter() >= budget_end:
                 return
-            x, y, c, h = segs[i - 1].end()
-            sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h)
-            tail = min_risk_dubins(sub, _selection_risk(self.ev, obj)).path
-            if tail is None:
-                continue
-            meta = dict(best.path.meta, tail_shortcut_segment=i, tail=tail.meta.get("candidate", ""))
-            joined = FlightPath(tuple(segs[:i]) + tuple(tail.segments), "search", i + tail.approach_index, meta)
-            self._consider(joined, site, problem,
-                           f"{best.reason}; tail from segment {i} by the minimum-risk Dubins "
-                           f"({tail.meta.get('candidate', '')})")
+            self._with_dubins_tail(segs[:i], site, problem, dict(best.path.meta, tail_shortcut_segment=i),
+                                   f"{best.reason}; tail from segment {i} by the minimum-risk Dubins")
+
+    def complete(self, runs, site, problem, n_nodes: int, budget_end: float) -> None:
+        """Tree completion where no search tree reached a goal: the search's own path to each of
+        ``n_nodes`` promising tree nodes, then the minimum-risk Dubins path from that node
+        (analytic expansion, in the spirit of Nav2's hybrid A*). Nodes are chosen by
+        :func:`completion_nodes` over every tree of the site; each joined path is scored and
+        validated like a goal.
+        """
+        for run_i, run in enumerate(runs):
+            poses, g = run.node_poses()
+            for node in completion_nodes(poses, g, problem, max(1, n_nodes // len(runs))):
+                if time.perf_counter() >= budget_end:
+                    return
+                b = run.prefix(int(node))
+                meta = {"completed_from_node": int(node), "tree": run_i, "expansions": run.expansions,
+                        "nodes": len(b.segments)}
+                self._with_dubins_tail(tuple(b.segments), site, problem, meta,
+                                       f"search tree {run_i} to node {int(node)} ({run.expansions} expansions, no "
+                                       f"goal), then the minimum-risk Dubins")
+
+    def _with_dubins_tail(self, head, site, problem, meta: dict, reason: str) -> None:
+        """``head`` (segments from s_0) continued by the minimum-risk Dubins path from its end."""
+        from aclm_planner.dubins.baseline import min_risk_dubins
+
+        if head:
+            x, y, c, h = head[-1].end()
+        else:
+            x, y, c, h = problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft
+        sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h)
+        tail = min_risk_dubins(sub, _selection_risk(self.ev, self.planner.campaign)).path
+        if tail is None:
+            return
+        word = tail.meta.get("candidate", "")
+        joined = FlightPath(tuple(head) + tuple(tail.segments), "search", len(head) + tail.approach_index,
+                            dict(meta, tail=word))
+        self._consider(joined, site, problem, f"{reason} ({word})")
 
     def _consider(self, path, site, problem, reason: str) -> None:
         obj = self.ev.objective(path.manoeuvre().segments, self.planner.campaign)

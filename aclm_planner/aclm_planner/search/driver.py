@@ -347,10 +347,43 @@ class SearchRun:
         Dubins, final approach."""
         if not self.goals:
             raise RuntimeError(f"no solution (status {STATUS_NAMES.get(self.status)})")
-        p, g = self.problem, self.problem.glide
-        r = p.turn_radius_ft
+        p = self.problem
         chain = self.node_chain(goal)
         o = self.goals[goal][1]
+        pulled = float(o[0])
+        b = self._legs(chain, pulled)
+        final_gamma = self._final_connection(b, o)
+        append_final_approach(p, b, self.tch_ft)
+        meta = {"nodes": len(chain), "final_turn_pull_back_ft": pulled,
+                "final_turn_straight_gamma_deg": final_gamma, "final_turn_e_shift_ft": float(o[1]),
+                "expansions": self.expansions, "vertices": [(float(self.nf[i, 0]), float(self.nf[i, 1]),
+                                                              float(self.nf[i, 2])) for i in chain]}
+        return b.build("search", meta)
+
+    def prefix(self, node: int) -> PathBuilder:
+        """The tree's legs from the root to ``node`` (fly-by turns, the last leg flown to the node's
+        vertex), as an open PathBuilder positioned at the node: the start of a completion."""
+        chain, n = [], int(node)
+        while n >= 0:
+            chain.append(n)
+            n = int(self.ni[n, 1])
+        return self._legs(chain[::-1], 0.0)
+
+    def node_poses(self) -> tuple[np.ndarray, np.ndarray]:
+        """Every node created so far: ``(poses, g)``, poses (n, 4) = x_ft, y_ft, course_deg, h_ft of
+        the node's vertex (local frame), g (n,) its cumulative cost; row = node id."""
+        n = int(self.st[0])
+        poses = np.empty((n, 4))
+        poses[:, 0:2] = self.nf[:n, 0:2]
+        poses[:, 2] = (self.problem.chi0_deg + 15.0 * self.ni[:n, 0]) % 360.0
+        poses[:, 3] = self.nf[:n, 2]
+        return poses, self.nf[:n, 4].copy()
+
+    def _legs(self, chain: list[int], pulled_ft: float) -> PathBuilder:
+        """Fly the lattice legs of ``chain`` (root first); the last straight stops ``pulled_ft``
+        before the last vertex (where a final turn begins)."""
+        p, g = self.problem, self.problem.glide
+        r = p.turn_radius_ft
         b = PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
         prev_len, prev_dc, prev_course = 0.0, 0.0, p.chi0_deg
         for idx in chain[1:]:
@@ -366,16 +399,9 @@ class SearchRun:
             prev_course = (p.chi0_deg + 15.0 * int(self.ni[idx, 0])) % 360.0
             b.c = prev_course  # snap the lattice course (round-off)
             prev_len, prev_dc = float(self.nf[idx, 3]), dc
-        pulled = float(o[0])
         gam = p.straight_gamma_deg(prev_course)
-        b.straight(max(0.0, prev_len - prev_dc - pulled), gam, airspeed_for_gamma_kt(g, prev_course, gam), "leg")
-        final_gamma = self._final_connection(b, o)
-        append_final_approach(p, b, self.tch_ft)
-        meta = {"nodes": len(chain), "final_turn_pull_back_ft": pulled,
-                "final_turn_straight_gamma_deg": final_gamma, "final_turn_e_shift_ft": float(o[1]),
-                "expansions": self.expansions, "vertices": [(float(self.nf[i, 0]), float(self.nf[i, 1]),
-                                                              float(self.nf[i, 2])) for i in chain]}
-        return b.build("search", meta)
+        b.straight(max(0.0, prev_len - prev_dc - pulled_ft), gam, airspeed_for_gamma_kt(g, prev_course, gam), "leg")
+        return b
 
     def _final_connection(self, b: PathBuilder, o: np.ndarray) -> float:
         """Append the final-turn CSC (kernel geometry ``o[3:7]``) with its straight re-angled so
