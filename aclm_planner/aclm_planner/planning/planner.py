@@ -56,6 +56,9 @@ SELECT_DT_S = 0.5  #: time step of the risk used to choose among Dubins candidat
 #: dense step (ft) of the time profile of that choice (the final figures use 20 ft): the choice
 #: only ranks candidates, and the profile, not the integral, was most of the baseline's time
 SELECT_STEP_FT = 200.0
+#: seconds of the deadline kept for the tree completion when no tree reached a goal (24
+#: completions take ~0.1 s on an idle core)
+COMPLETION_RESERVE_S = 0.3
 
 
 @dataclass(frozen=True)
@@ -80,11 +83,11 @@ class AnytimeOptions:
         segment end replaced by the minimum-risk Dubins path from there); 0 = none.
     shortcut_keep : fraction of the plan's manoeuvre segments a tail shortcut keeps at least
         (0.5: the first half stays the search's own).
-    completion_nodes : where every tree of a site ends without a goal (pop limit, open list
-        exhausted), this many of its nodes are completed by the minimum-risk Dubins path from
-        the node (tree completion); 0 = none.
-    completion_when : "no_goal" (only where no tree reached a goal) or "always" (also as an
-        improvement of a site's search plans, before the tail shortcuts).
+    completion_nodes : where no tree reached a goal at any ranked site, this many nodes of the
+        trees at the fallback's site are completed by the minimum-risk Dubins path from the node
+        (tree completion, the last resort before the Dubins fallback); 0 = none.
+    completion_when : "no_goal" (only then) or "always" (also as an improvement of a site's
+        search plans, before the tail shortcuts).
     """
 
     budget_pops: int = 40000
@@ -249,6 +252,10 @@ class Planner:
         variants = (primary, *self._portfolio)
         rescues = tuple(replace(primary, **dict(r)) for r in self.anytime.rescue)
         budget_end = t0 + min(float(deadline_s), self.anytime.budget_s)
+        # the trees stop early enough to leave the tree completion its time (the last resort)
+        search_deadline = (max(t0 + 0.5 * float(deadline_s), deadline - COMPLETION_RESERVE_S)
+                           if self.anytime.completion_nodes > 0 else deadline)
+        fallback_runs: tuple | None = None
         for k, site in enumerate(ranking.ranked):
             problem = build_problem(self.scenario.frame, start, site, glide)
             portfolio_queued = False
@@ -264,7 +271,8 @@ class Planner:
                     break
                 run = self.search.start(problem, opts)
                 runs.append(run)
-                status, reason = self._drive(run, improve, site, problem, deadline, budget_end, should_cancel)
+                status, reason = self._drive(run, improve, site, problem, search_deadline, budget_end,
+                                             should_cancel)
                 expansions += run.expansions
                 label = f"{site.label} ({kind} {n_tree})" if kind else site.label
                 statuses.append((label, f"{len(run.goals)} goals" if run.goals else status, run.expansions))
@@ -275,13 +283,11 @@ class Planner:
                 if improve.search is not None and not portfolio_queued:
                     queue += [("variant", o) for o in variants[1:]]
                     portfolio_queued = True
-            no_goal = improve.search is None
-            if (not stop_reason and self.anytime.completion_nodes > 0
-                    and (no_goal or self.anytime.completion_when == "always")):
-                improve.complete(runs, site, problem, self.anytime.completion_nodes,
-                                 deadline if no_goal else budget_end)
-                if no_goal and improve.search is not None:
-                    statuses.append((f"{site.label} (completion)", "completed", 0))
+            if k == base_k:  # only the fallback's site is kept (a node store is ~10 MB per tree)
+                fallback_runs = (site, problem, runs)
+            if (improve.search is not None and not stop_reason and self.anytime.completion_nodes > 0
+                    and self.anytime.completion_when == "always"):
+                improve.complete(runs, site, problem, self.anytime.completion_nodes, budget_end)
             if improve.search is not None:
                 if self.anytime.tail_shortcuts > 0 and time.perf_counter() < budget_end:  # not a pop budget
                     improve.refine(site, problem, self.anytime.tail_shortcuts, budget_end)
@@ -289,6 +295,15 @@ class Planner:
                 break
             if stop_reason:
                 break
+        if (found is None and stop_reason != "cancelled" and fallback_runs is not None
+                and self.anytime.completion_nodes > 0):
+            # no tree reached a goal anywhere: complete the trees of the site the Dubins fallback
+            # would fly to, so the fallback is the better of the completions and the baseline there
+            site, problem, runs = fallback_runs
+            improve.complete(runs, site, problem, self.anytime.completion_nodes, deadline)
+            if improve.search is not None:
+                found, found_k = improve.search, base_k
+                statuses.append((f"{site.label} (completion)", "completed", 0))
         if stop_reason == "cancelled":
             return PlanResult(None, PlanErrorCode.CANCELED, "planning cancelled", baseline=baseline, site=best,
                               expansions=expansions, search_status=statuses)
