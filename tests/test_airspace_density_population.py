@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 from aclm_airspace.density import AdsbError, Flight, density_grid, read_flight_csv, read_opensky_csv, resample_flight
-from aclm_airspace.frames import FT_TO_M, LocalFrame
+from aclm_airspace.frames import LocalFrame
 from aclm_airspace.population import DbfError, population_grid, read_ascii_raster, read_block_groups, read_dbf
+from aclm_msgs_json.units import FT_TO_M
 
 BOX = (38.0, 39.0, -78.0, -77.0, 0.0, 10000.0)
 OPENSKY_HDR = ("time,icao24,lat,lon,velocity,heading,vertrate,callsign,onground,alert,spi,squawk,"

@@ -6,8 +6,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from aclm_airspace.frames import FT_TO_M, LocalFrame
+from aclm_airspace.frames import LocalFrame
 from aclm_airspace.polyhedra import PolyhedronError, PolyhedronSet, Prism, prism_from_hexahedron
+from aclm_msgs_json.units import FT_TO_M
 
 FRAME = LocalFrame(38.85, -77.04)
 

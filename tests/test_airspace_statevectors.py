@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from aclm_airspace.density import AdsbError, read_state_vector_flights
-from aclm_airspace.frames import FT_TO_M
 from aclm_airspace.recordings import RECORDINGS, Recording, adsb_dir, extract_from_wheel, find_recording
 from aclm_airspace.scenario import ScenarioError
 from aclm_airspace.statevectors import flights_from_states, read_state_vectors, state_vector_format
+from aclm_msgs_json.units import FT_TO_M
 
 T0_MS = 1633608001000  # 2021-10-07 12:00:01 UTC, as in the quickstart sample
 

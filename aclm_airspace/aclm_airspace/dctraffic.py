@@ -24,7 +24,8 @@ from pathlib import Path
 import numpy as np
 
 from aclm_airspace.density import Flight
-from aclm_airspace.frames import NM_TO_M, LocalFrame
+from aclm_airspace.frames import LocalFrame
+from aclm_msgs_json.units import NM_TO_M
 
 __all__ = ["generate_dca_north_flow", "write_flight_csv", "RWY01_THRESHOLD", "RWY19_THRESHOLD"]
 

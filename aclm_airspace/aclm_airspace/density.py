@@ -21,14 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from aclm_airspace.flights import AdsbError, Flight
-from aclm_airspace.frames import FT_TO_M, LocalFrame
+from aclm_airspace.frames import LocalFrame
 from aclm_airspace.grids import RegularGrid
 from aclm_airspace.statevectors import flights_from_states, read_state_vectors
+from aclm_msgs_json.units import FT_TO_M
 
 __all__ = ["Flight", "AdsbError", "read_opensky_csv", "read_state_vector_flights", "read_flight_csv", "resample_flight",
            "density_grid"]
-
-M_TO_FT = 1.0 / FT_TO_M
 
 
 def _rows(path: Path, required: tuple[str, ...]) -> tuple[list[str], list[list[str]]]:

@@ -24,12 +24,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["LocalFrame", "WGS84_A_M", "WGS84_F", "FT_TO_M", "NM_TO_M"]
+__all__ = ["LocalFrame", "WGS84_A_M", "WGS84_F"]
 
 WGS84_A_M = 6378137.0
 WGS84_F = 1.0 / 298.257223563
-FT_TO_M = 0.3048
-NM_TO_M = 1852.0
 _INVERSE_ITERATIONS = 6
 
 

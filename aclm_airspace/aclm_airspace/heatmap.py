@@ -15,9 +15,9 @@ import math
 
 import numpy as np
 
-from aclm_airspace.frames import FT_TO_M
 from aclm_airspace.grids import RegularGrid
 from aclm_airspace.polyhedra import PolyhedronSet, polygon_distance_2d
+from aclm_msgs_json.units import FT_TO_M
 
 __all__ = ["interpolation_bound", "build_xi_grid", "choose_steps"]
 

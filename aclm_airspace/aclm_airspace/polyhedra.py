@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aclm_airspace.frames import FT_TO_M, LocalFrame
+from aclm_airspace.frames import LocalFrame
+from aclm_msgs_json.units import FT_TO_M
 
 __all__ = ["Prism", "PolyhedronSet", "PolyhedronError", "prism_from_hexahedron", "prisms_from_geojson", "D_MAX_FT",
            "convex_ring_local", "polygon_distance_2d"]

@@ -24,9 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
-from aclm_airspace.frames import FT_TO_M, NM_TO_M, WGS84_A_M, WGS84_F
+from aclm_airspace.frames import WGS84_A_M, WGS84_F
 from aclm_airspace.grids import RegularGrid
 from aclm_airspace.polyhedra import PolyhedronError, Prism, prism_from_hexahedron
+from aclm_msgs_json.units import FT_TO_M, NM_TO_M
 
 __all__ = ["read_ggs_heatmap", "read_ggs_faces", "read_ggs_polyhedra", "reference_manifest", "pseudo_ecef_nm",
            "emulate_nofly_layer0", "TRAFFIC_SHAPE", "NOFLY_SHAPE", "HELI_SHAPE"]

@@ -49,12 +49,10 @@ from typing import Iterable
 import numpy as np
 
 from aclm_airspace.flights import AdsbError, Flight
-from aclm_airspace.frames import FT_TO_M
+from aclm_msgs_json.units import M_TO_FT
 
 __all__ = ["FilterStats", "Tracks", "COLUMN_SETS", "read_state_vectors", "flights_from_states",
            "state_vector_format"]
-
-M_TO_FT = 1.0 / FT_TO_M
 
 
 @dataclass(frozen=True)

@@ -1,23 +1,20 @@
 """Unit conversions at the message edge: messages are SI, the libraries use feet and knots."""
 from __future__ import annotations
 
-FT_PER_M = 1.0 / 0.3048
-M_PER_FT = 0.3048
-KT_PER_MPS = 1.0 / 0.514444
-MPS_PER_KT = 0.514444
+from aclm_msgs_json.units import FT_TO_M, KT_TO_MS, M_TO_FT, MS_TO_KT
 
 
 def m_to_ft(value_m: float) -> float:
-    return value_m * FT_PER_M
+    return value_m * M_TO_FT
 
 
 def ft_to_m(value_ft: float) -> float:
-    return value_ft * M_PER_FT
+    return value_ft * FT_TO_M
 
 
 def mps_to_kt(value_mps: float) -> float:
-    return value_mps * KT_PER_MPS
+    return value_mps * MS_TO_KT
 
 
 def kt_to_mps(value_kt: float) -> float:
-    return value_kt * MPS_PER_KT
+    return value_kt * KT_TO_MS

@@ -26,11 +26,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from aclm_planner.units import SI_KT_TO_FT_S
+
 __all__ = ["FT_PER_S_PER_KT", "Segment", "FlightPath", "PathBuilder", "PathSamples", "sample_uniform_time",
            "densify"]
 
-#: 1 kt in ft/s (1852 m / 3600 s / 0.3048 m).
-FT_PER_S_PER_KT = 1852.0 / 3600.0 / 0.3048
+#: 1 kt in ft/s (the SI knot, see ``aclm_msgs_json.units.SI_KT_TO_FT_S``).
+FT_PER_S_PER_KT = SI_KT_TO_FT_S
 
 GroundSpeedFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 

@@ -1,23 +1,23 @@
-"""Unit conversions and physical constants used by the glide and site libraries.
+"""Physical constants and angle wrapping of the planner, and the unit conversion factors.
 
-The reference code's constants (``lib/geo/include/conversions.h``) are kept exactly, so
-regression values computed here match the reference to the printed digits:
-1 kt = 0.514444 m/s, 1 ft = 0.3048 m, 1 NM = 1852 m (= 6076.1155 ft).
+The conversion factors are defined once for all three packages in
+:mod:`aclm_msgs_json.units` (the reference code's values: 1 kt = 0.514444 m/s,
+1 ft = 0.3048 m, 1 NM = 1852 m = 6076.1155 ft) and re-exported here, so a planner module
+imports every unit it needs from ``aclm_planner.units``.
 """
 from __future__ import annotations
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from aclm_msgs_json.units import FT_TO_M, KT_TO_FT_S, KT_TO_MS, M_TO_FT, MS_TO_KT, NM_TO_FT, NM_TO_M, SI_KT_TO_FT_S
+
 __all__ = [
-    "KT_TO_MS", "FT_TO_M", "NM_TO_M", "NM_TO_FT", "G0_MS2", "RHO0_KG_M3",
+    "KT_TO_MS", "MS_TO_KT", "KT_TO_FT_S", "SI_KT_TO_FT_S", "FT_TO_M", "M_TO_FT", "NM_TO_M", "NM_TO_FT",
+    "G0_MS2", "RHO0_KG_M3",
     "isa_density_kg_m3", "wrap360", "wrap180",
 ]
 
-KT_TO_MS = 0.514444  #: knots -> m/s (reference value, not 1852/3600)
-FT_TO_M = 0.3048  #: feet -> metres
-NM_TO_M = 1852.0  #: nautical miles -> metres
-NM_TO_FT = NM_TO_M / FT_TO_M  #: nautical miles -> feet (6076.1155)
 G0_MS2 = 9.80665  #: standard gravity, m/s^2
 RHO0_KG_M3 = 1.225  #: ISA sea-level density, kg/m^3
 

@@ -38,6 +38,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from aclm_planner.paths import FlightPath, Segment
+from aclm_planner.units import FT_TO_M, NM_TO_FT
 
 __all__ = ["Check", "ValidationReport", "RunwayGeometry", "validate_plan", "POS_TOL_FT", "COURSE_TOL_DEG"]
 
@@ -54,7 +55,7 @@ ALT_END_TOL_FT = 20.0
 #: Highest threshold-crossing height (ft above the elevation) a plan may aim at (search: 50 ft).
 TCH_MAX_FT = 50.0
 NOFLY_STEP_FT = 50.0
-D_FINAL_FT = 1852.0 / 0.3048
+D_FINAL_FT = NM_TO_FT
 
 
 @dataclass(frozen=True)
@@ -237,7 +238,7 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
             ys.append(y)
             hs.append(h)
         x, y, h = np.concatenate(xs), np.concatenate(ys), np.concatenate(hs)
-        lat, lon = (np.asarray(a) for a in scenario.frame.to_geodetic(x * 0.3048, y * 0.3048))
+        lat, lon = (np.asarray(a) for a in scenario.frame.to_geodetic(x * FT_TO_M, y * FT_TO_M))
         inside = np.zeros(len(x), dtype=bool)
         cand = np.ones(len(x), dtype=bool)
         bounds = getattr(scenario.nofly, "latlon_bounds", None)

@@ -26,9 +26,10 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.codec import parse_json
-from aclm_msgs_json.convert import FT_PER_M, ft_to_m
+from aclm_msgs_json.convert import ft_to_m
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, declare, run_node
 from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
+from aclm_msgs_json.units import M_TO_FT
 
 
 def _prism_lines(frame: Any, prism: Any) -> list[Point]:
@@ -103,7 +104,7 @@ class AirspaceNode(Node):
         self.publish_reply(query["request_id"], points)
 
     def publish_reply(self, request_id: str, points: np.ndarray) -> None:
-        cost = self.scenario.point_cost(points[:, 0], points[:, 1], points[:, 2] * FT_PER_M)
+        cost = self.scenario.point_cost(points[:, 0], points[:, 1], points[:, 2] * M_TO_FT)
         reply = make("airspace_cost_reply", request_id=request_id, ok=True, error_code=0, error_msg="",
                      g_a=_floats(cost.g_a), eta=_floats(cost.eta), kappa=_floats(cost.kappa),
                      xi_corridor=_floats(cost.xi_corridor), xi_nofly=_floats(cost.xi_nofly),

@@ -25,12 +25,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aclm_planner.bench.halton import halton
+from aclm_planner.units import FT_TO_M
 
 __all__ = ["SamplingBox", "InitialState", "SampledCases", "ScenarioCaseFilter", "sample_cases", "box_for_region",
            "REFERENCE_BOX", "HALTON_BASES", "SEED_STRIDE", "SKIP", "ACCEPTED", "NEAR_PROHIBITED", "UNREACHABLE",
            "OUTSIDE_REGION", "REJECTION_NAMES"]
 
-FT_TO_M = 0.3048
 HALTON_BASES: tuple[int, int, int, int] = (2, 3, 5, 7)  #: bases of (lat, lon, alt, course)
 SKIP = 1  #: Halton points skipped at the start of seed 0 (the origin)
 SEED_STRIDE = 1_000_003  #: Halton index offset between consecutive seeds

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from aclm_planner.sim.fly_case import AIRFRAME, CaseFlight, FlyConfig, init_planner, plan_and_fly
+from aclm_planner.units import FT_TO_M
 
 __all__ = ["main", "sample_states", "summarise"]
 
@@ -54,7 +55,7 @@ def _uniform_states(n: int, seed: int, scenario: Any, planner: Any, wind: Any) -
         lon = rng.uniform(max(b["lon_min_deg"], reg.lon_min_deg), min(b["lon_max_deg"], reg.lon_max_deg))
         alt = rng.uniform(b["alt_min_ft"], b["alt_max_ft"])
         crs = rng.uniform(0.0, 360.0)
-        if float(scenario.nofly.distance_m([lat], [lon], [alt])[0]) < glide.turn_radius_ft * 0.3048:
+        if float(scenario.nofly.distance_m([lat], [lon], [alt])[0]) < glide.turn_radius_ft * FT_TO_M:
             continue
         if rank_sites(lat, lon, alt, glide, planner.runways, course_deg=crs, region=reg).ranked:
             out.append((len(out), lat, lon, alt, crs))

@@ -40,13 +40,14 @@ from aclm_planner.kernels.dubins_csc import WORDS, csc_word, shortest_csc
 from aclm_planner.kernels.dubins_loss import two_leg_loss
 from aclm_planner.paths import FlightPath, PathBuilder, Segment
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_deg
+from aclm_planner.units import NM_TO_FT
 
 __all__ = ["DubinsResult", "min_risk_dubins", "csc_segments", "append_final_approach", "dubins_end", "dubins_reach",
            "ALT_MATCH_FT"]
 
 ALT_MATCH_FT = 3.0  #: |err| band of "as built"
 STURN_ACCEPT_FT = 5.0  #: S-turn acceptance band
-X_MAX_FT = 40.0 * 6076.1155  #: largest S-turn offset tried
+X_MAX_FT = 40.0 * NM_TO_FT  #: largest S-turn offset tried
 EXTENSION_FRACTIONS = (0.25, 0.5, 1.0, 1.5, 2.0)  #: end extensions tried (x R) when nothing meets the fix
 
 

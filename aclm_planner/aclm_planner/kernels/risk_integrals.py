@@ -32,13 +32,13 @@ from numba import njit
 from aclm_planner.kernels import grid_lookup
 from aclm_planner.kernels.cache import invalidate_if_changed
 from aclm_planner.kernels.grid_lookup import grid_value_at, grid_value_masked, local_to_geodetic
+from aclm_planner.units import FT_TO_M
 
 invalidate_if_changed(__file__, [grid_lookup.__file__])
 
 __all__ = ["pack_segments", "densify_packed", "dense_points", "wind_triangle_speed", "cumulative_time",
            "airspace_integral", "ground_integral"]
 
-_FT = 0.3048
 
 
 def pack_segments(segments) -> np.ndarray:
@@ -209,7 +209,7 @@ def airspace_integral(t, x, y, h, dt_s, grids, vals_tr, vals_co, vals_nf, occ_co
     tk, xs, ys, hs = _samples(t, x, y, h, dt_s)
     g = np.empty(tk.shape[0])
     for q in range(tk.shape[0]):
-        lat, lon = local_to_geodetic(fp, xs[q] * _FT, ys[q] * _FT)
+        lat, lon = local_to_geodetic(fp, xs[q] * FT_TO_M, ys[q] * FT_TO_M)
         xn = grid_value_masked(grids, 2, vals_nf, occ_nf, lat, lon, hs[q])
         g[q] = (w_k * grid_value_at(grids, 0, vals_tr, lat, lon, hs[q])
                 + w_u * grid_value_masked(grids, 1, vals_co, occ_co, lat, lon, hs[q]) + w_n * xn)
@@ -227,6 +227,6 @@ def ground_integral(t, x, y, h, dt_s, grids, vals_pop, fp, h_cross_ft):
     eta = np.zeros(tk.shape[0])
     for q in range(tk.shape[0]):
         if hs[q] < h_cross_ft:
-            lat, lon = local_to_geodetic(fp, xs[q] * _FT, ys[q] * _FT)
+            lat, lon = local_to_geodetic(fp, xs[q] * FT_TO_M, ys[q] * FT_TO_M)
             eta[q] = grid_value_at(grids, 3, vals_pop, lat, lon, 0.0)
     return _trapezoid(tk, eta)

@@ -22,6 +22,7 @@ from aclm_planner.kernels import dubins_csc, grid_lookup
 from aclm_planner.kernels.cache import invalidate_if_changed
 from aclm_planner.kernels.dubins_csc import shortest_csc
 from aclm_planner.kernels.grid_lookup import grid_value_at, grid_value_masked, local_to_geodetic, zero_between
+from aclm_planner.units import FT_TO_M
 
 invalidate_if_changed(__file__, [grid_lookup.__file__, dubins_csc.__file__])
 
@@ -44,7 +45,6 @@ __all__ = ["C_R", "C_LMIN", "C_ADAPT_FLOOR", "C_ADAPT_SLOPE", "C_DH_DISC", "C_RI
 WA_LINEAR, WA_SQUARE, WA_OFF = 0.0, 1.0, 2.0
 
 INF = math.inf
-_FT = 0.3048
 
 
 @njit(cache=True, inline="always")
@@ -74,7 +74,7 @@ def _turn_tab(tg: np.ndarray, chi: float, dchi: float) -> float:
 @njit(cache=True)
 def _cost(cfg, grids, vals_tr, vals_co, vals_nf, fp, x, y, h):
     """(g_a, Xi_n) at local (x, y) ft, altitude h ft."""
-    lat, lon = local_to_geodetic(fp, x * _FT, y * _FT)
+    lat, lon = local_to_geodetic(fp, x * FT_TO_M, y * FT_TO_M)
     return _cost_ll(cfg, grids, vals_tr, vals_co, vals_nf, lat, lon, h)
 
 
@@ -155,7 +155,7 @@ def _lookahead_m(cfg, grids, vals_tr, vals_co, vals_nf, occ_co, occ_nf, fp, x, y
         th = math.radians(chi - 30.0 + 15.0 * i)
         qx = x + dd * math.sin(th)
         qy = y + dd * math.cos(th)
-        qlat, qlon = local_to_geodetic(fp, qx * _FT, qy * _FT)
+        qlat, qlon = local_to_geodetic(fp, qx * FT_TO_M, qy * FT_TO_M)
         for j in range(3):
             qh = h - dd * math.tan(math.radians(cfg[C_GBG_SITE] + cfg[C_LOOK_DG] * j))
             ga, xn = _cost_ll_m(cfg, grids, vals_tr, vals_co, vals_nf, occ_co, occ_nf, qlat, qlon, qh)
@@ -177,8 +177,8 @@ def _leg(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, x,
     sx, sy = math.sin(math.radians(chi)), math.cos(math.radians(chi))
     # a ~2000-ft straight of the conformal frame is straight in lat/lon to centimetres:
     # convert its end points only and interpolate
-    lat0, lon0 = local_to_geodetic(fp, x * _FT, y * _FT)
-    lat1, lon1 = local_to_geodetic(fp, (x + length * sx) * _FT, (y + length * sy) * _FT)
+    lat0, lon0 = local_to_geodetic(fp, x * FT_TO_M, y * FT_TO_M)
+    lat1, lon1 = local_to_geodetic(fp, (x + length * sx) * FT_TO_M, (y + length * sy) * FT_TO_M)
     acc = 0.0
     prev = 0.0
     pacc = 0.0

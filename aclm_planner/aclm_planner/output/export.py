@@ -14,10 +14,10 @@ import numpy as np
 
 from aclm_planner.paths import FlightPath, densify
 from aclm_planner.planning.result import CandidatePath, PlanResult
+from aclm_planner.units import FT_TO_M
 
 __all__ = ["track_lonlatalt", "plan_geojson", "write_geojson", "plan_kml", "write_kml"]
 
-FT_TO_M = 0.3048
 
 
 def track_lonlatalt(path: FlightPath, frame, step_ft: float = 200.0) -> np.ndarray:

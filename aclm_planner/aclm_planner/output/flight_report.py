@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-FT_TO_M = 0.3048
+from aclm_planner.units import FT_TO_M, NM_TO_M
 
 
 def read_track_csv(path: str | Path) -> dict[str, np.ndarray]:
@@ -59,7 +59,7 @@ def along_track_nm(lat_deg: np.ndarray, lon_deg: np.ndarray) -> np.ndarray:
     lat, lon = lat_deg[ok], lon_deg[ok]
     _, _, d_m = Geod(ellps="WGS84").inv(lon[:-1], lat[:-1], lon[1:], lat[1:])
     out = np.full(lat_deg.shape, np.nan)
-    out[ok] = np.concatenate([[0.0], np.cumsum(d_m)]) / 1852.0
+    out[ok] = np.concatenate([[0.0], np.cumsum(d_m)]) / NM_TO_M
     return out
 
 

@@ -15,10 +15,10 @@ import numpy as np
 from aclm_planner.output.export import track_lonlatalt
 from aclm_planner.paths import densify
 from aclm_planner.planning.result import PlanResult
+from aclm_planner.units import NM_TO_FT
 
 __all__ = ["plot_plan"]
 
-NM_FT = 1852.0 / 0.3048
 
 
 def plot_plan(result: PlanResult, scenario, path: str | Path, heatmap_alt_ft: float = 1500.0,
@@ -63,7 +63,7 @@ def plot_plan(result: PlanResult, scenario, path: str | Path, heatmap_alt_ft: fl
         label = f"{role}: {cand.method}, sigma_a {cand.risk.sigma_a_s:.1f} s"
         ax.plot(tr[:, 0], tr[:, 1], label=label, **styles[role])
         x, y, _, h, _, ds = densify(cand.path.segments, 200.0)
-        axp.plot(np.cumsum(ds) / NM_FT, h, label=label, **styles[role])
+        axp.plot(np.cumsum(ds) / NM_TO_FT, h, label=label, **styles[role])
     if result.site is not None:
         rw, fix = result.site.runway, result.site.fix
         ax.plot([rw.lon_deg], [rw.lat_deg], "w^", ms=9, mec="k", label=f"threshold {rw.label}")

@@ -13,11 +13,11 @@ import math
 from pyproj import Geod
 
 from aclm_planner.problem import SiteProblem
+from aclm_planner.units import FT_TO_M, NM_TO_FT
 from aclm_planner.validate import RunwayGeometry
 
 __all__ = ["to_local", "local_course_deg", "build_problem", "runway_geometry", "warm_up_kernels"]
 
-FT_TO_M = 0.3048
 #: spare altitude (ft) of the least-loss Dubins path at gamma_opt below which a site is flown
 #: as limited reachability (straights at gamma_bg)
 LIMITED_MARGIN_FT = 300.0
@@ -84,7 +84,7 @@ def warm_up_kernels(planner) -> None:
 
     glide = planner.glide(Wind(0.0, 0.0))
     r = glide.turn_radius_ft
-    p = SiteProblem(0.0, 0.0, 4000.0, 0.0, 0.0, 4 * r, 500.0, 0.0, 0.0, 4 * r + 6076.1, 0.0, glide,
+    p = SiteProblem(0.0, 0.0, 4000.0, 0.0, 0.0, 4 * r, 500.0, 0.0, 0.0, 4 * r + NM_TO_FT, 0.0, glide,
                     float(glide.gamma_ref_deg(0.0)), float(glide.gamma_bg_deg(0.0)), False, r)
     run = planner.search.start(p)
     run.advance(50)

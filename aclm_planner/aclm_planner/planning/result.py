@@ -18,12 +18,11 @@ from aclm_msgs_json import make
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
 from aclm_planner.paths import FlightPath, densify, time_profile
 from aclm_planner.risk.metrics import RiskMetrics
+from aclm_planner.units import FT_TO_M, KT_TO_MS
 from aclm_planner.validate import ValidationReport
 
 __all__ = ["CandidatePath", "PlanResult", "path_waypoints", "OUTCOME_NAMES"]
 
-FT_TO_M = 0.3048
-KT_TO_MS = 1852.0 / 3600.0
 WGS84 = Geod(ellps="WGS84")
 OUTCOME_NAMES = {PlanOutcome.BEST_SITE: "best_site", PlanOutcome.ALTERNATE_SITE: "alternate_site",
                  PlanOutcome.DUBINS_FALLBACK: "dubins_fallback"}

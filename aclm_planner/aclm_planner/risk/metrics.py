@@ -36,6 +36,7 @@ from aclm_planner.glide.model import GlideModel
 from aclm_planner.kernels import risk_integrals as RK
 from aclm_planner.kernels.grid_lookup import frame_params, grid_params, masks_for
 from aclm_planner.paths import FT_PER_S_PER_KT, Segment
+from aclm_planner.units import FT_TO_M
 
 __all__ = ["RiskMetrics", "RiskEvaluator", "Comparison", "compare", "trapezoid", "TOTAL_RISK_A",
            "DT_AIRSPACE_S", "DT_GROUND_S", "H_CROSS_FT", "NOFLY_HARD_THRESHOLD"]
@@ -45,7 +46,6 @@ DT_AIRSPACE_S = 0.05  #: sampling step of sigma_a, s
 DT_GROUND_S = 0.5  #: sampling step of sigma_g, s
 H_CROSS_FT = 5000.0  #: ground risk ignored at and above this altitude (ft MSL)
 NOFLY_HARD_THRESHOLD = 0.5  #: Xi_n above which a sample is prohibited
-FT_TO_M = 0.3048
 
 
 @dataclass(frozen=True)

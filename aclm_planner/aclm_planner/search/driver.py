@@ -72,6 +72,7 @@ from aclm_planner.kernels.grid_lookup import frame_params, grid_params
 from aclm_planner.paths import FT_PER_S_PER_KT, FlightPath, PathBuilder
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt
 from aclm_planner.sites.approach import THRESHOLD_CROSSING_HEIGHT_FT as TCH_FT
+from aclm_planner.units import FT_TO_M, NM_TO_FT
 
 __all__ = ["CAMPAIGN_WEIGHTS", "GROUND_RISK_WEIGHT", "SearchOptions", "PackedAirspace", "SearchRun",
            "GradientSearch", "STATUS_NAMES"]
@@ -79,8 +80,7 @@ __all__ = ["CAMPAIGN_WEIGHTS", "GROUND_RISK_WEIGHT", "SearchOptions", "PackedAir
 CAMPAIGN_WEIGHTS = {"airspace": (0.2, 0.2, 0.1, 0.0, 0.5), "joint": (0.1, 0.1, 0.05, 0.5, 0.25)}
 GROUND_RISK_WEIGHT = {"airspace": 0.0, "joint": 0.0925}
 STATUS_NAMES = {0: "running", 1: "goal", 2: "iteration_limit", 3: "open_list_exhausted"}
-NM_FT = 1852.0 / 0.3048
-FT_PER_DEG_LAT = 111_000.0 / 0.3048
+FT_PER_DEG_LAT = 111_000.0 / FT_TO_M
 
 
 ALTITUDE_WEIGHTS = {"linear": K.WA_LINEAR, "square": K.WA_SQUARE, "off": K.WA_OFF}
@@ -226,7 +226,7 @@ class SearchRun:
         dmin0 = float(shortest_csc(p.x0_ft, p.y0_ft, p.chi0_deg, p.xN_ft, p.yN_ft, p.chiN_deg, r)[1])
         if math.hypot(p.x0_ft - p.xN_ft, p.y0_ft - p.yN_ft) < 3 * r:
             dmin0 = math.hypot(p.x0_ft - p.xN_ft, p.y0_ft - p.yN_ft)
-        cfg[K.C_DOPT], cfg[K.C_DL], cfg[K.C_DU] = d_opt, 0.5 * NM_FT, 0.5 * (d_opt + dmin0)
+        cfg[K.C_DOPT], cfg[K.C_DL], cfg[K.C_DU] = d_opt, 0.5 * NM_TO_FT, 0.5 * (d_opt + dmin0)
         cfg[K.C_TAN_GOPT_SITE] = math.tan(math.radians(p.gamma_opt_site_deg))
         cfg[K.C_CMIN], cfg[K.C_CMAX] = self._course_normaliser(d_opt)
         traffic_only = (1.0, 0.0, 0.0) if opts.altitude_weight_condition == "traffic" else None
@@ -249,9 +249,9 @@ class SearchRun:
         cfg[K.C_JOINT] = float(w_gp > 0)
         cfg[K.C_ETAW] = 4.0 / 27.0 * d_opt * cfg[K.C_TAN_GOPT_SITE] / p.h0_ft
         cfg[K.C_HCROSS], cfg[K.C_SUPP], cfg[K.C_WA_LO], cfg[K.C_WA_HI] = 5000.0, 500.0, 1000.0, 1500.0
-        cfg[K.C_EMAX] = NM_FT - 1500.0
+        cfg[K.C_EMAX] = NM_TO_FT - 1500.0
         cfg[K.C_GBG_N], cfg[K.C_GVFE_N] = float(g.gamma_bg_deg(p.chiN_deg)), float(g.gamma_fe_deg(p.chiN_deg))
-        cfg[K.C_CHI0], cfg[K.C_DF], cfg[K.C_X0], cfg[K.C_Y0] = p.chi0_deg, NM_FT, p.x0_ft, p.y0_ft
+        cfg[K.C_CHI0], cfg[K.C_DF], cfg[K.C_X0], cfg[K.C_Y0] = p.chi0_deg, NM_TO_FT, p.x0_ft, p.y0_ft
         cfg[K.C_SEP_STEP], cfg[K.C_MAX_EXP] = 10.0, opts.max_expansions
         self.cfg = cfg
         # per-course tables on the heading lattice

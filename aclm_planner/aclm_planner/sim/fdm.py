@@ -28,17 +28,17 @@ from dataclasses import dataclass
 
 import jsbsim
 
-__all__ = ["C182Fdm", "FdmState", "wind_ned_fps", "KT_TO_FPS", "FT_TO_M"]
+from aclm_planner.units import KT_TO_FT_S
 
-KT_TO_FPS = 1852.0 / 0.3048 / 3600.0
-FT_TO_M = 0.3048
+__all__ = ["C182Fdm", "FdmState", "wind_ned_fps"]
+
 MODEL = "c182"
 
 
 def wind_ned_fps(speed_kt: float, from_deg: float) -> tuple[float, float]:
     """Air-mass velocity (north_fps, east_fps) of a wind FROM ``from_deg`` (true)."""
     to_rad = math.radians(from_deg + 180.0)
-    v = speed_kt * KT_TO_FPS
+    v = speed_kt * KT_TO_FT_S
     return v * math.cos(to_rad), v * math.sin(to_rad)
 
 
@@ -167,7 +167,7 @@ class C182Fdm:
         f = self.fdm
         vn = f["velocities/v-north-fps"]
         ve = f["velocities/v-east-fps"]
-        gs = math.hypot(vn, ve) / KT_TO_FPS
+        gs = math.hypot(vn, ve) / KT_TO_FT_S
         course = math.degrees(math.atan2(ve, vn)) % 360.0
         return FdmState(
             t_s=f.get_sim_time(),

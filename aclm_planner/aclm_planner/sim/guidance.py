@@ -24,11 +24,10 @@ import bisect
 import math
 from dataclasses import dataclass
 
+from aclm_planner.units import G0_MS2, KT_TO_MS
+
 __all__ = ["Waypoint", "LocalTangentPlane", "GuidanceCommand", "WaypointGuidance"]
 
-G_MS2 = 9.80665
-KT_TO_MS = 1852.0 / 3600.0
-FT_TO_M = 0.3048
 WGS84_A = 6378137.0
 WGS84_E2 = 6.69437999014e-3
 
@@ -202,7 +201,7 @@ class WaypointGuidance:
         chi_err = _wrap(chi_cmd - math.radians(course_deg))
         rate_lim = 1.5 * vg / self.R
         chidot = max(-rate_lim, min(rate_lim, ff + chi_err / self.tau))
-        bank = math.atan(vg * chidot / G_MS2)
+        bank = math.atan(vg * chidot / G0_MS2)
         bank = max(-self.bank_limit, min(self.bank_limit, bank))
         h_plan = self.planned_alt_ft(self.flown[i] + from_mid)
         v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_plan)

@@ -30,7 +30,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from aclm_planner.sim.autopilot import Autopilot
-from aclm_planner.sim.fdm import KT_TO_FPS, C182Fdm
+from aclm_planner.sim.fdm import C182Fdm
+from aclm_planner.units import KT_TO_FT_S
 
 __all__ = ["GlidePoint", "glide_point", "fit_polar", "identify", "main", "polar_sink_fpm",
            "isa_density_slug_ft3"]
@@ -100,7 +101,7 @@ def glide_point(cas_kt: float, bank_deg: float = 0.0, alt_ft: float = 9000.0,
     lift = w_lb * math.cos(gam) / math.cos(math.radians(bank_deg))
     drag = w_lb * math.sin(gam) - w_lb / G_FPS2 * dvdt
     return GlidePoint(cas_cmd_kt=float(cas_kt), bank_deg=float(bank_deg),
-                      cas_kt=float(np.mean(cas)), tas_kt=float(np.mean(vt)) / KT_TO_FPS,
+                      cas_kt=float(np.mean(cas)), tas_kt=float(np.mean(vt)) / KT_TO_FT_S,
                       alt_ft=float(np.mean(h)), sink_fpm=float(np.mean(sink)) * 60.0,
                       gamma_deg=math.degrees(gam), cl=lift / (q * s_ft2),
                       cd=drag / (q * s_ft2), cas_std_kt=float(np.std(cas)))
@@ -119,7 +120,7 @@ def polar_sink_fpm(cd0: float, k: float, w_lb: float, s_ft2: float, tas_kt: floa
                    alt_ft: float, bank_deg: float = 0.0) -> tuple[float, float]:
     """Sink rate (ft/min) and air-path angle (deg) predicted by the polar for a
     steady glide at ``tas_kt`` (ISA, pressure altitude ``alt_ft``, bank ``bank_deg``)."""
-    v = tas_kt * KT_TO_FPS
+    v = tas_kt * KT_TO_FT_S
     q = 0.5 * isa_density_slug_ft3(alt_ft) * v * v
     n = 1.0 / math.cos(math.radians(bank_deg))
     gam = 0.0
@@ -139,7 +140,7 @@ def identify(speeds=SPEEDS_KCAS, turns=TURN_CASES, alt_ft: float = 9000.0) -> di
     w_lb, s_ft2 = probe["inertia/weight-lbs"], probe["metrics/Sw-sqft"]
     ld_max = 1.0 / (2.0 * math.sqrt(cd0 * k))
     cl_star = math.sqrt(cd0 / k)
-    v_bg_eas_kt = math.sqrt(2.0 * w_lb / (RHO0_SLUG_FT3 * s_ft2 * cl_star)) / KT_TO_FPS
+    v_bg_eas_kt = math.sqrt(2.0 * w_lb / (RHO0_SLUG_FT3 * s_ft2 * cl_star)) / KT_TO_FT_S
     samples = []
     for p in straight + turning:
         pred, gpred = polar_sink_fpm(cd0, k, w_lb, s_ft2, p.tas_kt, p.alt_ft, p.bank_deg)
@@ -168,7 +169,7 @@ def airframe_dict(res: dict, date: str) -> dict:
     s_m2 = res["wing_area_ft2"] * FT2_TO_M2
     # nominal turn angle: straight measured angle at v_ref plus the polar's extra
     # induced drag at the bank of an R turn in still air (sea level, TAS = EAS)
-    v_fps = v_ref * KT_TO_FPS
+    v_fps = v_ref * KT_TO_FT_S
     n = 1.0 / math.cos(math.atan(v_fps ** 2 / (G_FPS2 * TURN_RADIUS_FT)))
     g_ref = float(np.interp(v_ref, [s["cas_kt"] for s in straight],
                             [s["gamma_deg"] for s in straight]))

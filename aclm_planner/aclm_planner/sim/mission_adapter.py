@@ -37,11 +37,10 @@ from aclm_planner.mavlink.mission import (
 )
 from aclm_planner.mavlink.protocol import MAVLINK
 from aclm_planner.sim.guidance import Waypoint, WaypointGuidance
+from aclm_planner.units import M_TO_FT, MS_TO_KT
 
 __all__ = ["FlownRoute", "MissionNotFlyable", "mission_to_route", "plan_to_route", "validate_item"]
 
-MPS_TO_KT = 3600.0 / 1852.0
-M_TO_FT = 1.0 / 0.3048
 #: MAV_CMD values 16..95 are navigation commands (MAV_CMD_NAV_LAST = 95).
 NAV_LAST = 95
 _GLOBAL_FRAMES = (MAVLINK.MAV_FRAME_GLOBAL, MAVLINK.MAV_FRAME_GLOBAL_INT)
@@ -103,7 +102,7 @@ def validate_item(item: MissionItem) -> int:
 def _speed_kt(item: MissionItem) -> float | None:
     if int(item.param1) != 0 or not math.isfinite(item.param2) or item.param2 <= 0.0:
         return None
-    return float(item.param2) * MPS_TO_KT
+    return float(item.param2) * MS_TO_KT
 
 
 def mission_to_route(items: Sequence[MissionItem], start_seq: int = 0) -> FlownRoute:

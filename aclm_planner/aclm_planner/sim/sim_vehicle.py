@@ -41,11 +41,10 @@ from aclm_planner.sim.flight_log import COLUMNS
 from aclm_planner.sim.fly_case import TOUCHDOWN_HEIGHT_FT
 from aclm_planner.sim.mission_adapter import FlownRoute, MissionNotFlyable, mission_to_route, validate_item
 from aclm_planner.sim.simulator import Simulator
+from aclm_planner.units import FT_TO_M, KT_TO_MS
 
 __all__ = ["SimEvent", "SimVehicle", "write_track_csv"]
 
-FT_TO_M = 0.3048
-KT_TO_MPS = 1852.0 / 3600.0
 #: Longest simulation step between milestone checks, s.
 CHECK_STEP_S = 0.25
 
@@ -261,13 +260,13 @@ class SimVehicle:
         """``GLOBAL_POSITION_INT`` and ``VFR_HUD`` of the current state (WGS84, m MSL, NED)."""
         st = self.sim.state()
         crs, vs = math.radians(st.course_deg), st.vs_fpm * FT_TO_M / 60.0
-        gs = st.ground_speed_kt * KT_TO_MPS
+        gs = st.ground_speed_kt * KT_TO_MS
         hdg = st.heading_deg % 360.0
         pos = MAVLINK.MAVLink_global_position_int_message(
             int(st.t_s * 1000.0) & 0xFFFFFFFF, int(round(st.lat_deg * 1e7)), int(round(st.lon_deg * 1e7)),
             int(round(st.alt_ft * FT_TO_M * 1000.0)), int(round(st.agl_ft * FT_TO_M * 1000.0)),
             int(round(gs * math.cos(crs) * 100.0)), int(round(gs * math.sin(crs) * 100.0)),
             int(round(-vs * 100.0)), int(round(hdg * 100.0)) % 36000)
-        hud = MAVLINK.MAVLink_vfr_hud_message(st.cas_kt * KT_TO_MPS, gs, int(round(hdg)) % 360,
+        hud = MAVLINK.MAVLink_vfr_hud_message(st.cas_kt * KT_TO_MS, gs, int(round(hdg)) % 360,
                                               0 if not st.engine_running else 55, st.alt_ft * FT_TO_M, vs)
         return [pos, hud]

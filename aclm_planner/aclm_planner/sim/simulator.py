@@ -23,10 +23,10 @@ from aclm_planner.sim.autopilot import Autopilot
 from aclm_planner.sim.fdm import C182Fdm, FdmState
 from aclm_planner.sim.flight_log import FlightLog
 from aclm_planner.sim.guidance import Waypoint, WaypointGuidance
+from aclm_planner.units import FT_TO_M
 
 __all__ = ["SimWind", "InitState", "Simulator"]
 
-FT_TO_M = 0.3048
 
 
 @dataclass(frozen=True)
