@@ -25,6 +25,7 @@ from aclm_airspace.cost import CostWeights, PointCost, Region, point_cost
 from aclm_airspace.frames import LocalFrame
 from aclm_airspace.grids import RegularGrid
 from aclm_airspace.polyhedra import PolyhedronSet
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 
 __all__ = ["Scenario", "SiteSource", "Layer", "ScenarioError", "cache_dir", "reference_dir",
            "FORMAT_VERSION", "PROVENANCES", "PACKAGE_DIR"]
@@ -35,8 +36,10 @@ PACKAGE_DIR = Path(__file__).resolve().parent
 _GRIDS = ("traffic", "corridor_xi", "nofly_xi", "population")
 
 
-class ScenarioError(ValueError):
+class ScenarioError(AclmError):
     """Bad manifest or compiled file; the message names the file and the entry."""
+
+    error_code = PlanErrorCode.SCENARIO_NOT_LOADED
 
 
 @dataclass(frozen=True)

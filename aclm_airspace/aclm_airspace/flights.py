@@ -9,11 +9,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
+
 __all__ = ["Flight", "AdsbError"]
 
 
-class AdsbError(ValueError):
+class AdsbError(AclmError):
     """Empty or corrupt ADS-B input; the message names the file and the record (line)."""
+
+    error_code = PlanErrorCode.SCENARIO_NOT_LOADED
 
 
 @dataclass

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from aclm_airspace.frames import LocalFrame
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 from aclm_msgs_json.units import FT_TO_M
 
 __all__ = ["Prism", "PolyhedronSet", "PolyhedronError", "prism_from_hexahedron", "prisms_from_geojson", "D_MAX_FT",
@@ -38,8 +39,10 @@ _CONVEX_TOL = 1e-3  # sin of the largest accepted reflex turn (0.06 deg): roundi
 _BOUNDARY_TOL_M = 1e-6
 
 
-class PolyhedronError(ValueError):
+class PolyhedronError(AclmError):
     """A polygon, prism or hexahedron is invalid; the message names the feature."""
+
+    error_code = PlanErrorCode.SCENARIO_NOT_LOADED
 
 
 @dataclass(frozen=True)

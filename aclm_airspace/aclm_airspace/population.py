@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from aclm_airspace.grids import RegularGrid
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 
 __all__ = ["MAX_POP", "DbfError", "DbfTable", "read_dbf", "BlockGroups", "read_block_groups",
            "population_grid", "read_ascii_raster"]
@@ -31,8 +32,10 @@ MAX_POP = 0.00558081203950462  # persons / m^2
 _M_PER_DEG = 111_320.0
 
 
-class DbfError(ValueError):
+class DbfError(AclmError):
     """Corrupt dBASE / raster file; names the file and record."""
+
+    error_code = PlanErrorCode.SCENARIO_NOT_LOADED
 
 
 @dataclass

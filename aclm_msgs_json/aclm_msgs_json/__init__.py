@@ -5,7 +5,7 @@ shipped in :mod:`aclm_msgs_json.schemas`. Units are SI with suffixes (``alt_msl_
 ``speed_mps``, ``course_deg`` true, clockwise from north); times are UNIX seconds
 (``stamp_s``). See ``aclm_msgs_json/README.md``.
 
-Modules: ``codec`` (encode/decode with validation, ``make``), ``error_codes`` (PlanErrorCode,
+Modules: ``codec`` (encode/decode with validation, ``make``), ``error_codes`` (AclmError, PlanErrorCode,
 PlanOutcome, PlanPhase, HandoffStep), ``units`` (the unit conversion factors of all three
 packages), ``convert`` (SI <-> planner units at the edge),
 ``ros_env`` (the ROS environment of every test, script and demo), ``ros_run`` (``ros2 run``
@@ -22,10 +22,11 @@ from aclm_msgs_json.codec import (
     make,
     schema_id,
 )
-from aclm_msgs_json.error_codes import HandoffStep, PlanErrorCode, PlanPhase
+from aclm_msgs_json.error_codes import AclmError, HandoffStep, PlanErrorCode, PlanPhase
 
 __all__ = [
     "SCHEMA_NAMES",
+    "AclmError",
     "HandoffStep",
     "MessageError",
     "PlanErrorCode",

@@ -28,6 +28,8 @@ import jsonschema
 from referencing import Registry, Resource
 from referencing.jsonschema import DRAFT202012
 
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
+
 #: Largest payload accepted, in bytes. A landing plan with 20 000 waypoints is ~3 MB.
 MAX_PAYLOAD_BYTES = 4_000_000
 #: Deepest nesting of arrays/objects accepted (a landing plan needs 5).
@@ -41,9 +43,11 @@ MAX_VERSION_DIGITS = 6
 SCHEMA_BASE = "https://aclm.dev/schemas/"
 
 
-class MessageError(ValueError):
+class MessageError(AclmError):
     """A message broke the contract. ``field`` is a JSON path ("$.state.lat_deg"), ``rule``
     the rule broken ("maximum", "required", "json", "schema", ...)."""
+
+    error_code = PlanErrorCode.INVALID_MESSAGE
 
     def __init__(self, field: str, rule: str, message: str):
         # The text can quote hostile input (a key with a lone surrogate): keep it encodable and short,

@@ -3,6 +3,9 @@
 Codes are grouped in blocks of 100 per package so that a code says who raised it:
 0 = success, 1xx = message/contract errors, 2xx = airspace, 3xx = planner, 4xx = MAVLink
 hand-off. Every status message carries both ``error_code`` and a human ``error_msg``.
+
+:class:`AclmError` is the base of every domain error of the three packages: it carries the
+``error_code`` a node publishes and the human ``message``, so a node catches one type.
 """
 from __future__ import annotations
 
@@ -38,6 +41,30 @@ class PlanErrorCode(IntEnum):
     LINK_TIMEOUT = 401
     MISSION_NACK = 402
     PLAN_INVALID_NOT_UPLOADED = 403
+
+
+class AclmError(ValueError):
+    """Base of every ACLM domain error: bad input or data, with the code a node reports.
+
+    ``error_code`` is a :class:`PlanErrorCode`: the class default, or the one given as
+    ``error_code=`` for this instance. ``message`` is the human text (``str(exc)``). It is a
+    ``ValueError``, so callers that caught the specific errors as ``ValueError`` still do.
+
+    >>> exc = AclmError("state is stale", error_code=PlanErrorCode.STALE_STATE)
+    >>> exc.error_code.name, exc.message, isinstance(exc, ValueError)
+    ('STALE_STATE', 'state is stale', True)
+    """
+
+    error_code: PlanErrorCode = PlanErrorCode.UNKNOWN
+
+    def __init__(self, *args: object, error_code: PlanErrorCode | None = None) -> None:
+        super().__init__(*args)
+        if error_code is not None:
+            self.error_code = PlanErrorCode(error_code)
+
+    @property
+    def message(self) -> str:
+        return str(self)
 
 
 class PlanOutcome(IntEnum):

@@ -78,13 +78,12 @@ def result_summary(res) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    from aclm_airspace.scenario import ScenarioError, load_scenario
-    from aclm_planner.glide.aircraft import AirframeError
+    from aclm_airspace.scenario import load_scenario
     from aclm_planner.planning.planner import Planner
 
     try:
         scn = load_scenario(args.scenario)
-    except (ScenarioError, OSError, ValueError) as exc:
+    except (OSError, ValueError) as exc:  # ScenarioError is an AclmError, hence a ValueError
         print(f"aclm-plan: cannot load scenario {args.scenario!r}: {exc}", file=sys.stderr)
         return 2
     from aclm_planner.glide.reference import glide_factory_for
@@ -92,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
     factory = glide_factory_for(args.scenario, args.glide, args.airframe)
     try:
         planner = Planner(scn, args.airframe, args.campaign, glide_factory=factory)
-    except (AirframeError, OSError, ValueError) as exc:
+    except (OSError, ValueError) as exc:  # AirframeError is an AclmError, hence a ValueError
         print(f"aclm-plan: {exc}", file=sys.stderr)
         return 2
     res = planner.plan((args.lat, args.lon, args.alt_ft, args.course_deg), args.wind, deadline_s=args.deadline)

@@ -24,7 +24,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-from aclm_planner.glide.model import GlideModel, GlideModelError, Wind
+from aclm_planner.glide.model import GlideModel, Wind
 from aclm_planner.glide.reference import ReferenceGlideTables
 from aclm_planner.sites.runways import DEFAULT_DC_REGION, SiteDataError, load_reference_runway_ends, load_runway_ends
 from aclm_planner.sites.selection import CODE_COMPATIBLE, PAPER_OPTIONS, RankedSite, SiteSelectionError, rank_sites
@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         glide, runways, region, options, description = _setup(args, wind)
         ranking = rank_sites(args.lat, args.lon, args.alt_ft, glide, runways, course_deg=args.course_deg % 360.0,
                              options=options, region=region)
-    except (GlideModelError, SiteSelectionError, SiteDataError, ValueError) as exc:
+    except ValueError as exc:  # an AclmError (glide, selection, site data) or a bad --wind
         print(f"aclm-sites: error: {exc}", file=sys.stderr)
         return 1
     rows = [_row(s) for s in ranking.ranked + ranking.unreachable]

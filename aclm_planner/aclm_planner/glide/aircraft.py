@@ -52,6 +52,7 @@ from pathlib import Path
 
 import yaml
 
+from aclm_msgs_json.error_codes import AclmError
 from aclm_planner.units import FT_TO_M, G0_MS2, KT_TO_MS, isa_density_kg_m3
 
 __all__ = ["Airframe", "AirframeError", "load_airframe", "available_airframes", "AIRFRAME_DIR"]
@@ -63,7 +64,7 @@ _REQUIRED = ("name", "description", "provenance", "mass_kg", "wing_area_m2", "cd
 _OPTIONAL = ("v_ref_kt", "density_altitude_ft", "max_wind_kt", "planning_sink_margin", "glide_points")
 
 
-class AirframeError(ValueError):
+class AirframeError(AclmError):
     """An airframe file is missing, unreadable or physically inconsistent."""
 
 

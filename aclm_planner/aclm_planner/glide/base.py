@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aclm_msgs_json.error_codes import PlanErrorCode
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 from aclm_planner.glide.aircraft import Airframe
 from aclm_planner.units import KT_TO_MS, wrap360
 
@@ -20,7 +20,7 @@ __all__ = ["Wind", "GlideBase", "GlideModelError", "WindOutOfRange", "wind_trian
            "both_scalar"]
 
 
-class GlideModelError(ValueError):
+class GlideModelError(AclmError):
     """Invalid input to a glide model (wind, airspeed, course)."""
 
     error_code = PlanErrorCode.UNKNOWN

@@ -55,7 +55,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any
 
-from aclm_msgs_json.error_codes import PlanErrorCode
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 
 MAV_FRAME_GLOBAL_INT = 5
 MAV_CMD_NAV_WAYPOINT = 16
@@ -86,7 +86,7 @@ __all__ = [
 ]
 
 
-class PlanNotUploadable(ValueError):
+class PlanNotUploadable(AclmError):
     """The plan must not reach the vehicle (invalid, provisional where forbidden, malformed).
 
     ``error_code`` is :attr:`PlanErrorCode.PLAN_INVALID_NOT_UPLOADED`; ``reasons`` lists the

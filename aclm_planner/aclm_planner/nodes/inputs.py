@@ -8,16 +8,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from aclm_msgs_json import PlanErrorCode
+from aclm_msgs_json import AclmError, PlanErrorCode
 from aclm_msgs_json.convert import m_to_ft, mps_to_kt
 
 
-class StateInputError(ValueError):
-    """A state the planner must not plan from; ``code`` is the status error code to publish."""
+class StateInputError(AclmError):
+    """A state the planner must not plan from; ``error_code`` is the status error code to publish."""
 
     def __init__(self, code: PlanErrorCode, message: str):
-        super().__init__(message)
-        self.code = code
+        super().__init__(message, error_code=code)
 
 
 @dataclass(frozen=True)

@@ -35,10 +35,10 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from std_msgs.msg import String
 
-from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
+from aclm_msgs_json import AclmError, MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
-from aclm_planner.nodes.inputs import StateInputError, planning_inputs
+from aclm_planner.nodes.inputs import planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 
 #: Emergency ids remembered to plan each one once (a latched emergency is re-delivered to a
@@ -251,8 +251,8 @@ class PlannerNode(LifecycleNode):
             return
         try:
             inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
-        except StateInputError as exc:
-            self._publish_status("failed", exc.code, str(exc), emergency_id)
+        except AclmError as exc:
+            self._publish_status("failed", exc.error_code, exc.message, emergency_id)
             return
         self._seen[emergency_id] = None
         while len(self._seen) > SEEN_EMERGENCIES:
@@ -369,7 +369,7 @@ class PlannerNode(LifecycleNode):
             payload = result.to_message(plan_id=plan_id, provisional=provisional)
             payload["emergency_id"] = emergency_id
             msg = encode(payload)  # encode re-validates the whole payload
-        except (MessageError, ValueError) as exc:  # the contract is a safety net: report, never publish garbage
+        except ValueError as exc:  # MessageError, or a bad value: the contract is a safety net, never publish garbage
             self.get_logger().error(f"plan {plan_id} broke the message contract: {exc}")
             if not finish or self._finish_job(job):
                 self._publish_status("failed", PlanErrorCode.VALIDATION_FAILED, f"plan message invalid: {exc}",

@@ -15,10 +15,10 @@ from typing import Any
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode
+from aclm_msgs_json import AclmError, MessageError, PlanErrorCode, decode, encode
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, STATE_QOS
-from aclm_planner.nodes.inputs import StateInputError, planning_inputs
+from aclm_planner.nodes.inputs import planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 from aclm_planner.nodes.site_messages import ranked_sites_payload
 
@@ -80,15 +80,15 @@ class SiteSelectionNode(Node):
         self.rank_and_publish(payload["state"], payload["emergency_id"])
 
     def rank_and_publish(self, state: dict, emergency_id: str) -> bool:
-        from aclm_planner.glide.model import GlideModel, GlideModelError
-        from aclm_planner.sites.selection import InvalidState, StateOutsideRegion, rank_sites
+        from aclm_planner.glide.model import GlideModel
+        from aclm_planner.sites.selection import rank_sites
 
         try:
             inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
             glide = GlideModel(self.airframe, inputs.wind)
             ranking = rank_sites(inputs.state.lat_deg, inputs.state.lon_deg, inputs.state.alt_ft, glide,
                                  self.runways, course_deg=inputs.state.course_deg, region=self.scenario.region)
-        except (StateInputError, GlideModelError, InvalidState, StateOutsideRegion) as exc:
+        except AclmError as exc:  # bad state, wind or region: a warning, the node keeps running
             self._warn_once(f"rank:{type(exc).__name__}", f"cannot rank sites: {exc}")
             self.diag.set("warn", f"cannot rank sites: {exc}")
             return False

@@ -26,6 +26,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 from aclm_planner.mavlink.mission import (
     FIRST_FLOWN_SEQ,
     MAV_CMD_DO_CHANGE_SPEED,
@@ -49,8 +50,10 @@ _POSITIONAL = (MAV_CMD_NAV_WAYPOINT, MAV_CMD_NAV_LAND)
 MAX_SPEED_MPS = 100.0
 
 
-class MissionNotFlyable(ValueError):
+class MissionNotFlyable(AclmError):
     """The accepted mission cannot be flown; ``reason`` says why."""
+
+    error_code = PlanErrorCode.MISSION_NACK
 
     def __init__(self, reason: str):
         super().__init__(reason)

@@ -47,6 +47,7 @@ from typing import Any
 
 import numpy as np
 
+from aclm_msgs_json.error_codes import AclmError
 from aclm_planner.sites.approach import WGS84
 from aclm_planner.units import FT_TO_M, wrap360
 
@@ -71,7 +72,7 @@ class SiteDataWarning(UserWarning):
     """A runway record was dropped or repaired; the message names it."""
 
 
-class SiteDataError(ValueError):
+class SiteDataError(AclmError):
     """A site source is unreadable or yields no usable runway end."""
 
 

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from aclm_msgs_json.error_codes import PlanErrorCode
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 from aclm_planner.dubins.baseline import dubins_reach
 from aclm_planner.glide.tables import tables_for
 from aclm_planner.problem import SiteProblem
@@ -50,7 +50,7 @@ REACH_TESTS = ("dubins", "straight", "bg_course0")
 MAX_ALTITUDE_FT = 45000.0  #: highest state altitude accepted (ft MSL); a C182 glide starts far lower
 
 
-class SiteSelectionError(ValueError):
+class SiteSelectionError(AclmError):
     """Base of the selection errors; ``error_code`` is the PlanErrorCode to report."""
 
     error_code = PlanErrorCode.UNKNOWN
