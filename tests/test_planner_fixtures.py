@@ -7,11 +7,11 @@ checks the fixture itself.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
 from types import SimpleNamespace
 
 import numpy as np
 
+from aclm_airspace.cost import Region
 from aclm_airspace.frames import LocalFrame
 from aclm_airspace.grids import RegularGrid
 from aclm_planner.sites.runways import RunwayEnd
@@ -24,15 +24,6 @@ RUNWAY = RunwayEnd(airport_ident="KTST", airport_name="Test field", runway_ident
 RUNWAY_B = RunwayEnd(airport_ident="KTSB", airport_name="Second field", runway_ident="06", lat_deg=38.75,
                      lon_deg=-76.95, elevation_ft=120.0, heading_deg=60.0, length_ft=3000.0, width_ft=60.0,
                      commercial=False, military=False, surface="ASP", source="test")
-
-
-@dataclass
-class _Box:
-    lat_min_deg: float
-    lat_max_deg: float
-    lon_min_deg: float
-    lon_max_deg: float
-    alt_max_ft: float = 12000.0
 
 
 class _Nofly:
@@ -49,7 +40,7 @@ class _Nofly:
 
 def synthetic_scenario() -> SimpleNamespace:
     frame = LocalFrame(LAT0, LON0)
-    region = _Box(38.55, 39.15, -77.40, -76.70)
+    region = Region(38.55, 39.15, -77.40, -76.70, 12000.0)
     # traffic: 30 x 30 x 10 cells of the region, a blob south-east of the field below 6000 ft
     lat_e = np.linspace(region.lat_min_deg, region.lat_max_deg, 31)
     lon_e = np.linspace(region.lon_min_deg, region.lon_max_deg, 31)

@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
+from aclm_airspace.cost import Region
 from aclm_planner.sites.runways import (
     DEFAULT_DC_REGION,
-    BBox,
     SiteDataError,
     SiteDataWarning,
     designator_from_heading,
@@ -97,7 +97,7 @@ def test_ourairports__unrepairable_record_dropped_with_warning(tmp_path, line, m
 
 
 def test_ourairports__overrides_and_limits():
-    box = BBox(38.8, 38.9, -77.1, -77.0)
+    box = Region(38.8, 38.9, -77.1, -77.0)
     ends = load_ourairports_runway_ends(box, military_overrides={"KDCA": True}, commercial_overrides={"KDCA": False})
     assert ends and all(e.military and not e.commercial for e in ends)
     assert load_ourairports_runway_ends(box, min_length_ft=8000) == []

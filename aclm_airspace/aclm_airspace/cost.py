@@ -43,7 +43,18 @@ class CostWeights:
 
 @dataclass(frozen=True)
 class Region:
-    """Scenario box: WGS84 degrees and feet MSL."""
+    """A lat/lon box with a ceiling, WGS84 degrees and feet MSL: the scenario region, a site-search box.
+
+    The one box type of the three packages (the planner imports it from here). Its
+    :meth:`contains` is the one inside-the-box test: bounds inclusive, horizontal only
+    without ``alt_ft``.
+
+    >>> box = Region(38.0, 39.0, -78.0, -77.0)
+    >>> [bool(box.contains(39.05, -77.5, margin_deg=m)) for m in (0.0, 0.1)]
+    [False, True]
+    >>> box.contains(np.array([38.5, 38.5]), np.array([-77.5, -77.5]), np.array([5000.0, 12000.0])).tolist()
+    [True, False]
+    """
 
     lat_min_deg: float
     lat_max_deg: float
@@ -63,9 +74,21 @@ class Region:
         """(lat_min, lat_max, lon_min, lon_max, 0, alt_max_ft)."""
         return (self.lat_min_deg, self.lat_max_deg, self.lon_min_deg, self.lon_max_deg, 0.0, self.alt_max_ft)
 
-    def contains(self, lat: np.ndarray, lon: np.ndarray, alt_ft: np.ndarray) -> np.ndarray:
-        return ((lat >= self.lat_min_deg) & (lat <= self.lat_max_deg) & (lon >= self.lon_min_deg)
-                & (lon <= self.lon_max_deg) & (alt_ft <= self.alt_max_ft) & (alt_ft >= ALT_MIN_FT))
+    def contains(self, lat: ArrayLike, lon: ArrayLike, alt_ft: ArrayLike | None = None, *,
+                 margin_deg: float = 0.0) -> np.ndarray:
+        """Inside (or on) the box: numpy bools of the broadcast shape of the inputs (a scalar for scalars).
+
+        ``lat``/``lon`` WGS84 degrees; ``alt_ft`` feet MSL, checked against
+        ``[ALT_MIN_FT, alt_max_ft]`` when given; ``margin_deg`` widens the box by that many
+        degrees on each side (horizontal only).
+        """
+        lat, lon = np.asarray(lat), np.asarray(lon)
+        inside = ((lat >= self.lat_min_deg - margin_deg) & (lat <= self.lat_max_deg + margin_deg)
+                  & (lon >= self.lon_min_deg - margin_deg) & (lon <= self.lon_max_deg + margin_deg))
+        if alt_ft is not None:
+            alt_ft = np.asarray(alt_ft)
+            inside = inside & (alt_ft <= self.alt_max_ft) & (alt_ft >= ALT_MIN_FT)
+        return inside
 
 
 @dataclass

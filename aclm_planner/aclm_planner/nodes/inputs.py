@@ -42,7 +42,7 @@ def planning_inputs(state: dict, scenario: Any, default_wind_kt: float, default_
     lat, lon = float(state["lat_deg"]), float(state["lon_deg"])
     alt_ft = m_to_ft(float(state["alt_msl_m"]))
     region = scenario.region
-    if not (region.lat_min_deg <= lat <= region.lat_max_deg and region.lon_min_deg <= lon <= region.lon_max_deg):
+    if not region.contains(lat, lon):
         raise StateInputError(
             PlanErrorCode.STATE_OUTSIDE_REGION,
             f"state ({lat:.5f}, {lon:.5f}) is outside the scenario region "

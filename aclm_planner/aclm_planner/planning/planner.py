@@ -190,8 +190,7 @@ class Planner:
         if not (isinstance(deadline_s, (int, float)) and math.isfinite(deadline_s) and deadline_s > 0):
             return PlanResult(None, PlanErrorCode.TIMEOUT, f"deadline {deadline_s!r} s leaves no time to plan")
         reg = getattr(self.scenario, "region", None)
-        if reg is not None and not (reg.lat_min_deg <= lat <= reg.lat_max_deg
-                                    and reg.lon_min_deg <= lon <= reg.lon_max_deg):
+        if reg is not None and not reg.contains(lat, lon):
             return PlanResult(None, PlanErrorCode.STATE_OUTSIDE_REGION,
                               f"state ({lat:.5f}, {lon:.5f}) outside the scenario region")
         if not isinstance(wind, Wind):

@@ -47,11 +47,12 @@ from typing import Any
 
 import numpy as np
 
+from aclm_airspace.cost import Region
 from aclm_msgs_json.error_codes import AclmError
 from aclm_planner.sites.approach import WGS84
 from aclm_planner.units import FT_TO_M, wrap360
 
-__all__ = ["RunwayEnd", "BBox", "SiteDataWarning", "SiteDataError", "load_runway_ends",
+__all__ = ["RunwayEnd", "SiteDataWarning", "SiteDataError", "load_runway_ends",
            "load_ourairports_runway_ends", "load_reference_runway_ends", "designator_from_heading",
            "DEFAULT_DC_REGION", "HARD_SURFACE_TOKENS", "MILITARY_KEYWORDS", "REFERENCE_AIRPORTS"]
 
@@ -76,18 +77,8 @@ class SiteDataError(AclmError):
     """A site source is unreadable or yields no usable runway end."""
 
 
-@dataclass(frozen=True)
-class BBox:
-    """Latitude/longitude box, WGS84 degrees (any object with these four attributes will do)."""
-
-    lat_min_deg: float
-    lat_max_deg: float
-    lon_min_deg: float
-    lon_max_deg: float
-
-
 #: the D.C. box of the reference heatmaps (used when no scenario supplies a region)
-DEFAULT_DC_REGION = BBox(38.35, 39.35, -77.68, -76.40)
+DEFAULT_DC_REGION = Region(38.35, 39.35, -77.68, -76.40)
 
 
 @dataclass(frozen=True)
@@ -114,10 +105,6 @@ class RunwayEnd:
     def label(self) -> str:
         """Short name for tables and messages, e.g. ``"KDCA 33"``."""
         return f"{self.airport_ident} {self.runway_ident}"
-
-
-def _in_box(region: Any, lat: float, lon: float) -> bool:
-    return region.lat_min_deg <= lat <= region.lat_max_deg and region.lon_min_deg <= lon <= region.lon_max_deg
 
 
 def is_hard_surface(surface: str) -> bool:
@@ -237,7 +224,7 @@ def load_ourairports_runway_ends(region: Any = DEFAULT_DC_REGION, *, min_length_
 
     Parameters
     ----------
-    region : object with lat_min_deg, lat_max_deg, lon_min_deg, lon_max_deg (e.g. Region, BBox)
+    region : Region (only its lat/lon box is used)
     min_length_ft, min_width_ft : runway limits, ft
     hard_surface_only : apply the hard-surface filter (module docstring)
     military_overrides, commercial_overrides : airport ident -> flag, applied after derivation
@@ -257,8 +244,7 @@ def load_ourairports_runway_ends(region: Any = DEFAULT_DC_REGION, *, min_length_
         lat, lon = _num(ap.get("latitude_deg")), _num(ap.get("longitude_deg"))
         if lat is None or lon is None or ap.get("type") not in _AIRPORT_TYPES or ap.get("ident") in excluded:
             continue
-        if (region.lat_min_deg - margin <= lat <= region.lat_max_deg + margin
-                and region.lon_min_deg - margin <= lon <= region.lon_max_deg + margin):
+        if region.contains(lat, lon, margin_deg=margin):
             airports[ap["id"]] = ap
     result = []
     for row in _read_csv_gz(str(folder / "runways.csv.gz")):
@@ -274,7 +260,7 @@ def load_ourairports_runway_ends(region: Any = DEFAULT_DC_REGION, *, min_length_
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             ends = _repair_runway(row, _num(ap.get("elevation_ft")), ap.get("name", ""))
-        if _in_box(region, float(ap["latitude_deg"]), float(ap["longitude_deg"])):  # else not ours to report
+        if region.contains(float(ap["latitude_deg"]), float(ap["longitude_deg"])):  # else not ours to report
             for item in caught:
                 warnings.warn(item.message, item.category, stacklevel=2)
         if ends is None or ends[0]["length"] < min_length_ft or ends[0]["width"] < min_width_ft:
@@ -284,7 +270,7 @@ def load_ourairports_runway_ends(region: Any = DEFAULT_DC_REGION, *, min_length_
         military = military_overrides.get(ident, is_military_name(ap.get("name", "")))
         commercial = commercial_overrides.get(ident, ap.get("scheduled_service") == "yes")
         for end in ends:
-            if not _in_box(region, end["lat"], end["lon"]):
+            if not region.contains(end["lat"], end["lon"]):
                 continue
             result.append(RunwayEnd(
                 airport_ident=ident, airport_name=ap.get("name", ""),
@@ -335,7 +321,7 @@ def load_reference_runway_ends(path: str | Path, *, magnetic_variation_deg: floa
     if designators_from_ourairports:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", SiteDataWarning)  # only used for names; VKX has no coordinates
-            box = BBox(38.5, 39.2, -77.4, -76.6)
+            box = Region(38.5, 39.2, -77.4, -76.6)
             for end in load_ourairports_runway_ends(box, min_length_ft=0, min_width_ft=0, hard_surface_only=False):
                 candidates.setdefault(end.airport_ident, []).append(end)
     ends = []

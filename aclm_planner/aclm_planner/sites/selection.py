@@ -190,8 +190,7 @@ def _validate_state(lat_deg: float, lon_deg: float, alt_ft: float, region: Any) 
         raise InvalidState(f"state position ({lat_deg}, {lon_deg}) is not a WGS84 position")
     if not 0 <= alt_ft <= MAX_ALTITUDE_FT:
         raise InvalidState(f"state altitude {alt_ft} ft MSL outside 0..{MAX_ALTITUDE_FT:.0f} ft")
-    if region is not None and not (region.lat_min_deg <= lat_deg <= region.lat_max_deg
-                                   and region.lon_min_deg <= lon_deg <= region.lon_max_deg):
+    if region is not None and not region.contains(lat_deg, lon_deg):
         raise StateOutsideRegion(
             f"state ({lat_deg:.5f}, {lon_deg:.5f}) outside the region {region.lat_min_deg}..{region.lat_max_deg} N, "
             f"{region.lon_min_deg}..{region.lon_max_deg} E")
