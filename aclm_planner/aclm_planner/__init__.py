@@ -17,7 +17,8 @@ Subpackages, by concept (``docs/ARCHITECTURE.md`` has the diagram):
 * ``bench`` - the benchmark harness (``aclm-bench``).
 
 Top-level modules, the vocabulary the subpackages share: ``units`` (conversions and
-constants), ``paths`` (segments, flight paths, densification and time sampling), ``problem``
-(``SiteProblem``, the per-site problem of search, Dubins and site selection, and their glide
-helpers), ``validate`` (the independent plan validator).
+constants), ``state`` (``AircraftState``, the one aircraft state), ``paths`` (segments,
+flight paths, densification and time sampling), ``problem`` (``SiteProblem``, the per-site
+problem of search, Dubins and site selection, and their glide helpers), ``validate`` (the
+independent plan validator).
 """

@@ -25,6 +25,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from aclm_planner.bench.halton import halton
+from aclm_planner.state import AircraftState
 from aclm_planner.units import FT_TO_M
 
 __all__ = ["SamplingBox", "InitialState", "SampledCases", "ScenarioCaseFilter", "sample_cases", "box_for_region",
@@ -107,6 +108,11 @@ class InitialState:
     lon_deg: float
     alt_ft: float
     course_deg: float
+
+    @property
+    def aircraft(self) -> AircraftState:
+        """The state the planner plans from (the case numbers stripped)."""
+        return AircraftState(self.lat_deg, self.lon_deg, self.alt_ft, self.course_deg)
 
 
 @dataclass

@@ -175,12 +175,10 @@ def _init_worker(config: BenchConfig, scenario: Any = None, planner: Any = None)
 
 
 def _plan_case(state: InitialState) -> CaseRecord:
-    from aclm_planner.planning.planner import AircraftState
-
     if _WORKER.get("error") is not None:
         raise RuntimeError(f"worker set-up failed: {_WORKER['error']!r}") from _WORKER["error"]
     planner, config = _WORKER["planner"], _WORKER["config"]
-    aircraft = AircraftState((state.lat_deg, state.lon_deg, state.alt_ft, state.course_deg))
+    aircraft = state.aircraft
     t0 = time.perf_counter()
     try:
         result = planner.plan(aircraft, _WORKER["wind"], deadline_s=config.deadline_s)

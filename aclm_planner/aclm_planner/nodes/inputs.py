@@ -10,6 +10,7 @@ from typing import Any
 
 from aclm_msgs_json import AclmError, PlanErrorCode
 from aclm_msgs_json.convert import m_to_ft, mps_to_kt
+from aclm_planner.state import AircraftState
 
 
 class StateInputError(AclmError):
@@ -20,18 +21,8 @@ class StateInputError(AclmError):
 
 
 @dataclass(frozen=True)
-class StateFt:
-    """Aircraft state in the planner's units: WGS84 degrees, feet MSL, course degrees true."""
-
-    lat_deg: float
-    lon_deg: float
-    alt_ft: float
-    course_deg: float
-
-
-@dataclass(frozen=True)
 class PlanningInputs:
-    state: StateFt
+    state: AircraftState
     wind: Any  # aclm_planner.glide.model.Wind
     stamp_s: float
 
@@ -54,5 +45,5 @@ def planning_inputs(state: dict, scenario: Any, default_wind_kt: float, default_
         wind_obj = Wind(mps_to_kt(float(wind["speed_mps"])), float(wind["from_deg"]) % 360.0)
     else:
         wind_obj = Wind(default_wind_kt, default_wind_from_deg % 360.0)
-    aircraft = StateFt(lat_deg=lat, lon_deg=lon, alt_ft=alt_ft, course_deg=float(state["course_deg"]) % 360.0)
+    aircraft = AircraftState(lat_deg=lat, lon_deg=lon, alt_ft=alt_ft, course_deg=float(state["course_deg"]) % 360.0)
     return PlanningInputs(aircraft, wind_obj, float(state["stamp_s"]))

@@ -47,6 +47,7 @@ from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoin
 from aclm_planner.risk.metrics import RiskEvaluator
 from aclm_planner.search.driver import GradientSearch, SearchOptions
 from aclm_planner.sites.selection import SiteSelectionError, rank_sites
+from aclm_planner.state import AircraftState
 from aclm_planner.validate import validate_plan
 
 __all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState", "AnytimeOptions", "SINGLE_SHOT"]
@@ -107,17 +108,6 @@ DEFAULT_PORTFOLIO_OVERRIDES: tuple[dict, ...] = ({"altitude_weight": "square"}, 
 #: One search, first goal only: the method as published (no anytime improvement).
 SINGLE_SHOT = AnytimeOptions(budget_pops=1, budget_s=1e9, continue_after_goal=False, portfolio=(), tail_shortcuts=0,
                              rescue=())
-
-
-class AircraftState(tuple):
-    """(lat_deg, lon_deg, alt_ft, course_deg); any 4-sequence or object with those attributes works."""
-
-
-def _state_tuple(state) -> tuple[float, float, float, float]:
-    if all(hasattr(state, k) for k in ("lat_deg", "lon_deg", "alt_ft", "course_deg")):
-        return float(state.lat_deg), float(state.lon_deg), float(state.alt_ft), float(state.course_deg)
-    lat, lon, alt, crs = state
-    return float(lat), float(lon), float(alt), float(crs)
 
 
 class Planner:
@@ -182,7 +172,7 @@ class Planner:
 
     def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0) -> PlanResult:
         try:
-            lat, lon, alt, crs = _state_tuple(state)
+            lat, lon, alt, crs = AircraftState.of(state)
         except (TypeError, ValueError) as exc:
             return PlanResult(None, PlanErrorCode.INVALID_MESSAGE, f"state is not (lat, lon, alt_ft, course): {exc}")
         if not all(math.isfinite(v) for v in (lat, lon, alt, crs)):
