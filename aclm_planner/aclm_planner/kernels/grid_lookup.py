@@ -16,6 +16,9 @@
   (Snyder 1987, eq. 3-5; coefficients a2..a8 in ``frame_params``), summed by Clenshaw:
   within 5e-11 deg of LocalFrame (tested) at a third of the cost (~0.17 us per point).
 
+* :func:`pack_scenario` packs a scenario's four grids and its frame for every kernel
+  (the search driver and the risk sampler share it).
+
 All are tested against the Python originals (``tests/test_search.py``).
 """
 from __future__ import annotations
@@ -25,7 +28,8 @@ import math
 import numpy as np
 from numba import njit
 
-__all__ = ["grid_params", "frame_params", "grid_value", "grid_value_at", "grid_value_masked", "zero_between",
+__all__ = ["SCENARIO_LAYERS", "grid_params", "frame_params", "pack_scenario", "grid_value", "grid_value_at",
+           "grid_value_masked", "zero_between",
            "occupancy", "masks_for", "local_to_geodetic", "BLOCK_SHIFT"]
 
 BLOCK_SHIFT = 3  #: occupancy blocks of 2^3 = 8 grid steps per axis (~25 kB masks for the reference Xi grids)
@@ -36,6 +40,31 @@ def grid_params(grid) -> np.ndarray:
     return np.array([grid.lat0_deg, grid.dlat_deg, grid.lon0_deg, grid.dlon_deg, grid.alt0_ft, grid.dalt_ft,
                      grid.nlat, grid.nlon, grid.nalt, 0.0 if grid.kind == "cell" else 1.0,
                      grid.outside_value], dtype=np.float64)
+
+
+#: the scenario grids every kernel reads, in the order of :func:`pack_scenario`
+SCENARIO_LAYERS = ("traffic", "corridor_xi", "nofly_xi", "population")
+
+
+def pack_scenario(scenario) -> tuple[np.ndarray, tuple[np.ndarray, ...], np.ndarray]:
+    """A scenario's grids and frame as the kernels take them (search and risk alike).
+
+    Returns ``(grids, values, fp)``: ``grids`` float64 (4, 11), one :func:`grid_params` row per
+    layer of :data:`SCENARIO_LAYERS`; ``values`` their value arrays, C-contiguous float32 (the
+    dtype the compiled scenario stores, so packing copies nothing); ``fp`` the
+    :func:`frame_params` (14,). An absent layer (``None``) is a 1x1x1 grid of 0 whose axes have
+    zero steps, so every look-up returns 0.
+    """
+    rows, values = [], []
+    for name in SCENARIO_LAYERS:
+        grid = getattr(scenario, name, None)
+        if grid is None:
+            rows.append(np.array([0, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0.0]))
+            values.append(np.zeros((1, 1, 1), dtype=np.float32))
+        else:
+            rows.append(grid_params(grid))
+            values.append(np.ascontiguousarray(grid.values, dtype=np.float32))
+    return np.vstack(rows), tuple(values), frame_params(scenario.frame)
 
 
 def frame_params(frame) -> np.ndarray:

@@ -34,7 +34,7 @@ import numpy as np
 
 from aclm_planner.glide.model import GlideModel
 from aclm_planner.kernels import risk_integrals as RK
-from aclm_planner.kernels.grid_lookup import frame_params, grid_params, masks_for
+from aclm_planner.kernels.grid_lookup import masks_for, pack_scenario
 from aclm_planner.paths import FT_PER_S_PER_KT, Segment
 from aclm_planner.units import FT_TO_M
 
@@ -222,17 +222,8 @@ def _packed(scenario) -> _Packed:
     hit = _PACKED.get(id(scenario))
     if hit is not None and hit[0] is scenario:
         return hit[1]
-    rows, vals = [], []
-    for name in ("traffic", "corridor_xi", "nofly_xi", "population"):
-        g = getattr(scenario, name, None)
-        if g is None:  # a broadcast 1x1x1 grid of 0
-            rows.append(np.array([0, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0.0]))
-            vals.append(np.zeros((1, 1, 1)))
-        else:
-            rows.append(grid_params(g))
-            vals.append(np.ascontiguousarray(g.values))
-    pk = _Packed(np.vstack(rows), tuple(vals), (masks_for(vals[1]), masks_for(vals[2])),
-                 frame_params(scenario.frame))
+    grids, vals, fp = pack_scenario(scenario)
+    pk = _Packed(grids, vals, (masks_for(vals[1]), masks_for(vals[2])), fp)
     if len(_PACKED) > 8:
         _PACKED.clear()
     _PACKED[id(scenario)] = (scenario, pk)

@@ -68,7 +68,7 @@ from aclm_planner.dubins.baseline import append_final_approach, csc_segments
 from aclm_planner.glide.tables import tables_for
 from aclm_planner.kernels import search_expand as K
 from aclm_planner.kernels.dubins_csc import shortest_csc
-from aclm_planner.kernels.grid_lookup import frame_params, grid_params
+from aclm_planner.kernels.grid_lookup import pack_scenario
 from aclm_planner.paths import FT_PER_S_PER_KT, FlightPath, PathBuilder
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt
 from aclm_planner.sites.approach import THRESHOLD_CROSSING_HEIGHT_FT as TCH_FT
@@ -154,27 +154,12 @@ class SearchOptions:
                 raise ValueError(f"SearchOptions.{name} must be > 0 ft or None, got {v!r}")
 
 
-def _dummy_grid() -> tuple[np.ndarray, np.ndarray]:
-    return (np.array([0, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0.0]), np.zeros((1, 1, 1), dtype=np.float32))
-
-
 class PackedAirspace:
     """Scenario grids and frame packed for the kernel (built once per scenario)."""
 
     def __init__(self, scenario):
         self.scenario = scenario
-        rows, vals = [], []
-        for name in ("traffic", "corridor_xi", "nofly_xi", "population"):
-            g = getattr(scenario, name, None)
-            if g is None:
-                p, v = _dummy_grid()
-            else:
-                p, v = grid_params(g), np.ascontiguousarray(g.values, dtype=np.float32)
-            rows.append(p)
-            vals.append(v)
-        self.grids = np.vstack(rows)
-        self.vals = tuple(vals)
-        self.fp = frame_params(scenario.frame)
+        self.grids, self.vals, self.fp = pack_scenario(scenario)
         w = scenario.weights
         self.weights = (float(w.kappa), float(w.corridor), float(w.nofly))
         lat_c = math.radians(scenario.frame.lat0_deg)
