@@ -12,7 +12,7 @@ from aclm_airspace.grids import RegularGrid
 from aclm_planner.glide.model import GlideModel, Wind
 from aclm_planner.kernels.grid_lookup import frame_params, grid_params, grid_value, local_to_geodetic
 from aclm_planner.planning.build import build_problem
-from aclm_planner.search.driver import GradientSearch
+from aclm_planner.search.driver import GradientSearch, SearchStatus
 from aclm_planner.sites.approach import THRESHOLD_CROSSING_HEIGHT_FT
 from aclm_planner.sites.selection import rank_sites
 
@@ -67,7 +67,7 @@ def test_search_finds_the_runway_and_chunks_do_not_change_the_result(setup):
     gs = GradientSearch(scn, "airspace")
     one = _solve(gs, problem, 100000)
     many = _solve(gs, problem, 7)
-    assert one.status == 1 and many.status == 1
+    assert one.status is SearchStatus.GOAL and many.status is SearchStatus.GOAL
     assert one.expansions == many.expansions and one.node_chain() == many.node_chain()
     path = one.path()
     hs = [s.h0_ft for s in path.segments] + [path.end_pose()[3]]
@@ -98,7 +98,7 @@ def test_iteration_limit_is_reported(setup):
     from aclm_planner.search.driver import SearchOptions
 
     run = _solve(GradientSearch(scn, options=SearchOptions(max_expansions=20)), problem, 1000)
-    assert run.status == 2 and run.expansions == 20
+    assert run.status is SearchStatus.ITERATION_LIMIT and run.expansions == 20
 
 
 def test_masked_lookup_and_zero_boxes_match_plain_lookup():

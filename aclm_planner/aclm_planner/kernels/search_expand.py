@@ -18,7 +18,8 @@ length), ga (weighted integral of the creating leg), ha (look-ahead at the node)
 ``hf``/``hi``: heap keys f and node ids; ``keys``: open-addressing hash of
 (cell x, cell y, k, altitude bin); ``st`` int64: n_nodes, heap size, pops, status, goal.
 ``out`` float64 (16,): final turn of the goal node (see :func:`final_turn`).
-Status: 0 running, 1 goal found, 2 iteration limit, 3 open list exhausted.
+Status: 0 running, 1 goal found, 2 iteration limit, 3 open list exhausted (the values of
+:class:`aclm_planner.search.driver.SearchStatus`, which the Python side uses).
 
 Numba's on-disk cache is keyed on this file only; :mod:`aclm_planner.kernels.cache` drops this
 module's cache when ``grid_lookup.py`` or ``dubins_csc.py`` (inlined here) change.

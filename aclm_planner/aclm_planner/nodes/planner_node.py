@@ -35,7 +35,7 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackReturn
 from std_msgs.msg import String
 
-from aclm_msgs_json import AclmError, MessageError, PlanErrorCode, decode, encode, make
+from aclm_msgs_json import AclmError, MessageError, PlanErrorCode, PlanPhase, decode, encode, make
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.nodes.inputs import planning_inputs
@@ -109,7 +109,7 @@ class PlannerNode(LifecycleNode):
         self.create_subscription(String, "aircraft/state", self._on_state, STATE_QOS,
                                  event_callbacks=SubscriptionEventCallbacks(deadline=self._on_state_deadline))
         self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
-        self._publish_status("unconfigured", PlanErrorCode.NOT_READY, "node created, not configured")
+        self._publish_status(PlanPhase.UNCONFIGURED, PlanErrorCode.NOT_READY, "node created, not configured")
         self._worker = threading.Thread(target=self._work, daemon=True, name="planner-worker")
         self._worker.start()
         self.create_timer(1.0, self._check_state_stream)
@@ -132,7 +132,8 @@ class PlannerNode(LifecycleNode):
             self.diag.set(level, message, **values)
 
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
-        self._publish_status("warming_up", PlanErrorCode.NOT_READY, "loading scenario and warming up the planner")
+        self._publish_status(PlanPhase.WARMING_UP, PlanErrorCode.NOT_READY,
+                             "loading scenario and warming up the planner")
         self.state.set("configuring", False, "loading scenario and warming up the planner", PlanErrorCode.NOT_READY)
         self._set_diag("warn", "warming up")
         t0 = time.monotonic()
@@ -145,7 +146,7 @@ class PlannerNode(LifecycleNode):
         except Exception as exc:  # noqa: BLE001 - any load failure is reported, node stays unconfigured
             self.planner = self.scenario = None  # nothing half-built stays behind
             self.get_logger().error(f"configure failed: {exc}")
-            self._publish_status("failed", PlanErrorCode.SCENARIO_NOT_LOADED, f"configure failed: {exc}")
+            self._publish_status(PlanPhase.FAILED, PlanErrorCode.SCENARIO_NOT_LOADED, f"configure failed: {exc}")
             self.state.set("unconfigured", False, f"configure failed: {exc}", PlanErrorCode.SCENARIO_NOT_LOADED)
             self._set_diag("error", f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE
@@ -158,7 +159,7 @@ class PlannerNode(LifecycleNode):
     def on_activate(self, state: LifecycleState) -> TransitionCallbackReturn:
         self._active = True
         result = super().on_activate(state)
-        self._publish_status("ready", PlanErrorCode.NONE, "ready for emergencies")
+        self._publish_status(PlanPhase.READY, PlanErrorCode.NONE, "ready for emergencies")
         deferred, self._deferred = self._deferred, None
         if deferred is not None:  # e.g. the latched emergency a restarted planner got while warming up
             self.get_logger().info("planning the emergency that arrived before activation")
@@ -213,18 +214,18 @@ class PlannerNode(LifecycleNode):
             payload = decode(msg, expect="emergency")
         except MessageError as exc:
             self.get_logger().warning(f"rejecting malformed emergency: {exc}")
-            self._publish_status("failed", PlanErrorCode.INVALID_MESSAGE, f"malformed emergency: {exc}")
+            self._publish_status(PlanPhase.FAILED, PlanErrorCode.INVALID_MESSAGE, f"malformed emergency: {exc}")
             return
         emergency_id = payload["emergency_id"]
         now = time.time()
         future_s = max(float(payload["stamp_s"]), float(payload["state"]["stamp_s"])) - now
         if future_s > self.max_future_stamp_s:
-            self._publish_status("failed", PlanErrorCode.INVALID_MESSAGE,
+            self._publish_status(PlanPhase.FAILED, PlanErrorCode.INVALID_MESSAGE,
                                  f"emergency stamped {future_s:.3g} s in the future (max_future_stamp_s = "
                                  f"{self.max_future_stamp_s:.1f} s): refused", emergency_id)
             return
         if now - float(payload["stamp_s"]) > self.emergency_max_age_s:
-            self._publish_status("failed", PlanErrorCode.STALE_STATE,
+            self._publish_status(PlanPhase.FAILED, PlanErrorCode.STALE_STATE,
                                  f"emergency declared {now - float(payload['stamp_s']):.0f} s ago "
                                  f"(emergency_max_age_s = {self.emergency_max_age_s:.0f} s): not planned", emergency_id)
             return
@@ -233,7 +234,7 @@ class PlannerNode(LifecycleNode):
             return
         if not self._active or self.planner is None:
             self._deferred = msg
-            self._publish_status("warming_up", PlanErrorCode.NOT_READY,
+            self._publish_status(PlanPhase.WARMING_UP, PlanErrorCode.NOT_READY,
                                  "planner not active yet: planned as soon as it is, unless a newer one comes",
                                  emergency_id)
             return
@@ -245,14 +246,14 @@ class PlannerNode(LifecycleNode):
         if age_s > self.stale_state_s:
             # An aircraft gliding at ~90 kt moves ~46 m and sinks ~8 ft per second: a plan from an
             # old state starts somewhere the aircraft no longer is.
-            self._publish_status("failed", PlanErrorCode.STALE_STATE,
+            self._publish_status(PlanPhase.FAILED, PlanErrorCode.STALE_STATE,
                                  f"newest state is {age_s:.1f} s old (stale_state_s = {self.stale_state_s:.1f} s):"
                                  " not planning from it", emergency_id)
             return
         try:
             inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
         except AclmError as exc:
-            self._publish_status("failed", exc.error_code, exc.message, emergency_id)
+            self._publish_status(PlanPhase.FAILED, exc.error_code, exc.message, emergency_id)
             return
         self._seen[emergency_id] = None
         while len(self._seen) > SEEN_EMERGENCIES:
@@ -265,8 +266,8 @@ class PlannerNode(LifecycleNode):
             self._next = (job, inputs)  # a job still waiting is simply replaced
             self._wake.notify_all()
         if old is not None:
-            self._publish_status("superseded", PlanErrorCode.SUPERSEDED, f"superseded by emergency {emergency_id}",
-                                 old.emergency_id)
+            self._publish_status(PlanPhase.SUPERSEDED, PlanErrorCode.SUPERSEDED,
+                                 f"superseded by emergency {emergency_id}", old.emergency_id)
 
     def _work(self) -> None:
         """The planning thread: one search at a time, always the newest job."""
@@ -301,15 +302,15 @@ class PlannerNode(LifecycleNode):
             if job is not None:
                 job.cancel.set()
         if job is not None:
-            phase = "superseded" if code == PlanErrorCode.SUPERSEDED else "canceled"
+            phase = PlanPhase.SUPERSEDED if code == PlanErrorCode.SUPERSEDED else PlanPhase.CANCELED
             self._publish_status(phase, code, reason, job.emergency_id)
 
     # ------------------------------------------------------------------ planning
     def _plan_job(self, job: _Job, inputs: Any) -> None:
         t0 = time.monotonic()
         emergency_id = job.emergency_id
-        self._publish_status("planning", PlanErrorCode.NONE, "ranking sites, Dubins baseline first", emergency_id,
-                             progress=0.0)
+        self._publish_status(PlanPhase.PLANNING, PlanErrorCode.NONE, "ranking sites, Dubins baseline first",
+                             emergency_id, progress=0.0)
 
         def on_provisional(result: Any) -> None:
             # the anytime planner hands over the Dubins baseline first, then every better validated plan
@@ -319,7 +320,7 @@ class PlannerNode(LifecycleNode):
                 what = ("Dubins baseline published; searching" if first else
                         f"better {result.chosen.method} plan published (sigma_a {risk.sigma_a_s:.2f} s, "
                         f"sigma_t {risk.sigma_t_s:.2f} s); searching")
-                self._publish_status("provisional", PlanErrorCode.NONE, what, emergency_id,
+                self._publish_status(PlanPhase.PROVISIONAL, PlanErrorCode.NONE, what, emergency_id,
                                      progress=0.3 if first else 0.6, plan_id=_provisional_id(job),
                                      elapsed_s=time.monotonic() - t0)
 
@@ -329,17 +330,17 @@ class PlannerNode(LifecycleNode):
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
             if self._finish_job(job):
-                self._publish_status("failed", PlanErrorCode.UNKNOWN, f"planner error: {exc!r}", emergency_id)
+                self._publish_status(PlanPhase.FAILED, PlanErrorCode.UNKNOWN, f"planner error: {exc!r}", emergency_id)
             return
         elapsed = time.monotonic() - t0
         if result.chosen is None:
             if self._finish_job(job):
-                self._publish_status("failed", PlanErrorCode(int(result.error_code)), result.message, emergency_id,
-                                     elapsed_s=elapsed)
+                self._publish_status(PlanPhase.FAILED, PlanErrorCode(int(result.error_code)), result.message,
+                                     emergency_id, elapsed_s=elapsed)
                 self._set_diag("warn", f"last emergency failed: {result.message}")
             return
         if self._publish_plan_if_current(job, result, provisional=False, finish=True):
-            self._publish_status("final", PlanErrorCode.NONE, result.message, emergency_id, progress=1.0,
+            self._publish_status(PlanPhase.FINAL, PlanErrorCode.NONE, result.message, emergency_id, progress=1.0,
                                  plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
             self._set_diag("ok", "last emergency planned", last_plan=f"{emergency_id}.final",
                            planning_time_s=f"{result.planning_time_s:.3f}")
@@ -372,7 +373,7 @@ class PlannerNode(LifecycleNode):
         except ValueError as exc:  # MessageError, or a bad value: the contract is a safety net, never publish garbage
             self.get_logger().error(f"plan {plan_id} broke the message contract: {exc}")
             if not finish or self._finish_job(job):
-                self._publish_status("failed", PlanErrorCode.VALIDATION_FAILED, f"plan message invalid: {exc}",
+                self._publish_status(PlanPhase.FAILED, PlanErrorCode.VALIDATION_FAILED, f"plan message invalid: {exc}",
                                      emergency_id)
             return False
         with self._lock:
@@ -385,9 +386,9 @@ class PlannerNode(LifecycleNode):
             self._plans_published += 1
         return True
 
-    def _publish_status(self, phase: str, code: PlanErrorCode, message: str, emergency_id: str = "",
+    def _publish_status(self, phase: PlanPhase, code: PlanErrorCode, message: str, emergency_id: str = "",
                         **extra: Any) -> None:
-        payload = make("plan_status", stamp_s=time.time(), emergency_id=emergency_id, phase=phase,
+        payload = make("plan_status", stamp_s=time.time(), emergency_id=emergency_id, phase=PlanPhase(phase).value,
                        error_code=int(code), error_name=code.name, error_msg=message[:2000], **extra)
         publish_if_alive(self, self.status_pub, encode(payload))
 

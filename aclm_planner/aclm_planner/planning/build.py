@@ -81,6 +81,7 @@ def warm_up_kernels(planner) -> None:
     from aclm_planner.kernels.dubins_loss import two_leg_loss
     from aclm_planner.paths import PathBuilder
     from aclm_planner.risk.metrics import RiskEvaluator
+    from aclm_planner.search.driver import SearchStatus
 
     glide = planner.glide(Wind(0.0, 0.0))
     r = glide.turn_radius_ft
@@ -88,7 +89,7 @@ def warm_up_kernels(planner) -> None:
                     float(glide.gamma_ref_deg(0.0)), float(glide.gamma_bg_deg(0.0)), False, r)
     run = planner.search.start(p)
     run.advance(50)
-    if run.status == 1:
+    if run.status == SearchStatus.GOAL:
         run.path()
     ev = RiskEvaluator(planner.scenario, glide.ground_speed_kt)
     res = min_risk_dubins(p, lambda segs: ev.sigma_a(segs, 1.0))

@@ -45,7 +45,7 @@ from aclm_planner.paths import FlightPath
 from aclm_planner.planning.build import build_problem, runway_geometry, to_local
 from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoints
 from aclm_planner.risk.metrics import RiskEvaluator
-from aclm_planner.search.driver import GradientSearch, SearchOptions
+from aclm_planner.search.driver import GradientSearch, SearchOptions, SearchStatus
 from aclm_planner.sites.selection import SiteSelectionError, rank_sites
 from aclm_planner.state import AircraftState
 from aclm_planner.validate import validate_plan
@@ -300,7 +300,7 @@ class Planner:
         while True:
             status = run.advance(chunk)
             improve.pops = done_before + run.expansions
-            if status == 1:
+            if status == SearchStatus.GOAL:
                 improve.offer(run, site, problem)
                 goals_left -= 1
                 # each tree of the portfolio gets an equal share of the improvement budget
@@ -309,8 +309,8 @@ class Planner:
                         and run.resume(pop_limit=limit)):
                     return "goal", ""
                 continue
-            if status != 0:
-                return {2: "iteration_limit", 3: "open_list_exhausted"}[status], ""
+            if status != SearchStatus.RUNNING:
+                return status.label, ""
             if should_cancel is not None and should_cancel():
                 return "cancelled", "cancelled"
             if time.perf_counter() >= deadline:

@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import IntEnum
 
 import numpy as np
 
@@ -75,12 +76,25 @@ from aclm_planner.sites.approach import THRESHOLD_CROSSING_HEIGHT_FT as TCH_FT
 from aclm_planner.units import FT_TO_M, NM_TO_FT
 
 __all__ = ["CAMPAIGN_WEIGHTS", "GROUND_RISK_WEIGHT", "SearchOptions", "PackedAirspace", "SearchRun",
-           "GradientSearch", "STATUS_NAMES"]
+           "GradientSearch", "SearchStatus"]
 
 CAMPAIGN_WEIGHTS = {"airspace": (0.2, 0.2, 0.1, 0.0, 0.5), "joint": (0.1, 0.1, 0.05, 0.5, 0.25)}
 GROUND_RISK_WEIGHT = {"airspace": 0.0, "joint": 0.0925}
-STATUS_NAMES = {0: "running", 1: "goal", 2: "iteration_limit", 3: "open_list_exhausted"}
 FT_PER_DEG_LAT = 111_000.0 / FT_TO_M
+
+
+class SearchStatus(IntEnum):
+    """State of a search run, as the kernel returns it (``search_expand.run`` keeps the ints)."""
+
+    RUNNING = 0
+    GOAL = 1
+    ITERATION_LIMIT = 2
+    OPEN_LIST_EXHAUSTED = 3
+
+    @property
+    def label(self) -> str:
+        """Lower-case name, as the planner's messages write it (``"iteration_limit"``)."""
+        return self.name.lower()
 
 
 ALTITUDE_WEIGHTS = {"linear": K.WA_LINEAR, "square": K.WA_SQUARE, "off": K.WA_OFF}
@@ -266,7 +280,7 @@ class SearchRun:
         K._hash_insert(self.keys, K.root_key(cfg, p.x0_ft, p.y0_ft, p.h0_ft))
         self.st[0] = 1
         K._push(self.hf, self.hi, self.st, 0.0, 0)
-        self.status = 0
+        self.status = SearchStatus.RUNNING
         self.goals: list[tuple[int, np.ndarray]] = []  # (goal node, its final-turn record), in pop order
 
     def _course_normaliser(self, d_opt: float) -> tuple[float, float]:
@@ -286,19 +300,20 @@ class SearchRun:
         """Pops so far (the reference's closed-list size)."""
         return int(self.st[2])
 
-    def advance(self, max_pops: int) -> int:
-        """Pop up to ``max_pops`` nodes; return the status (0 running, 1 goal, 2 limit, 3 exhausted).
+    def advance(self, max_pops: int) -> SearchStatus:
+        """Pop up to ``max_pops`` nodes; return the status.
 
         Each goal found is appended to :attr:`goals`; :meth:`resume` continues the same search
         after a goal (the anytime mode), so later goals come from the same tree.
         """
-        if self.status != 0:
+        if self.status != SearchStatus.RUNNING:
             return self.status
         pk = self.packed
-        self.status = int(K.run(self.cfg, pk.grids, pk.vals[0], pk.vals[1], pk.vals[2], pk.vals[3], pk.fp,
-                                self.tan_gs, self.vg_s, self.tan_gt, self.tab_s, self.tab_bg, self.tab_vfe, self.tg,
-                                self.nf, self.ni, self.hf, self.hi, self.keys, self.st, self.out, int(max_pops)))
-        if self.status == 1:
+        status = K.run(self.cfg, pk.grids, pk.vals[0], pk.vals[1], pk.vals[2], pk.vals[3], pk.fp,
+                       self.tan_gs, self.vg_s, self.tan_gt, self.tab_s, self.tab_bg, self.tab_vfe, self.tg,
+                       self.nf, self.ni, self.hf, self.hi, self.keys, self.st, self.out, int(max_pops))
+        self.status = SearchStatus(int(status))
+        if self.status == SearchStatus.GOAL:
             self.goals.append((int(self.st[4]), self.out.copy()))
         return self.status
 
@@ -313,9 +328,9 @@ class SearchRun:
             # the node store holds 5 children per pop of max_expansions; the kernel stops (status
             # 2) when it is full, so a raised limit stays safe
             self.cfg[K.C_MAX_EXP] = float(pop_limit)
-        if self.status != 1 or self.st[2] >= self.cfg[K.C_MAX_EXP] or self.st[1] == 0:
+        if self.status != SearchStatus.GOAL or self.st[2] >= self.cfg[K.C_MAX_EXP] or self.st[1] == 0:
             return False
-        self.status = 0
+        self.status = SearchStatus.RUNNING
         self.st[3] = 0
         return True
 
@@ -331,7 +346,7 @@ class SearchRun:
         """The ``goal``-th solution (default: the latest) as a FlightPath: fly-by legs, final-turn
         Dubins, final approach."""
         if not self.goals:
-            raise RuntimeError(f"no solution (status {STATUS_NAMES.get(self.status)})")
+            raise RuntimeError(f"no solution (status {self.status.label})")
         p, g = self.problem, self.problem.glide
         r = p.turn_radius_ft
         chain = self.node_chain(goal)
