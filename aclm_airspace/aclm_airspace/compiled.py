@@ -116,7 +116,7 @@ class Scenario:
         fd, tmp = tempfile.mkstemp(dir=path.parent, suffix=".npz.tmp")
         os.close(fd)
         with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays)
+            np.savez(fh, **arrays)  # type: ignore[arg-type]  # numpy's stub lets a key be allow_pickle
         os.chmod(tmp, 0o644)
         os.replace(tmp, path)
         return path

@@ -80,8 +80,8 @@ def read_flight_csv(path: str | Path) -> list[Flight]:
     header, rows = _rows(path, ("flight_id", "lat_deg", "lon_deg", "alt_ft"))
     ix = {c: header.index(c) for c in header}
     flights: list[Flight] = []
-    cur: list[tuple[float, float, float]] = []
-    cur_id = None
+    cur: list[tuple[float, ...]] = []
+    cur_id = ""  # no flight yet (cur is empty until the first record sets it)
     for n, r in enumerate(rows, start=2):
         if len(r) != len(header):
             raise AdsbError(f"{path}: record {n} has {len(r)} fields, header has {len(header)}")

@@ -29,6 +29,7 @@ import csv
 import json
 from dataclasses import asdict
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -243,7 +244,7 @@ def build_scenario(doc: dict, base_dir: str | Path, progress: bool = False) -> S
         raise ScenarioError(f"manifest {doc['name']!r}: {exc}") from None
     tick("airspace")
     hm = doc.get("heatmaps") or {}
-    kw = dict(target_bound=float(hm.get("target_bound", 0.25)), dalt_ft=float(hm.get("dalt_ft", 50.0)),
+    kw: dict[str, Any] = dict(target_bound=float(hm.get("target_bound", 0.25)), dalt_ft=float(hm.get("dalt_ft", 50.0)),
               max_nodes=float(hm.get("max_nodes", 1.2e7)), progress=progress)
     nofly_xi = build_xi_grid(nofly, region.box(), name="nofly_xi", **kw)
     tick("nofly heatmap")

@@ -269,8 +269,8 @@ def prism_from_hexahedron(faces: dict[str, tuple[Iterable[float], Iterable[float
     fl, ce = float(lo[2].mean()), float(up[2].mean())
     for f in ("w1", "w2", "s1", "s2"):
         w = arr[f]
-        for a, b in ((0, 1), (3, 2)):
-            if abs(w[0, a] - w[0, b]) > tol_deg or abs(w[1, a] - w[1, b]) > tol_deg:
+        for i, j in ((0, 1), (3, 2)):
+            if abs(w[0, i] - w[0, j]) > tol_deg or abs(w[1, i] - w[1, j]) > tol_deg:
                 raise PolyhedronError(f"{name}: wall {f} is not vertical (not a right prism)")
         for v in range(4):
             dist = np.hypot(lo[0] - w[0, v], lo[1] - w[1, v]).min()

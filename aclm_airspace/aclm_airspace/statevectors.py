@@ -352,10 +352,10 @@ def flights_from_states(tr: Tracks, max_gap_s: float = 300.0, max_speed_kt: floa
                 st.jump += 1
                 continue
             kept.append(k)
-        kept = np.asarray(kept)
+        kept_ix = np.asarray(kept)
         st.aircraft += 1
-        breaks = np.flatnonzero(np.diff(t[kept]) > max_gap_s) + 1
-        for m, seg in enumerate(np.split(kept, breaks)):
+        breaks = np.flatnonzero(np.diff(t[kept_ix]) > max_gap_s) + 1
+        for m, seg in enumerate(np.split(kept_ix, breaks)):
             if seg.size < 2:
                 st.short += int(seg.size)
                 continue

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from aclm_planner.glide.base import GlideBase
 from aclm_planner.glide.tables import tables_for
 
 __all__ = ["SiteProblem", "turn_gamma_deg", "airspeed_for_gamma_kt"]
@@ -68,7 +69,7 @@ class SiteProblem:
     xt_ft: float
     yt_ft: float
     zt_ft: float
-    glide: object
+    glide: GlideBase
     gamma_opt_site_deg: float
     gamma_bg_site_deg: float
     limited: bool

@@ -155,7 +155,7 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     checks.append(Check("starts_at_state", ok, f"offset {dpos:.2f} ft, course {dc:.3f} deg, alt {dh:.2f} ft"))
 
     # continuity
-    worst = (0.0, 0.0, 0.0)
+    worst: tuple[float, ...] = (0.0, 0.0, 0.0)
     bad = -1
     for i in range(len(segs) - 1):
         x, y, c, h = _end(segs[i])
@@ -232,23 +232,23 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     else:
         xs, ys, hs = [], [], []
         for s in segs:
-            n = max(1, int(math.ceil(s.length_ft / NOFLY_STEP_FT)))
-            x, y, _, h = _points(s, np.linspace(0.0, s.length_ft, n + 1))
-            xs.append(x)
-            ys.append(y)
-            hs.append(h)
-        x, y, h = np.concatenate(xs), np.concatenate(ys), np.concatenate(hs)
-        lat, lon = (np.asarray(a) for a in scenario.frame.to_geodetic(x * FT_TO_M, y * FT_TO_M))
-        inside = np.zeros(len(x), dtype=bool)
-        cand = np.ones(len(x), dtype=bool)
+            n_steps = max(1, int(math.ceil(s.length_ft / NOFLY_STEP_FT)))
+            x_s, y_s, _, h_s = _points(s, np.linspace(0.0, s.length_ft, n_steps + 1))
+            xs.append(x_s)
+            ys.append(y_s)
+            hs.append(h_s)
+        px, py, ph = np.concatenate(xs), np.concatenate(ys), np.concatenate(hs)
+        lat, lon = (np.asarray(a) for a in scenario.frame.to_geodetic(px * FT_TO_M, py * FT_TO_M))
+        inside = np.zeros(len(px), dtype=np.bool_)
+        cand = np.ones(len(px), dtype=np.bool_)
         bounds = getattr(scenario.nofly, "latlon_bounds", None)
         if callable(bounds) and len(scenario.nofly):  # exact pre-filter: the prisms' lat/lon box
             la0, la1, lo0, lo1 = bounds()
             m = 1e-4  # deg (~10 m): edges straight in the frame bulge far less in lat/lon
             cand = (lat >= la0 - m) & (lat <= la1 + m) & (lon >= lo0 - m) & (lon <= lo1 + m)
         if cand.any():
-            inside[cand] = np.asarray(scenario.nofly.contains(lat[cand], lon[cand], h[cand]), dtype=bool)
+            inside[cand] = np.asarray(scenario.nofly.contains(lat[cand], lon[cand], ph[cand]), dtype=bool)
         n_in = int(np.count_nonzero(inside))
-        checks.append(Check("outside_nofly", n_in == 0, f"{n_in} of {len(x)} points inside prohibited airspace "
+        checks.append(Check("outside_nofly", n_in == 0, f"{n_in} of {len(px)} points inside prohibited airspace "
                             f"({int(cand.sum())} near it tested exactly)"))
     return ValidationReport(all(c.passed for c in checks), tuple(checks))

@@ -29,7 +29,7 @@ from aclm_msgs_json.codec import parse_json
 from aclm_msgs_json.convert import ft_to_m
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, declare, run_node
 from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
-from aclm_msgs_json.units import M_TO_FT
+from aclm_msgs_json.units import FT_TO_M, M_TO_FT
 
 
 def _prism_lines(frame: Any, prism: Any) -> list[Point]:
@@ -140,7 +140,7 @@ class AirspaceNode(Node):
             m = marker("traffic", 0, Marker.CUBE_LIST, (0.2, 0.4, 1.0, 0.5))
             lat = grid.lat0_deg + (idx[:, 0] + 0.5) * grid.dlat_deg
             lon = grid.lon0_deg + (idx[:, 1] + 0.5) * grid.dlon_deg
-            alt_m = ft_to_m(grid.alt0_ft + (idx[:, 2] + 0.5) * grid.dalt_ft)
+            alt_m = (grid.alt0_ft + (idx[:, 2] + 0.5) * grid.dalt_ft) * FT_TO_M
             x, y = scn.frame.to_local(lat, lon)
             m.scale.x = float(grid.dlon_deg * 111320.0 * np.cos(np.radians(lat.mean())))
             m.scale.y = float(grid.dlat_deg * 111320.0)

@@ -37,7 +37,7 @@ class JsonEchoNode(Node):
         self.invalid_count = 0
         latched = {"plan", "sites/ranked"}
         self._subs = [
-            self.create_subscription(String, t, lambda m, t=t: self._on_message(t, m),
+            self.create_subscription(String, t, lambda m, t=t: self._on_message(t, m),  # type: ignore[misc]
                                      LATCHED_QOS if t in latched else RELIABLE_QOS)
             for t in topics
         ]

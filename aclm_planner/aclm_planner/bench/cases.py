@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from aclm_airspace.cost import Region
 from aclm_planner.bench.halton import halton
 from aclm_planner.state import AircraftState
 from aclm_planner.units import FT_TO_M
@@ -75,7 +76,7 @@ class SamplingBox:
 REFERENCE_BOX = SamplingBox(38.6, 39.0361, -77.2422, -76.8319)
 
 
-def box_for_region(region: object | None, reference: SamplingBox = REFERENCE_BOX) -> SamplingBox:
+def box_for_region(region: Region | None, reference: SamplingBox = REFERENCE_BOX) -> SamplingBox:
     """The reference box clipped to ``region`` (``lat_min_deg`` ... ``lon_max_deg`` attributes).
 
     With ``region`` None, or not overlapping the reference box, the reference box resp. the

@@ -33,7 +33,7 @@ def _ecdf(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _legend(ax: plt.Axes, loc: str) -> None:
     if ax.get_legend_handles_labels()[0]:
-        ax.legend(loc=loc, fontsize="small")
+        ax.legend(loc=loc, fontsize="small")  # type: ignore[call-overload]  # loc: a matplotlib location name
 
 
 def _positive_floor(*arrays: np.ndarray) -> float:

@@ -14,6 +14,7 @@ import csv
 import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
+from typing import Any
 
 from aclm_planner.bench.cases import InitialState
 
@@ -118,4 +119,5 @@ def read_cases_csv(path: str | Path) -> list[CaseRecord]:
     """Read a ``cases.csv`` written by :func:`write_cases_csv` (round trip, NaN/inf kept)."""
     with Path(path).open(newline="", encoding="utf-8") as fh:
         reader = csv.DictReader(fh)
-        return [CaseRecord(**{c: _parse(c, row[c]) for c in CSV_COLUMNS}) for row in reader]
+        rows: list[dict[str, Any]] = [{c: _parse(c, row[c]) for c in CSV_COLUMNS} for row in reader]
+        return [CaseRecord(**values) for values in rows]

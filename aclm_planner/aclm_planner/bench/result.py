@@ -45,8 +45,9 @@ def _failed_checks(search: Any, dubins: Any) -> str:
 def record_from_result(state: InitialState, result: Any, runtime_ms: float,
                        error: BaseException | None = None) -> CaseRecord:
     """CaseRecord of ``state`` from the planner's ``result`` (None with ``error`` when plan() raised)."""
-    base = dict(index=state.index, halton_index=state.halton_index, lat_deg=state.lat_deg, lon_deg=state.lon_deg,
-                alt_ft=state.alt_ft, course_deg=state.course_deg, runtime_ms=float(runtime_ms))
+    base: dict[str, Any] = dict(index=state.index, halton_index=state.halton_index, lat_deg=state.lat_deg,
+                                lon_deg=state.lon_deg, alt_ft=state.alt_ft, course_deg=state.course_deg,
+                                runtime_ms=float(runtime_ms))
     if result is None:
         return CaseRecord(**base, outcome=EXCEPTION, outcome_code=-99, error_code=300,
                           message=f"{type(error).__name__}: {error}"[:300])

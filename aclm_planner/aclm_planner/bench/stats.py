@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from collections import Counter
+from typing import Any
 
 import numpy as np
 
@@ -67,7 +68,7 @@ def runtime_stats(values_ms: list[float] | np.ndarray) -> dict:
 
 def classify(records: list[CaseRecord], metric: str, threshold: float = EPSILON) -> dict:
     """Counts of comparable / search_better / dubins_better over converged ``records`` for ``metric``."""
-    counts = {"comparable": 0, "search_better": 0, "dubins_better": 0}
+    counts: dict[str, Any] = {"comparable": 0, "search_better": 0, "dubins_better": 0}
     for rec in records:
         if not rec.converged:
             continue

@@ -78,7 +78,7 @@ def sample_states(n: int, seed: int, config: FlyConfig, scenario: Any, planner: 
     return [(s.index, s.lat_deg, s.lon_deg, s.alt_ft, s.course_deg) for s in cases.states], "halton"
 
 
-def _stat(values: Iterable[float], fn: Any) -> float | None:
+def _stat(values: Iterable[float | None], fn: Any) -> float | None:
     arr = np.array([v for v in values if v is not None and math.isfinite(v)], dtype=float)
     return float(fn(arr)) if arr.size else None
 

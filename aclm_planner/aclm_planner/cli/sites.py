@@ -24,6 +24,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+from aclm_planner.glide.base import GlideBase
 from aclm_planner.glide.model import GlideModel, Wind
 from aclm_planner.glide.reference import ReferenceGlideTables
 from aclm_planner.sites.runways import DEFAULT_DC_REGION, SiteDataError, load_reference_runway_ends, load_runway_ends
@@ -34,7 +35,7 @@ _REPO_REFERENCE = Path(__file__).resolve().parents[3].parent / "shared" / "ggs_a
 
 
 def _reference_dir(arg: str | None) -> Path:
-    folder = Path(arg or os.environ.get("ACLM_REFERENCE_DIR", _REPO_REFERENCE))
+    folder = Path(arg or os.environ.get("ACLM_REFERENCE_DIR", str(_REPO_REFERENCE)))
     if not (folder / "landing_sites.bin").is_file():
         raise SiteDataError(f"reference data not found in {folder} (use --reference-dir or ACLM_REFERENCE_DIR)")
     return folder
@@ -53,7 +54,7 @@ def _setup(args: argparse.Namespace, wind: Wind) -> tuple[Any, list, Any, Any, s
     if args.scenario == "ggs-reference" or args.scenario.endswith(".bin"):
         folder = _reference_dir(args.reference_dir)
         sites_file = Path(args.scenario) if args.scenario.endswith(".bin") else folder / "landing_sites.bin"
-        glide = ReferenceGlideTables(folder, wind, args.airframe)
+        glide: GlideBase = ReferenceGlideTables(folder, wind, args.airframe)
         if args.code_compatible:
             return (glide, load_reference_runway_ends(sites_file), None, CODE_COMPATIBLE,
                     f"reference sites {sites_file}, reference glide tables, the authors' code's ranking "

@@ -87,7 +87,7 @@ def wind_triangle(wind: Wind, course_deg: ArrayLike, airspeed_kt: ArrayLike) -> 
     w_x = wind.crosswind_kt(course_deg)
     w_h = wind.headwind_kt(course_deg)
     if np.any(~np.isfinite(v)) or np.any(v <= 0):
-        raise GlideModelError(f"airspeed must be positive and finite, got {airspeed_kt} kt")
+        raise GlideModelError(f"airspeed must be positive and finite, got {v} kt")
     if np.any(np.abs(w_x) >= v) or np.any(np.sqrt(np.maximum(v * v - w_x * w_x, 0.0)) - w_h <= 0):
         raise WindOutOfRange(f"wind {wind.speed_kt} kt is too strong for {np.min(v):.1f} kt airspeed")
     along = np.sqrt(v * v - w_x * w_x)
@@ -135,6 +135,23 @@ class GlideBase:
     def gamma_turn_nominal_deg(self) -> float:
         """Nominal turn glide angle gamma_T (heuristics, first-pass Dubins), deg."""
         return self.airframe.gamma_turn_nominal_deg
+
+    # the flight-path angles every model tabulates its own way (deg, + down, on ground courses, true)
+    def gamma_bg_deg(self, course_deg: ArrayLike) -> np.ndarray | float:
+        """Best-glide flight-path angle gamma_bg over the ground on ``course_deg``, deg."""
+        raise NotImplementedError
+
+    def gamma_fe_deg(self, course_deg: ArrayLike) -> np.ndarray | float:
+        """Steepest (v_FE) flight-path angle gamma_FE over the ground on ``course_deg``, deg."""
+        raise NotImplementedError
+
+    def gamma_ref_deg(self, course_deg: ArrayLike) -> np.ndarray | float:
+        """Flight-path angle at the reference airspeed v* on ``course_deg``, deg."""
+        raise NotImplementedError
+
+    def gamma_turn_deg(self, course_start_deg: ArrayLike, dchi_deg: ArrayLike) -> np.ndarray | float:
+        """Mean flight-path angle of a turn of signed ``dchi_deg`` from ``course_start_deg``, deg."""
+        raise NotImplementedError
 
     def ground_speed_kt(self, course_deg: ArrayLike, airspeed_kt: ArrayLike) -> np.ndarray | float:
         """Ground speed (kt) along a ground course at a horizontal true airspeed (wind triangle, crab)."""

@@ -152,6 +152,7 @@ class MavlinkBridgeNode(Node):
                     self._cv.wait()
                 if self._stop:
                     return
+                assert self._pending is not None  # the wait ends on a plan or on stopping
                 plan_id, items = self._pending
                 self._pending = None
             try:

@@ -277,6 +277,7 @@ class PlannerNode(LifecycleNode):
                     self._wake.wait()
                 if self._stopping:
                     return
+                assert self._next is not None  # the wait ends on a job or on stopping
                 job, inputs = self._next
                 self._next = None
             if not job.cancel.is_set():  # superseded while it waited: its status is already out

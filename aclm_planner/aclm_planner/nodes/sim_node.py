@@ -222,7 +222,7 @@ class C182SimNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    run_node(C182SimNode, args, on_shutdown=lambda node: node.close())
+    run_node(C182SimNode, args, on_shutdown=lambda node: node.close())  # type: ignore[attr-defined]
 
 
 if __name__ == "__main__":

@@ -33,7 +33,7 @@ def plot_plan(result: PlanResult, scenario, path: str | Path, heatmap_alt_ft: fl
                                  ("baseline", result.baseline)) if c is not None and c.path is not None]
     if not cands:
         raise ValueError(f"nothing to plot: {result.message}")
-    tracks = {r: track_lonlatalt(c.path, scenario.frame) for r, c in cands}
+    tracks = {r: track_lonlatalt(c.path, scenario.frame) for r, c in cands if c.path is not None}
     allpts = np.vstack(list(tracks.values()))
     lon0, lon1 = allpts[:, 0].min() - margin_deg, allpts[:, 0].max() + margin_deg
     lat0, lat1 = allpts[:, 1].min() - margin_deg, allpts[:, 1].max() + margin_deg
@@ -62,6 +62,7 @@ def plot_plan(result: PlanResult, scenario, path: str | Path, heatmap_alt_ft: fl
         tr = tracks[role]
         label = f"{role}: {cand.method}, sigma_a {cand.risk.sigma_a_s:.1f} s"
         ax.plot(tr[:, 0], tr[:, 1], label=label, **styles[role])
+        assert cand.path is not None  # cands hold paths only
         x, y, _, h, _, ds = densify(cand.path.segments, 200.0)
         axp.plot(np.cumsum(ds) / NM_TO_FT, h, label=label, **styles[role])
     if result.site is not None:

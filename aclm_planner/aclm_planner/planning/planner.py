@@ -35,18 +35,22 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
+from aclm_airspace.compiled import Scenario
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
-from aclm_planner.glide.aircraft import load_airframe
+from aclm_planner.glide.aircraft import Airframe, load_airframe
+from aclm_planner.glide.base import GlideBase
 from aclm_planner.glide.model import GlideModel, GlideModelError, Wind
 from aclm_planner.paths import FlightPath
 from aclm_planner.planning.build import build_problem, runway_geometry, to_local
 from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoints
 from aclm_planner.risk.metrics import RiskEvaluator
 from aclm_planner.search.driver import GradientSearch, SearchOptions, SearchStatus
-from aclm_planner.sites.selection import SiteSelectionError, rank_sites
+from aclm_planner.sites.runways import RunwayEnd
+from aclm_planner.sites.selection import SelectionOptions, SiteSelectionError, rank_sites
 from aclm_planner.state import AircraftState
 from aclm_planner.validate import validate_plan
 
@@ -89,7 +93,7 @@ class AnytimeOptions:
     portfolio: tuple[SearchOptions, ...] | None = None
     tail_shortcuts: int = 8
     shortcut_keep: float = 0.5
-    rescue: tuple[tuple[tuple[str, object], ...], ...] = ((("altitude_weight", "linear"),),)
+    rescue: tuple[tuple[tuple[str, Any], ...], ...] = ((("altitude_weight", "linear"),),)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.budget_s) and self.budget_s > 0):
@@ -124,9 +128,10 @@ class Planner:
     search_options, selection_options : tunables.
     """
 
-    def __init__(self, scenario, airframe="c182_paper", campaign: str = "airspace", *, runways=None,
-                 glide_factory: Callable | None = None, search_options: SearchOptions | None = None,
-                 selection_options=None, anytime: AnytimeOptions | None = None, warm: bool = True):
+    def __init__(self, scenario: Scenario, airframe: str | Airframe = "c182_paper", campaign: str = "airspace", *,
+                 runways: Sequence[RunwayEnd] | None = None, glide_factory: Callable[[Wind], GlideBase] | None = None,
+                 search_options: SearchOptions | None = None, selection_options: SelectionOptions | None = None,
+                 anytime: AnytimeOptions | None = None, warm: bool = True) -> None:
         self.scenario = scenario
         self.airframe = load_airframe(airframe) if isinstance(airframe, str) else airframe
         self.campaign = campaign
@@ -138,13 +143,13 @@ class Planner:
         self._portfolio = (tuple(replace(self.search.options, **o) for o in DEFAULT_PORTFOLIO_OVERRIDES)
                            if pf is None else tuple(pf))
         self.runways = list(runways) if runways is not None else _default_runways(scenario)
-        self._glides: dict[tuple[float, float], object] = {}
+        self._glides: dict[tuple[float, float], GlideBase] = {}
         self.ready = False
         if warm:
             self.warm_up()
 
     # -- set-up --------------------------------------------------------------------------------
-    def glide(self, wind: Wind):
+    def glide(self, wind: Wind) -> GlideBase:
         key = (round(float(wind.speed_kt), 6), round(float(wind.from_deg), 6))
         if key not in self._glides:
             self._glides[key] = self.glide_factory(wind)
@@ -158,7 +163,8 @@ class Planner:
         self.ready = True
 
     # -- planning ------------------------------------------------------------------------------
-    def plan(self, state, wind: Wind, deadline_s: float = 3.0, should_cancel: Callable[[], bool] | None = None,
+    def plan(self, state: AircraftState | Sequence[float], wind: Wind, deadline_s: float = 3.0,
+             should_cancel: Callable[[], bool] | None = None,
              on_provisional: Callable[[PlanResult], None] | None = None) -> PlanResult:
         """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises."""
         t0 = time.perf_counter()
@@ -434,6 +440,7 @@ class _Improver:
         """
         from aclm_planner.dubins.baseline import min_risk_dubins
         best = self.search
+        assert best is not None and best.path is not None  # refine() follows an offered goal
         segs = best.path.manoeuvre().segments
         first = max(1, math.ceil(len(segs) * self.planner.anytime.shortcut_keep))
         if len(segs) - first < 1:

@@ -16,8 +16,10 @@ from pyproj import Geod
 
 from aclm_msgs_json import make
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
+from aclm_planner.glide.base import Wind
 from aclm_planner.paths import FlightPath, densify, time_profile
 from aclm_planner.risk.metrics import RiskMetrics
+from aclm_planner.sites.selection import RankedSite
 from aclm_planner.units import FT_TO_M, KT_TO_MS
 from aclm_planner.validate import ValidationReport
 
@@ -41,8 +43,8 @@ def path_waypoints(path: FlightPath, frame, ground_speed_kt) -> list[dict]:
             n = max(1, int(math.ceil(abs(seg.turn_deg) / ARC_STEP_DEG)))
         for j in range(n):
             s = seg.length_ft * j / n
-            x, y, c, h = seg.at(np.array([s]))
-            pts.append((float(x[0]), float(y[0]), float(h[0]), float(c[0]), seg.airspeed_kt,
+            xs, ys, cs, hs = seg.at(np.array([s]))
+            pts.append((float(xs[0]), float(ys[0]), float(hs[0]), float(cs[0]), seg.airspeed_kt,
                         kind if j == 0 else "arc"))
             dist.append(s_acc + s)
         s_acc += seg.length_ft
@@ -73,7 +75,7 @@ class CandidatePath:
     ``validity`` (the validator's report), ``reason`` (how it was built), ``site_label``."""
 
     method: str
-    path: FlightPath
+    path: FlightPath | None  #: None: no candidate was feasible (``reason`` says why)
     risk: RiskMetrics
     validity: ValidationReport
     reason: str = ""
@@ -108,12 +110,12 @@ class PlanResult:
     alternative: CandidatePath | None = None
     baseline: CandidatePath | None = None
     search: CandidatePath | None = None
-    site: object | None = None
+    site: RankedSite | None = None
     method_reason: str = ""
     planning_time_s: float = 0.0
     expansions: int = 0
     search_status: list[tuple[str, str, int]] = field(default_factory=list)
-    wind: object | None = None
+    wind: Wind | None = None
     #: (s since the call, method, objective) of each plan that became the best (anytime trace)
     trace: list[tuple[float, str, float]] = field(default_factory=list)
     #: (label, reason) of every site the ranking found unreachable
@@ -139,6 +141,7 @@ class PlanResult:
         if rw.width_ft and 0 < rw.width_ft * FT_TO_M <= 500:
             site["width_m"] = rw.width_ft * FT_TO_M
         ch = self.chosen
+        assert ch is not None  # self.valid says so
         other = self.alternative if (self.alternative is not None and self.alternative.valid) else None
         base = self.baseline if (self.baseline is not None and math.isfinite(self.baseline.risk.sigma_t_s)) else None
         fields = dict(plan_id=plan_id, stamp_s=time.time() if stamp_s is None else stamp_s, provisional=provisional,

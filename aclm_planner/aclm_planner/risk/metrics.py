@@ -110,7 +110,7 @@ class RiskEvaluator:
         Usually ``GlideModel.ground_speed_kt``.
     """
 
-    def __init__(self, scenario, ground_speed_kt: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    def __init__(self, scenario, ground_speed_kt: Callable[[np.ndarray, np.ndarray], np.ndarray | float],
                  fine_step_ft: float = 20.0):
         self.scenario = scenario
         self.ground_speed_kt = ground_speed_kt

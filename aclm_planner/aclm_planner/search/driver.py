@@ -258,9 +258,9 @@ class SearchRun:
         gs = np.array([p.straight_gamma_deg(c) for c in courses])
         self.tan_gs = np.tan(np.radians(gs))
         v_s = np.array([airspeed_for_gamma_kt(g, c, gg) for c, gg in zip(courses, gs)])
-        self.vg_s = np.asarray(g.ground_speed_kt(courses, v_s), dtype=float) * FT_PER_S_PER_KT
+        self.vg_s = np.asarray(g.ground_speed_kt(courses, v_s), dtype=np.float64) * FT_PER_S_PER_KT
         dchis = np.array([-30.0, -15.0, 15.0, 30.0])
-        tt = np.asarray(g.gamma_turn_deg(courses[:, None], dchis[None, :]), dtype=float)
+        tt = np.asarray(g.gamma_turn_deg(courses[:, None], dchis[None, :]), dtype=np.float64)
         self.tan_gt = np.zeros((24, 5))
         self.tan_gt[:, [0, 1, 3, 4]] = np.tan(np.radians(tt))
         self.tab_s, self.tab_bg, self.tab_vfe, self.tg = course_tables(g, p.limited)

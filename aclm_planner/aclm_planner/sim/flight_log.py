@@ -14,6 +14,8 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from aclm_planner.sim.guidance import LocalTangentPlane
+
 __all__ = ["FlightLog", "FlightMetrics", "TOUCHDOWN_HEIGHT_FT"]
 
 #: Height above the threshold elevation (ft) below which airspeed samples may be left out
@@ -59,7 +61,7 @@ class FlightLog:
     passed_threshold: bool = False
     on_ground: bool = False
     reference_en: tuple = ((), ())
-    ltp: object = None
+    ltp: LocalTangentPlane | None = None
 
     def path_error_m(self) -> np.ndarray:
         """Horizontal distance (m) of every logged point to the planned path

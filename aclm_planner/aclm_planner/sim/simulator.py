@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from aclm_planner.sim.autopilot import Autopilot
 from aclm_planner.sim.fdm import C182Fdm, FdmState
 from aclm_planner.sim.flight_log import FlightLog
-from aclm_planner.sim.guidance import Waypoint, WaypointGuidance
+from aclm_planner.sim.guidance import GuidanceCommand, Waypoint, WaypointGuidance
 from aclm_planner.units import FT_TO_M
 
 __all__ = ["SimWind", "InitState", "Simulator"]
@@ -96,7 +96,7 @@ class Simulator:
         self._cruise_crs = init_state.heading_deg
         self.passed_threshold = False
         self.on_ground = False
-        self._last_cmd = None
+        self._last_cmd: GuidanceCommand | None = None
 
     # -- control -------------------------------------------------------------------------------
     @property

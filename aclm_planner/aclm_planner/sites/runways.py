@@ -239,6 +239,7 @@ def load_ourairports_runway_ends(region: Any = DEFAULT_DC_REGION, *, min_length_
     commercial_overrides = dict(commercial_overrides or {})
     excluded = set(exclude_airports)
     margin = 0.1  # deg: airports just outside the box can have a threshold inside it
+    ap: dict[str, str] | None
     airports = {}
     for ap in _read_csv_gz(str(folder / "airports.csv.gz")):
         lat, lon = _num(ap.get("latitude_deg")), _num(ap.get("longitude_deg"))
