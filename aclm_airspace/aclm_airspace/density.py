@@ -21,14 +21,13 @@ from pathlib import Path
 import numpy as np
 
 from aclm_airspace.flights import AdsbError, Flight
-from aclm_airspace.frames import FT_TO_M, LocalFrame
+from aclm_airspace.frames import LocalFrame
 from aclm_airspace.grids import RegularGrid
 from aclm_airspace.statevectors import flights_from_states, read_state_vectors
+from aclm_msgs_json.units import FT_TO_M
 
 __all__ = ["Flight", "AdsbError", "read_opensky_csv", "read_state_vector_flights", "read_flight_csv", "resample_flight",
            "density_grid"]
-
-M_TO_FT = 1.0 / FT_TO_M
 
 
 def _rows(path: Path, required: tuple[str, ...]) -> tuple[list[str], list[list[str]]]:
@@ -81,8 +80,8 @@ def read_flight_csv(path: str | Path) -> list[Flight]:
     header, rows = _rows(path, ("flight_id", "lat_deg", "lon_deg", "alt_ft"))
     ix = {c: header.index(c) for c in header}
     flights: list[Flight] = []
-    cur: list[tuple[float, float, float]] = []
-    cur_id = None
+    cur: list[tuple[float, ...]] = []
+    cur_id = ""  # no flight yet (cur is empty until the first record sets it)
     for n, r in enumerate(rows, start=2):
         if len(r) != len(header):
             raise AdsbError(f"{path}: record {n} has {len(r)} fields, header has {len(header)}")

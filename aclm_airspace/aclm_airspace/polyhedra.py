@@ -27,7 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from aclm_airspace.frames import FT_TO_M, LocalFrame
+from aclm_airspace.frames import LocalFrame
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
+from aclm_msgs_json.units import FT_TO_M
 
 __all__ = ["Prism", "PolyhedronSet", "PolyhedronError", "prism_from_hexahedron", "prisms_from_geojson", "D_MAX_FT",
            "convex_ring_local", "polygon_distance_2d"]
@@ -37,8 +39,10 @@ _CONVEX_TOL = 1e-3  # sin of the largest accepted reflex turn (0.06 deg): roundi
 _BOUNDARY_TOL_M = 1e-6
 
 
-class PolyhedronError(ValueError):
+class PolyhedronError(AclmError):
     """A polygon, prism or hexahedron is invalid; the message names the feature."""
+
+    error_code = PlanErrorCode.SCENARIO_NOT_LOADED
 
 
 @dataclass(frozen=True)
@@ -265,8 +269,8 @@ def prism_from_hexahedron(faces: dict[str, tuple[Iterable[float], Iterable[float
     fl, ce = float(lo[2].mean()), float(up[2].mean())
     for f in ("w1", "w2", "s1", "s2"):
         w = arr[f]
-        for a, b in ((0, 1), (3, 2)):
-            if abs(w[0, a] - w[0, b]) > tol_deg or abs(w[1, a] - w[1, b]) > tol_deg:
+        for i, j in ((0, 1), (3, 2)):
+            if abs(w[0, i] - w[0, j]) > tol_deg or abs(w[1, i] - w[1, j]) > tol_deg:
                 raise PolyhedronError(f"{name}: wall {f} is not vertical (not a right prism)")
         for v in range(4):
             dist = np.hypot(lo[0] - w[0, v], lo[1] - w[1, v]).min()

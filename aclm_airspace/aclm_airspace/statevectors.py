@@ -49,12 +49,10 @@ from typing import Iterable
 import numpy as np
 
 from aclm_airspace.flights import AdsbError, Flight
-from aclm_airspace.frames import FT_TO_M
+from aclm_msgs_json.units import M_TO_FT
 
 __all__ = ["FilterStats", "Tracks", "COLUMN_SETS", "read_state_vectors", "flights_from_states",
            "state_vector_format"]
-
-M_TO_FT = 1.0 / FT_TO_M
 
 
 @dataclass(frozen=True)
@@ -354,10 +352,10 @@ def flights_from_states(tr: Tracks, max_gap_s: float = 300.0, max_speed_kt: floa
                 st.jump += 1
                 continue
             kept.append(k)
-        kept = np.asarray(kept)
+        kept_ix = np.asarray(kept)
         st.aircraft += 1
-        breaks = np.flatnonzero(np.diff(t[kept]) > max_gap_s) + 1
-        for m, seg in enumerate(np.split(kept, breaks)):
+        breaks = np.flatnonzero(np.diff(t[kept_ix]) > max_gap_s) + 1
+        for m, seg in enumerate(np.split(kept_ix, breaks)):
             if seg.size < 2:
                 st.short += int(seg.size)
                 continue

@@ -24,13 +24,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from aclm_airspace.cost import Region
 from aclm_planner.bench.halton import halton
+from aclm_planner.state import AircraftState
+from aclm_planner.units import FT_TO_M
 
 __all__ = ["SamplingBox", "InitialState", "SampledCases", "ScenarioCaseFilter", "sample_cases", "box_for_region",
            "REFERENCE_BOX", "HALTON_BASES", "SEED_STRIDE", "SKIP", "ACCEPTED", "NEAR_PROHIBITED", "UNREACHABLE",
            "OUTSIDE_REGION", "REJECTION_NAMES"]
 
-FT_TO_M = 0.3048
 HALTON_BASES: tuple[int, int, int, int] = (2, 3, 5, 7)  #: bases of (lat, lon, alt, course)
 SKIP = 1  #: Halton points skipped at the start of seed 0 (the origin)
 SEED_STRIDE = 1_000_003  #: Halton index offset between consecutive seeds
@@ -74,7 +76,7 @@ class SamplingBox:
 REFERENCE_BOX = SamplingBox(38.6, 39.0361, -77.2422, -76.8319)
 
 
-def box_for_region(region: object | None, reference: SamplingBox = REFERENCE_BOX) -> SamplingBox:
+def box_for_region(region: Region | None, reference: SamplingBox = REFERENCE_BOX) -> SamplingBox:
     """The reference box clipped to ``region`` (``lat_min_deg`` ... ``lon_max_deg`` attributes).
 
     With ``region`` None, or not overlapping the reference box, the reference box resp. the
@@ -107,6 +109,11 @@ class InitialState:
     lon_deg: float
     alt_ft: float
     course_deg: float
+
+    @property
+    def aircraft(self) -> AircraftState:
+        """The state the planner plans from (the case numbers stripped)."""
+        return AircraftState(self.lat_deg, self.lon_deg, self.alt_ft, self.course_deg)
 
 
 @dataclass

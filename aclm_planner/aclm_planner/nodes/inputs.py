@@ -8,31 +8,21 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from aclm_msgs_json import PlanErrorCode
+from aclm_msgs_json import AclmError, PlanErrorCode
 from aclm_msgs_json.convert import m_to_ft, mps_to_kt
+from aclm_planner.state import AircraftState
 
 
-class StateInputError(ValueError):
-    """A state the planner must not plan from; ``code`` is the status error code to publish."""
+class StateInputError(AclmError):
+    """A state the planner must not plan from; ``error_code`` is the status error code to publish."""
 
     def __init__(self, code: PlanErrorCode, message: str):
-        super().__init__(message)
-        self.code = code
-
-
-@dataclass(frozen=True)
-class StateFt:
-    """Aircraft state in the planner's units: WGS84 degrees, feet MSL, course degrees true."""
-
-    lat_deg: float
-    lon_deg: float
-    alt_ft: float
-    course_deg: float
+        super().__init__(message, error_code=code)
 
 
 @dataclass(frozen=True)
 class PlanningInputs:
-    state: StateFt
+    state: AircraftState
     wind: Any  # aclm_planner.glide.model.Wind
     stamp_s: float
 
@@ -43,7 +33,7 @@ def planning_inputs(state: dict, scenario: Any, default_wind_kt: float, default_
     lat, lon = float(state["lat_deg"]), float(state["lon_deg"])
     alt_ft = m_to_ft(float(state["alt_msl_m"]))
     region = scenario.region
-    if not (region.lat_min_deg <= lat <= region.lat_max_deg and region.lon_min_deg <= lon <= region.lon_max_deg):
+    if not region.contains(lat, lon):
         raise StateInputError(
             PlanErrorCode.STATE_OUTSIDE_REGION,
             f"state ({lat:.5f}, {lon:.5f}) is outside the scenario region "
@@ -55,5 +45,5 @@ def planning_inputs(state: dict, scenario: Any, default_wind_kt: float, default_
         wind_obj = Wind(mps_to_kt(float(wind["speed_mps"])), float(wind["from_deg"]) % 360.0)
     else:
         wind_obj = Wind(default_wind_kt, default_wind_from_deg % 360.0)
-    aircraft = StateFt(lat_deg=lat, lon_deg=lon, alt_ft=alt_ft, course_deg=float(state["course_deg"]) % 360.0)
+    aircraft = AircraftState(lat_deg=lat, lon_deg=lon, alt_ft=alt_ft, course_deg=float(state["course_deg"]) % 360.0)
     return PlanningInputs(aircraft, wind_obj, float(state["stamp_s"]))

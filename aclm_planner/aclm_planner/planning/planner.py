@@ -35,19 +35,24 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
+from typing import Any
 
+from aclm_airspace.compiled import Scenario
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
-from aclm_planner.glide.aircraft import load_airframe
+from aclm_planner.glide.aircraft import Airframe, load_airframe
+from aclm_planner.glide.base import GlideBase
 from aclm_planner.glide.model import GlideModel, GlideModelError, Wind
 from aclm_planner.paths import FlightPath
 from aclm_planner.planning.build import build_problem, runway_geometry, to_local
 from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoints
 from aclm_planner.risk.metrics import RiskEvaluator
 from aclm_planner.search.completion import completion_nodes
-from aclm_planner.search.driver import GradientSearch, SearchOptions
-from aclm_planner.sites.selection import SiteSelectionError, rank_sites
+from aclm_planner.search.driver import GradientSearch, SearchOptions, SearchStatus
+from aclm_planner.sites.runways import RunwayEnd
+from aclm_planner.sites.selection import SelectionOptions, SiteSelectionError, rank_sites
+from aclm_planner.state import AircraftState
 from aclm_planner.validate import validate_plan
 
 __all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState", "AnytimeOptions", "SINGLE_SHOT"]
@@ -99,7 +104,7 @@ class AnytimeOptions:
     shortcut_keep: float = 0.5
     completion_nodes: int = 24
     completion_when: str = "no_goal"
-    rescue: tuple[tuple[tuple[str, object], ...], ...] = ((("altitude_weight", "linear"),),)
+    rescue: tuple[tuple[tuple[str, Any], ...], ...] = ((("altitude_weight", "linear"),),)
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.budget_s) and self.budget_s > 0):
@@ -123,17 +128,6 @@ SINGLE_SHOT = AnytimeOptions(budget_pops=1, budget_s=1e9, continue_after_goal=Fa
                              rescue=(), completion_nodes=0)
 
 
-class AircraftState(tuple):
-    """(lat_deg, lon_deg, alt_ft, course_deg); any 4-sequence or object with those attributes works."""
-
-
-def _state_tuple(state) -> tuple[float, float, float, float]:
-    if all(hasattr(state, k) for k in ("lat_deg", "lon_deg", "alt_ft", "course_deg")):
-        return float(state.lat_deg), float(state.lon_deg), float(state.alt_ft), float(state.course_deg)
-    lat, lon, alt, crs = state
-    return float(lat), float(lon), float(alt), float(crs)
-
-
 class Planner:
     """Contingency landing planner for one scenario, airframe and campaign.
 
@@ -148,9 +142,10 @@ class Planner:
     search_options, selection_options : tunables.
     """
 
-    def __init__(self, scenario, airframe="c182_paper", campaign: str = "airspace", *, runways=None,
-                 glide_factory: Callable | None = None, search_options: SearchOptions | None = None,
-                 selection_options=None, anytime: AnytimeOptions | None = None, warm: bool = True):
+    def __init__(self, scenario: Scenario, airframe: str | Airframe = "c182_paper", campaign: str = "airspace", *,
+                 runways: Sequence[RunwayEnd] | None = None, glide_factory: Callable[[Wind], GlideBase] | None = None,
+                 search_options: SearchOptions | None = None, selection_options: SelectionOptions | None = None,
+                 anytime: AnytimeOptions | None = None, warm: bool = True) -> None:
         self.scenario = scenario
         self.airframe = load_airframe(airframe) if isinstance(airframe, str) else airframe
         self.campaign = campaign
@@ -162,13 +157,13 @@ class Planner:
         self._portfolio = (tuple(replace(self.search.options, **o) for o in DEFAULT_PORTFOLIO_OVERRIDES)
                            if pf is None else tuple(pf))
         self.runways = list(runways) if runways is not None else _default_runways(scenario)
-        self._glides: dict[tuple[float, float], object] = {}
+        self._glides: dict[tuple[float, float], GlideBase] = {}
         self.ready = False
         if warm:
             self.warm_up()
 
     # -- set-up --------------------------------------------------------------------------------
-    def glide(self, wind: Wind):
+    def glide(self, wind: Wind) -> GlideBase:
         key = (round(float(wind.speed_kt), 6), round(float(wind.from_deg), 6))
         if key not in self._glides:
             self._glides[key] = self.glide_factory(wind)
@@ -182,7 +177,8 @@ class Planner:
         self.ready = True
 
     # -- planning ------------------------------------------------------------------------------
-    def plan(self, state, wind: Wind, deadline_s: float = 3.0, should_cancel: Callable[[], bool] | None = None,
+    def plan(self, state: AircraftState | Sequence[float], wind: Wind, deadline_s: float = 3.0,
+             should_cancel: Callable[[], bool] | None = None,
              on_provisional: Callable[[PlanResult], None] | None = None) -> PlanResult:
         """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises."""
         t0 = time.perf_counter()
@@ -196,7 +192,7 @@ class Planner:
 
     def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0) -> PlanResult:
         try:
-            lat, lon, alt, crs = _state_tuple(state)
+            lat, lon, alt, crs = AircraftState.of(state)
         except (TypeError, ValueError) as exc:
             return PlanResult(None, PlanErrorCode.INVALID_MESSAGE, f"state is not (lat, lon, alt_ft, course): {exc}")
         if not all(math.isfinite(v) for v in (lat, lon, alt, crs)):
@@ -204,8 +200,7 @@ class Planner:
         if not (isinstance(deadline_s, (int, float)) and math.isfinite(deadline_s) and deadline_s > 0):
             return PlanResult(None, PlanErrorCode.TIMEOUT, f"deadline {deadline_s!r} s leaves no time to plan")
         reg = getattr(self.scenario, "region", None)
-        if reg is not None and not (reg.lat_min_deg <= lat <= reg.lat_max_deg
-                                    and reg.lon_min_deg <= lon <= reg.lon_max_deg):
+        if reg is not None and not reg.contains(lat, lon):
             return PlanResult(None, PlanErrorCode.STATE_OUTSIDE_REGION,
                               f"state ({lat:.5f}, {lon:.5f}) outside the scenario region")
         if not isinstance(wind, Wind):
@@ -345,7 +340,7 @@ class Planner:
         while True:
             status = run.advance(chunk)
             improve.pops = done_before + run.expansions
-            if status == 1:
+            if status == SearchStatus.GOAL:
                 improve.offer(run, site, problem)
                 goals_left -= 1
                 # each tree of the portfolio gets an equal share of the improvement budget
@@ -354,8 +349,8 @@ class Planner:
                         and run.resume(pop_limit=limit)):
                     return "goal", ""
                 continue
-            if status != 0:
-                return {2: "iteration_limit", 3: "open_list_exhausted"}[status], ""
+            if status != SearchStatus.RUNNING:
+                return status.label, ""
             if should_cancel is not None and should_cancel():
                 return "cancelled", "cancelled"
             if time.perf_counter() >= deadline:
@@ -478,6 +473,7 @@ class _Improver:
         validated like a goal.
         """
         best = self.search
+        assert best is not None and best.path is not None  # refine() follows an offered goal
         segs = best.path.manoeuvre().segments
         first = max(1, math.ceil(len(segs) * self.planner.anytime.shortcut_keep))
         if len(segs) - first < 1:

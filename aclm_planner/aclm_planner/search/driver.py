@@ -61,6 +61,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import IntEnum
 
 import numpy as np
 
@@ -68,19 +69,32 @@ from aclm_planner.dubins.baseline import append_final_approach, csc_segments
 from aclm_planner.glide.tables import tables_for
 from aclm_planner.kernels import search_expand as K
 from aclm_planner.kernels.dubins_csc import shortest_csc
-from aclm_planner.kernels.grid_lookup import frame_params, grid_params
+from aclm_planner.kernels.grid_lookup import pack_scenario
 from aclm_planner.paths import FT_PER_S_PER_KT, FlightPath, PathBuilder
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt
 from aclm_planner.sites.approach import THRESHOLD_CROSSING_HEIGHT_FT as TCH_FT
+from aclm_planner.units import FT_TO_M, NM_TO_FT
 
 __all__ = ["CAMPAIGN_WEIGHTS", "GROUND_RISK_WEIGHT", "SearchOptions", "PackedAirspace", "SearchRun",
-           "GradientSearch", "STATUS_NAMES"]
+           "GradientSearch", "SearchStatus"]
 
 CAMPAIGN_WEIGHTS = {"airspace": (0.2, 0.2, 0.1, 0.0, 0.5), "joint": (0.1, 0.1, 0.05, 0.5, 0.25)}
 GROUND_RISK_WEIGHT = {"airspace": 0.0, "joint": 0.0925}
-STATUS_NAMES = {0: "running", 1: "goal", 2: "iteration_limit", 3: "open_list_exhausted"}
-NM_FT = 1852.0 / 0.3048
-FT_PER_DEG_LAT = 111_000.0 / 0.3048
+FT_PER_DEG_LAT = 111_000.0 / FT_TO_M
+
+
+class SearchStatus(IntEnum):
+    """State of a search run, as the kernel returns it (``search_expand.run`` keeps the ints)."""
+
+    RUNNING = 0
+    GOAL = 1
+    ITERATION_LIMIT = 2
+    OPEN_LIST_EXHAUSTED = 3
+
+    @property
+    def label(self) -> str:
+        """Lower-case name, as the planner's messages write it (``"iteration_limit"``)."""
+        return self.name.lower()
 
 
 ALTITUDE_WEIGHTS = {"linear": K.WA_LINEAR, "square": K.WA_SQUARE, "off": K.WA_OFF}
@@ -154,27 +168,12 @@ class SearchOptions:
                 raise ValueError(f"SearchOptions.{name} must be > 0 ft or None, got {v!r}")
 
 
-def _dummy_grid() -> tuple[np.ndarray, np.ndarray]:
-    return (np.array([0, 0, 0, 0, 0, 0, 1, 1, 1, 0, 0.0]), np.zeros((1, 1, 1), dtype=np.float32))
-
-
 class PackedAirspace:
     """Scenario grids and frame packed for the kernel (built once per scenario)."""
 
     def __init__(self, scenario):
         self.scenario = scenario
-        rows, vals = [], []
-        for name in ("traffic", "corridor_xi", "nofly_xi", "population"):
-            g = getattr(scenario, name, None)
-            if g is None:
-                p, v = _dummy_grid()
-            else:
-                p, v = grid_params(g), np.ascontiguousarray(g.values, dtype=np.float32)
-            rows.append(p)
-            vals.append(v)
-        self.grids = np.vstack(rows)
-        self.vals = tuple(vals)
-        self.fp = frame_params(scenario.frame)
+        self.grids, self.vals, self.fp = pack_scenario(scenario)
         w = scenario.weights
         self.weights = (float(w.kappa), float(w.corridor), float(w.nofly))
         lat_c = math.radians(scenario.frame.lat0_deg)
@@ -226,7 +225,7 @@ class SearchRun:
         dmin0 = float(shortest_csc(p.x0_ft, p.y0_ft, p.chi0_deg, p.xN_ft, p.yN_ft, p.chiN_deg, r)[1])
         if math.hypot(p.x0_ft - p.xN_ft, p.y0_ft - p.yN_ft) < 3 * r:
             dmin0 = math.hypot(p.x0_ft - p.xN_ft, p.y0_ft - p.yN_ft)
-        cfg[K.C_DOPT], cfg[K.C_DL], cfg[K.C_DU] = d_opt, 0.5 * NM_FT, 0.5 * (d_opt + dmin0)
+        cfg[K.C_DOPT], cfg[K.C_DL], cfg[K.C_DU] = d_opt, 0.5 * NM_TO_FT, 0.5 * (d_opt + dmin0)
         cfg[K.C_TAN_GOPT_SITE] = math.tan(math.radians(p.gamma_opt_site_deg))
         cfg[K.C_CMIN], cfg[K.C_CMAX] = self._course_normaliser(d_opt)
         traffic_only = (1.0, 0.0, 0.0) if opts.altitude_weight_condition == "traffic" else None
@@ -249,9 +248,9 @@ class SearchRun:
         cfg[K.C_JOINT] = float(w_gp > 0)
         cfg[K.C_ETAW] = 4.0 / 27.0 * d_opt * cfg[K.C_TAN_GOPT_SITE] / p.h0_ft
         cfg[K.C_HCROSS], cfg[K.C_SUPP], cfg[K.C_WA_LO], cfg[K.C_WA_HI] = 5000.0, 500.0, 1000.0, 1500.0
-        cfg[K.C_EMAX] = NM_FT - 1500.0
+        cfg[K.C_EMAX] = NM_TO_FT - 1500.0
         cfg[K.C_GBG_N], cfg[K.C_GVFE_N] = float(g.gamma_bg_deg(p.chiN_deg)), float(g.gamma_fe_deg(p.chiN_deg))
-        cfg[K.C_CHI0], cfg[K.C_DF], cfg[K.C_X0], cfg[K.C_Y0] = p.chi0_deg, NM_FT, p.x0_ft, p.y0_ft
+        cfg[K.C_CHI0], cfg[K.C_DF], cfg[K.C_X0], cfg[K.C_Y0] = p.chi0_deg, NM_TO_FT, p.x0_ft, p.y0_ft
         cfg[K.C_SEP_STEP], cfg[K.C_MAX_EXP] = 10.0, opts.max_expansions
         self.cfg = cfg
         # per-course tables on the heading lattice
@@ -259,9 +258,9 @@ class SearchRun:
         gs = np.array([p.straight_gamma_deg(c) for c in courses])
         self.tan_gs = np.tan(np.radians(gs))
         v_s = np.array([airspeed_for_gamma_kt(g, c, gg) for c, gg in zip(courses, gs)])
-        self.vg_s = np.asarray(g.ground_speed_kt(courses, v_s), dtype=float) * FT_PER_S_PER_KT
+        self.vg_s = np.asarray(g.ground_speed_kt(courses, v_s), dtype=np.float64) * FT_PER_S_PER_KT
         dchis = np.array([-30.0, -15.0, 15.0, 30.0])
-        tt = np.asarray(g.gamma_turn_deg(courses[:, None], dchis[None, :]), dtype=float)
+        tt = np.asarray(g.gamma_turn_deg(courses[:, None], dchis[None, :]), dtype=np.float64)
         self.tan_gt = np.zeros((24, 5))
         self.tan_gt[:, [0, 1, 3, 4]] = np.tan(np.radians(tt))
         self.tab_s, self.tab_bg, self.tab_vfe, self.tg = course_tables(g, p.limited)
@@ -281,7 +280,7 @@ class SearchRun:
         K._hash_insert(self.keys, K.root_key(cfg, p.x0_ft, p.y0_ft, p.h0_ft))
         self.st[0] = 1
         K._push(self.hf, self.hi, self.st, 0.0, 0)
-        self.status = 0
+        self.status = SearchStatus.RUNNING
         self.goals: list[tuple[int, np.ndarray]] = []  # (goal node, its final-turn record), in pop order
 
     def _course_normaliser(self, d_opt: float) -> tuple[float, float]:
@@ -301,19 +300,20 @@ class SearchRun:
         """Pops so far (the reference's closed-list size)."""
         return int(self.st[2])
 
-    def advance(self, max_pops: int) -> int:
-        """Pop up to ``max_pops`` nodes; return the status (0 running, 1 goal, 2 limit, 3 exhausted).
+    def advance(self, max_pops: int) -> SearchStatus:
+        """Pop up to ``max_pops`` nodes; return the status.
 
         Each goal found is appended to :attr:`goals`; :meth:`resume` continues the same search
         after a goal (the anytime mode), so later goals come from the same tree.
         """
-        if self.status != 0:
+        if self.status != SearchStatus.RUNNING:
             return self.status
         pk = self.packed
-        self.status = int(K.run(self.cfg, pk.grids, pk.vals[0], pk.vals[1], pk.vals[2], pk.vals[3], pk.fp,
-                                self.tan_gs, self.vg_s, self.tan_gt, self.tab_s, self.tab_bg, self.tab_vfe, self.tg,
-                                self.nf, self.ni, self.hf, self.hi, self.keys, self.st, self.out, int(max_pops)))
-        if self.status == 1:
+        status = K.run(self.cfg, pk.grids, pk.vals[0], pk.vals[1], pk.vals[2], pk.vals[3], pk.fp,
+                       self.tan_gs, self.vg_s, self.tan_gt, self.tab_s, self.tab_bg, self.tab_vfe, self.tg,
+                       self.nf, self.ni, self.hf, self.hi, self.keys, self.st, self.out, int(max_pops))
+        self.status = SearchStatus(int(status))
+        if self.status == SearchStatus.GOAL:
             self.goals.append((int(self.st[4]), self.out.copy()))
         return self.status
 
@@ -328,9 +328,9 @@ class SearchRun:
             # the node store holds 5 children per pop of max_expansions; the kernel stops (status
             # 2) when it is full, so a raised limit stays safe
             self.cfg[K.C_MAX_EXP] = float(pop_limit)
-        if self.status != 1 or self.st[2] >= self.cfg[K.C_MAX_EXP] or self.st[1] == 0:
+        if self.status != SearchStatus.GOAL or self.st[2] >= self.cfg[K.C_MAX_EXP] or self.st[1] == 0:
             return False
-        self.status = 0
+        self.status = SearchStatus.RUNNING
         self.st[3] = 0
         return True
 
@@ -346,7 +346,7 @@ class SearchRun:
         """The ``goal``-th solution (default: the latest) as a FlightPath: fly-by legs, final-turn
         Dubins, final approach."""
         if not self.goals:
-            raise RuntimeError(f"no solution (status {STATUS_NAMES.get(self.status)})")
+            raise RuntimeError(f"no solution (status {self.status.label})")
         p = self.problem
         chain = self.node_chain(goal)
         o = self.goals[goal][1]

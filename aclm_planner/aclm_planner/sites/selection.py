@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from aclm_msgs_json.error_codes import PlanErrorCode
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 from aclm_planner.dubins.baseline import dubins_reach
 from aclm_planner.glide.tables import tables_for
 from aclm_planner.problem import SiteProblem
@@ -50,7 +50,7 @@ REACH_TESTS = ("dubins", "straight", "bg_course0")
 MAX_ALTITUDE_FT = 45000.0  #: highest state altitude accepted (ft MSL); a C182 glide starts far lower
 
 
-class SiteSelectionError(ValueError):
+class SiteSelectionError(AclmError):
     """Base of the selection errors; ``error_code`` is the PlanErrorCode to report."""
 
     error_code = PlanErrorCode.UNKNOWN
@@ -190,8 +190,7 @@ def _validate_state(lat_deg: float, lon_deg: float, alt_ft: float, region: Any) 
         raise InvalidState(f"state position ({lat_deg}, {lon_deg}) is not a WGS84 position")
     if not 0 <= alt_ft <= MAX_ALTITUDE_FT:
         raise InvalidState(f"state altitude {alt_ft} ft MSL outside 0..{MAX_ALTITUDE_FT:.0f} ft")
-    if region is not None and not (region.lat_min_deg <= lat_deg <= region.lat_max_deg
-                                   and region.lon_min_deg <= lon_deg <= region.lon_max_deg):
+    if region is not None and not region.contains(lat_deg, lon_deg):
         raise StateOutsideRegion(
             f"state ({lat_deg:.5f}, {lon_deg:.5f}) outside the region {region.lat_min_deg}..{region.lat_max_deg} N, "
             f"{region.lon_min_deg}..{region.lon_max_deg} E")
