@@ -58,6 +58,15 @@ SAMPLES = {
                   "event": "threshold_reached", "detail": "KDCA 33 threshold crossed at 48 ft AGL",
                   "position": POS, "metrics": {"airspeed_min_kt": 84.2, "reached_threshold": True},
                   "track_file": "out/demo/flown.csv"},
+    "plan_choice": {"schema": "aclm/plan_choice/v1", "stamp_s": 1765650001.5, "choice_id": "c1",
+                    "emergency_id": "eo-1", "plan_id": "eo-1.final", "option": "site",
+                    "site": {"airport_ident": "KADW", "runway": "19L"}, "chooser": "gcs_web"},
+    "airspace_layers": {"schema": "aclm/airspace_layers/v1", "stamp_s": 1765650000.0, "scenario": "dc",
+                        "nofly": [{"name": "P-56A", "floor_msl_m": 0.0, "ceiling_msl_m": 5486.4,
+                                   "ring": [[38.90, -77.04], [38.89, -77.02], [38.88, -77.04]]}],
+                        "corridors": [],
+                        "traffic": {"dlat_deg": 0.0333, "dlon_deg": 0.0427, "threshold": 0.0,
+                                    "cells": [[38.85, -77.04, 0.8], [38.88, -77.0, 0.1]]}},
 }
 
 

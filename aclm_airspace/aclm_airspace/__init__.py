@@ -9,6 +9,7 @@ Modules:
 * scenarios: ``compiled`` (the Scenario type and its .npz, cache folders), ``manifest``
   (build a scenario from a manifest), ``scenario`` (``load_scenario`` and its cache),
   ``recordings`` (public ADS-B recordings by name), ``reference`` (GGS-ACLM importers),
-  ``dctraffic`` (modelled DCA traffic), ``maps`` (traffic density maps);
+  ``dctraffic`` (modelled DCA traffic), ``maps`` (traffic density maps), ``layers`` (the
+  layers in WGS84 for a map: ``aclm/airspace_layers/v1``);
 * ``cli`` (``aclm-airspace``), ``nodes`` (``airspace_node``).
 """

@@ -6,7 +6,8 @@ shipped in :mod:`aclm_msgs_json.schemas`. Units are SI with suffixes (``alt_msl_
 (``stamp_s``). See ``aclm_msgs_json/README.md``.
 
 Modules: ``codec`` (encode/decode with validation, ``make``), ``error_codes`` (PlanErrorCode,
-PlanOutcome, PlanPhase, HandoffStep), ``convert`` (SI <-> planner units at the edge),
+PlanOutcome, PlanPhase, HandoffStep), ``choice`` (the ids tying a pilot's choice to its
+plans), ``convert`` (SI <-> planner units at the edge),
 ``ros_env`` (the ROS environment of every test, script and demo), ``ros_run`` (``ros2 run``
 resolution without the ``ros2`` command); ``ros/`` (shared ROS plumbing: QoS, node support)
 and ``nodes/`` (``json_echo_node``) are the only places here that import rclpy.

@@ -2,7 +2,8 @@
 
 Codes are grouped in blocks of 100 per package so that a code says who raised it:
 0 = success, 1xx = message/contract errors, 2xx = airspace, 3xx = planner, 4xx = MAVLink
-hand-off. Every status message carries both ``error_code`` and a human ``error_msg``.
+hand-off, 5xx = a pilot's choice (``plan/choice``, semi-autonomous mode). Every status message
+carries both ``error_code`` and a human ``error_msg``.
 """
 from __future__ import annotations
 
@@ -38,6 +39,11 @@ class PlanErrorCode(IntEnum):
     LINK_TIMEOUT = 401
     MISSION_NACK = 402
     PLAN_INVALID_NOT_UPLOADED = 403
+    # 5xx: a pilot's choice (plan/choice); a refused choice changes nothing
+    CHOICE_UNKNOWN_PLAN = 501  # names a plan this node has not seen (or of another emergency)
+    CHOICE_NO_ALTERNATIVE = 502  # "alternative" chosen, but the plan carries none
+    CHOICE_SITE_NOT_REACHABLE = 503  # the site is not among the reachable ranked sites
+    CHOICE_NOT_AWAITED = 504  # nothing to choose yet (no final plan), or the planner is busy
 
 
 class PlanOutcome(IntEnum):
@@ -75,3 +81,5 @@ class HandoffStep(str, Enum):
     MODE_AUTO = "mode_auto"
     DONE = "done"
     FAILED = "failed"
+    AWAITING_CHOICE = "awaiting_choice"  # semi-autonomous: the final plan is held for the pilot's choice
+    CHOICE = "choice"  # a choice was taken (result = who chose) or refused (ok false)

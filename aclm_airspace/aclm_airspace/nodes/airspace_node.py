@@ -9,6 +9,9 @@
   ``marker_frame_id`` = local east/north/up metres about the scenario frame's origin
   (``aclm_airspace.frames.LocalFrame``; RViz fixed frame = that id).
 - ``airspace/summary`` (latched): what is loaded and the provenance of every layer.
+- ``airspace/layers`` (latched ``aclm/airspace_layers/v1``): the same layers in WGS84 for a map
+  (prohibited areas and corridors as polygons, traffic density per column;
+  :mod:`aclm_airspace.layers`), as the ground-station page draws them.
 - ``airspace/state`` (latched ``aclm/node_state/v1``): ready once the scenario is loaded.
 
 The planner does not query through this node: it calls the same library in-process.
@@ -24,6 +27,7 @@ from rclpy.node import Node
 from std_msgs.msg import ColorRGBA, String
 from visualization_msgs.msg import Marker, MarkerArray
 
+from aclm_airspace.layers import map_layers
 from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.codec import parse_json
 from aclm_msgs_json.convert import FT_PER_M, ft_to_m
@@ -68,11 +72,13 @@ class AirspaceNode(Node):
         self.reply_pub = self.create_publisher(String, "airspace/cost_reply", RELIABLE_QOS)
         self.marker_pub = self.create_publisher(MarkerArray, "airspace/markers", LATCHED_QOS)
         self.summary_pub = self.create_publisher(String, "airspace/summary", LATCHED_QOS)
+        self.layers_pub = self.create_publisher(String, "airspace/layers", LATCHED_QOS)
         self.create_subscription(String, "airspace/cost_query", self._on_query, RELIABLE_QOS)
         self.queries = 0
         self.rejected = 0
         self.marker_pub.publish(self.build_markers())
         self.summary_pub.publish(encode(self.build_summary()))
+        self.layers_pub.publish(encode(map_layers(self.scenario)))
         self.diag.set("ok", f"scenario {self.scenario_name!r} loaded in {self.load_time_s:.2f} s")
         self.get_logger().info(f"scenario {self.scenario_name!r} loaded in {self.load_time_s:.2f} s")
         self.state.set("active", True, f"scenario {self.scenario_name!r} loaded", scenario=self.scenario_name)

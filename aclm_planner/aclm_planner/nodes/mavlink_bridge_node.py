@@ -12,6 +12,11 @@ A failed export (read-only or full disk: ``OSError``) is a ``handoff/status`` wi
 ``export`` and ``ok`` false, and a failed service response; the upload happens regardless.
 ``handoff/state`` (latched ``aclm/node_state/v1``) carries the last hand-off's outcome, so a
 late joiner knows what the vehicle holds without having seen the one-shot ``done``.
+
+``mode`` (:mod:`aclm_planner.nodes.choice_gate`): ``autonomous`` hands every final plan off at
+once; ``semi_auto`` holds it (``awaiting_choice``) for a pilot's ``plan/choice`` or
+``choice_timeout_s``. Every hand-off status says who chose (``chosen_by``); a refused choice
+is a ``choice`` status with ``ok`` false and its code, and changes nothing.
 """
 from __future__ import annotations
 
@@ -22,13 +27,14 @@ from rclpy.node import Node
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from aclm_msgs_json import HandoffStep, MessageError, decode, encode, make
+from aclm_msgs_json import HandoffStep, MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
 from aclm_planner.mavlink.handoff import Handoff, HandoffConfig, HandoffProgress
 from aclm_planner.mavlink.link import endpoint_host, open_link, run_exchange
 from aclm_planner.mavlink.mission import MissionItem, PlanNotUploadable, plan_to_mission
 from aclm_planner.mavlink.wpl import write_wpl
+from aclm_planner.nodes.choice_gate import MODES, ChoiceGate, Hold, Noted, Refusal, Upload
 
 
 class MavlinkBridgeNode(Node):
@@ -45,8 +51,12 @@ class MavlinkBridgeNode(Node):
             current_seq=p["current_seq"], custom_mode=p["auto_custom_mode"],
             wait_heartbeat=p["wait_heartbeat"], set_mode=p["switch_to_auto"])
         self.params = p
+        self.gate = ChoiceGate(p["mode"], p["choice_timeout_s"])
+        self._chosen_by: dict[str, str] = {}  # plan id -> who chose it, for its hand-off statuses
         self.status_pub = self.create_publisher(String, "handoff/status", RELIABLE_QOS)
         self.create_subscription(String, "plan", self._on_plan, LATCHED_QOS)
+        self.create_subscription(String, "plan/choice", self._on_choice, RELIABLE_QOS)
+        self.create_timer(0.2, lambda: self._act(self.gate.on_tick(time.monotonic()), ""))
         self.create_service(Trigger, "handoff/export_wpl", self._on_export)
         self.diag = Diagnostics(self, hardware_id=self.url)
         self.diag.set("ok", "waiting for a final plan", connection=self.url)
@@ -83,6 +93,10 @@ class MavlinkBridgeNode(Node):
         dec("switch_to_auto", True, "switch the vehicle to AUTO after the upload")
         dec("wpl_export_path", "", "QGC WPL 110 file written by handoff/export_wpl ('' = none)")
         dec("wpl_export_on_plan", False, "also write wpl_export_path for every final plan")
+        dec("mode", "autonomous", f"who picks the plan flown: {' | '.join(MODES)} (semi_auto waits for plan/choice)")
+        dec("choice_timeout_s", 30.0, "semi_auto: seconds to wait for a choice before the planner's pick", 0.5, 3600.0)
+        if d["mode"] not in MODES:
+            raise ValueError(f"parameter mode must be one of {MODES}, got {d['mode']!r}")
         return d
 
     # -- ROS callbacks ---------------------------------------------------------------------
@@ -93,10 +107,39 @@ class MavlinkBridgeNode(Node):
             self.get_logger().error(f"bad plan message ignored: {exc}")
             self.diag.set("warn", f"bad plan message: {exc}")
             return
-        plan_id = plan["plan_id"]
         if plan["provisional"]:
-            self.get_logger().debug(f"provisional plan {plan_id} ignored")
+            self.get_logger().debug(f"provisional plan {plan['plan_id']} ignored")
             return
+        self._act(self.gate.on_plan(plan, time.monotonic()), plan["plan_id"])
+
+    def _on_choice(self, msg: String) -> None:
+        try:
+            choice = decode(msg, expect="plan_choice")
+        except MessageError as exc:
+            self._act(Refusal(PlanErrorCode.INVALID_MESSAGE, f"malformed plan choice: {exc}"), "")
+            return
+        self._act(self.gate.on_choice(choice, time.monotonic()), choice["plan_id"])
+
+    def _act(self, decision, plan_id: str) -> None:
+        """Carry out the choice gate's decision: hand off, hold, or say why nothing changes."""
+        if isinstance(decision, Upload):
+            self._chosen_by[decision.plan_id] = decision.chosen_by
+            if decision.chosen_by != "planner":  # autonomous hand-offs keep today's status sequence
+                self.get_logger().info(f"{decision.plan_id}: {decision.detail}")
+                self._publish(decision.plan_id, HandoffProgress(HandoffStep.CHOICE, True, decision.chosen_by,
+                                                                decision.detail, 0, 0))
+            self._upload(decision.plan_id, decision.plan)
+        elif isinstance(decision, Hold):
+            self._publish(decision.plan_id, HandoffProgress(HandoffStep.AWAITING_CHOICE, True, "WAITING",
+                                                            decision.detail, 0, 0))
+        elif isinstance(decision, Noted):
+            self._publish(plan_id, HandoffProgress(HandoffStep.CHOICE, True, "NOTED", decision.detail, 0, 0))
+        elif isinstance(decision, Refusal):
+            self.get_logger().warning(f"choice refused: {decision.message}")
+            self._publish(plan_id, HandoffProgress(HandoffStep.CHOICE, False, decision.code.name,
+                                                   decision.message, 0, 0))
+
+    def _upload(self, plan_id: str, plan: dict) -> None:
         try:
             items = plan_to_mission(plan)
         except PlanNotUploadable as exc:
@@ -137,9 +180,10 @@ class MavlinkBridgeNode(Node):
 
     # -- worker ----------------------------------------------------------------------------
     def _publish(self, plan_id: str, p: HandoffProgress) -> None:
+        chosen = {"chosen_by": self._chosen_by[plan_id]} if plan_id in self._chosen_by else {}
         payload = make("handoff_status", stamp_s=time.time(), plan_id=plan_id, step=p.step.value,
                        items_sent=p.items_sent, items_total=p.items_total, ok=p.ok,
-                       result=p.result[:64], detail=p.detail[:2000])
+                       result=p.result[:64], detail=p.detail[:2000], **chosen)
         publish_if_alive(self, self.status_pub, encode(payload))
 
     def _superseded(self) -> bool:

@@ -15,6 +15,11 @@ Thin adapter around :class:`aclm_planner.planning.planner.Planner` (the algorith
   (``<id>.provisional.2``, ``.3``, ...), the final plan (``<id>.final``) when the improvement
   budget is spent or the deadline passes. A second emergency supersedes the first.
 - Every outcome is on ``plan/status`` with an enumerated ``error_code`` and a message.
+- ``plan/choice`` (``aclm/plan_choice/v1``) with option ``site``: a pilot asks for a plan to one
+  ranked site of the emergency last planned. It is planned from the newest state, to that runway
+  end only, without provisional plans, and published as a final plan ``<id>.site.<choice_id>``
+  (:func:`aclm_msgs_json.choice.site_plan_id`). A site unknown or unreachable, another
+  emergency, a planner still busy: a ``failed`` status naming that plan id, and nothing else.
 - The lifecycle state is readable at any time: the ``planner/get_state`` service
   (``lifecycle_msgs/srv/GetState``, as Nav2's lifecycle manager asks it) and the latched
   ``planner/state`` topic (``aclm/node_state/v1``; ``ready`` is true while active).
@@ -36,6 +41,7 @@ from rclpy.lifecycle import LifecycleNode, LifecycleState, TransitionCallbackRet
 from std_msgs.msg import String
 
 from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
+from aclm_msgs_json.choice import site_plan_id
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.nodes.inputs import StateInputError, planning_inputs
@@ -55,8 +61,10 @@ def _provisional_id(job: "_Job") -> str:
 class _Job:
     """One emergency being planned; compared by identity under ``PlannerNode._lock``."""
 
-    def __init__(self, emergency_id: str) -> None:
+    def __init__(self, emergency_id: str, final_id: str = "", runways: list | None = None) -> None:
         self.emergency_id = emergency_id
+        self.final_id = final_id or f"{emergency_id}.final"
+        self.runways = runways  # None: every site; else a pilot's site choice (no provisional plans)
         self.cancel = threading.Event()
         self.provisional_count = 0  # provisional plans published: the Dubins baseline, then each better one
 
@@ -95,6 +103,7 @@ class PlannerNode(LifecycleNode):
         self._stopping = False
         self._deferred: String | None = None  # the newest emergency that came before activation
         self._seen: OrderedDict[str, None] = OrderedDict()
+        self._planned_eid = ""  # the emergency whose final plan was published last (site choices name it)
         self._warn_once = WarnOnce(self)
         self._states = StateStream(self._warn_once, max_future_s=self.max_future_stamp_s)
         self._plans_published = 0
@@ -109,6 +118,7 @@ class PlannerNode(LifecycleNode):
         self.create_subscription(String, "aircraft/state", self._on_state, STATE_QOS,
                                  event_callbacks=SubscriptionEventCallbacks(deadline=self._on_state_deadline))
         self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
+        self.create_subscription(String, "plan/choice", self._on_choice, RELIABLE_QOS)
         self._publish_status("unconfigured", PlanErrorCode.NOT_READY, "node created, not configured")
         self._worker = threading.Thread(target=self._work, daemon=True, name="planner-worker")
         self._worker.start()
@@ -268,6 +278,55 @@ class PlannerNode(LifecycleNode):
             self._publish_status("superseded", PlanErrorCode.SUPERSEDED, f"superseded by emergency {emergency_id}",
                                  old.emergency_id)
 
+    def _on_choice(self, msg: String) -> None:
+        """A pilot's site choice: plan to that runway end only (other options are the bridge's)."""
+        try:
+            choice = decode(msg, expect="plan_choice")
+        except MessageError as exc:
+            self.get_logger().warning(f"rejecting malformed plan choice: {exc}")
+            return
+        if choice["option"] != "site":
+            return
+        eid, plan_id = choice["emergency_id"], site_plan_id(choice["emergency_id"], choice["choice_id"])
+        site = choice["site"]
+        label = f"{site['airport_ident']} {site['runway']}"
+
+        def refuse(code: PlanErrorCode, why: str) -> None:
+            self.get_logger().warning(f"site choice {choice['choice_id']} ({label}) refused: {why}")
+            self._publish_status("failed", code, f"site choice {label} refused: {why}", eid, plan_id=plan_id)
+
+        if not self._active or self.planner is None:
+            return refuse(PlanErrorCode.NOT_READY, "planner not active")
+        if eid != self._planned_eid:
+            return refuse(PlanErrorCode.CHOICE_UNKNOWN_PLAN,
+                          f"emergency {eid!r} is not the one last planned ({self._planned_eid or 'none'!r})")
+        with self._lock:
+            busy = self._job is not None or self._next is not None
+        if busy:
+            return refuse(PlanErrorCode.CHOICE_NOT_AWAITED, "the planner is still planning")
+        runways = [r for r in self.planner.runways
+                   if r.airport_ident == site["airport_ident"] and r.runway_ident == site["runway"]]
+        if not runways:
+            return refuse(PlanErrorCode.CHOICE_SITE_NOT_REACHABLE, "no such runway end in the scenario")
+        latest, _ = self._states.latest()
+        if latest is None or time.time() - float(latest["stamp_s"]) > self.stale_state_s:
+            return refuse(PlanErrorCode.STALE_STATE, "no fresh aircraft/state to plan from")
+        state = {k: v for k, v in latest.items() if k not in ("schema", "source", "seq")}
+        try:
+            inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
+        except StateInputError as exc:
+            return refuse(exc.code, str(exc))
+        job = _Job(eid, final_id=plan_id, runways=runways)
+        with self._wake:
+            if self._job is not None or self._next is not None:  # an emergency came in meanwhile: it wins
+                busy = True
+            else:
+                self._job, self._next = job, (job, inputs)
+                self._wake.notify_all()
+        if busy:
+            return refuse(PlanErrorCode.CHOICE_NOT_AWAITED, "the planner is still planning")
+        self.get_logger().info(f"site choice {choice['choice_id']}: planning to {label} as {plan_id}")
+
     def _work(self) -> None:
         """The planning thread: one search at a time, always the newest job."""
         while True:
@@ -309,7 +368,7 @@ class PlannerNode(LifecycleNode):
         t0 = time.monotonic()
         emergency_id = job.emergency_id
         self._publish_status("planning", PlanErrorCode.NONE, "ranking sites, Dubins baseline first", emergency_id,
-                             progress=0.0)
+                             progress=0.0, **({"plan_id": job.final_id} if job.runways is not None else {}))
 
         def on_provisional(result: Any) -> None:
             # the anytime planner hands over the Dubins baseline first, then every better validated plan
@@ -325,23 +384,25 @@ class PlannerNode(LifecycleNode):
 
         try:
             result = self.planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
-                                       should_cancel=job.cancel.is_set, on_provisional=on_provisional)
+                                       should_cancel=job.cancel.is_set, runways=job.runways,
+                                       on_provisional=on_provisional if job.runways is None else None)
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
             if self._finish_job(job):
-                self._publish_status("failed", PlanErrorCode.UNKNOWN, f"planner error: {exc!r}", emergency_id)
+                self._publish_status("failed", PlanErrorCode.UNKNOWN, f"planner error: {exc!r}", emergency_id,
+                                     plan_id=job.final_id)
             return
         elapsed = time.monotonic() - t0
         if result.chosen is None:
             if self._finish_job(job):
                 self._publish_status("failed", PlanErrorCode(int(result.error_code)), result.message, emergency_id,
-                                     elapsed_s=elapsed)
+                                     elapsed_s=elapsed, plan_id=job.final_id)
                 self._set_diag("warn", f"last emergency failed: {result.message}")
             return
         if self._publish_plan_if_current(job, result, provisional=False, finish=True):
             self._publish_status("final", PlanErrorCode.NONE, result.message, emergency_id, progress=1.0,
-                                 plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
-            self._set_diag("ok", "last emergency planned", last_plan=f"{emergency_id}.final",
+                                 plan_id=job.final_id, elapsed_s=elapsed)
+            self._set_diag("ok", "last emergency planned", last_plan=job.final_id,
                            planning_time_s=f"{result.planning_time_s:.3f}")
 
     def _finish_job(self, job: _Job) -> bool:
@@ -364,7 +425,7 @@ class PlannerNode(LifecycleNode):
             job.provisional_count += 1
             plan_id = _provisional_id(job)
         else:
-            plan_id = f"{emergency_id}.final"
+            plan_id = job.final_id
         try:
             payload = result.to_message(plan_id=plan_id, provisional=provisional)
             payload["emergency_id"] = emergency_id
@@ -380,6 +441,7 @@ class PlannerNode(LifecycleNode):
                 return False
             if finish:
                 self._job = None
+                self._planned_eid = emergency_id
             if self.context.ok():
                 self.plan_pub.publish(msg)
             self._plans_published += 1

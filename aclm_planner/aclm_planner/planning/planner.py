@@ -169,18 +169,23 @@ class Planner:
 
     # -- planning ------------------------------------------------------------------------------
     def plan(self, state, wind: Wind, deadline_s: float = 3.0, should_cancel: Callable[[], bool] | None = None,
-             on_provisional: Callable[[PlanResult], None] | None = None) -> PlanResult:
-        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises."""
+             on_provisional: Callable[[PlanResult], None] | None = None, runways=None) -> PlanResult:
+        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises.
+
+        ``runways`` restricts this call to those runway ends (default: all of ``self.runways``), e.g.
+        the one site a pilot chose; the ranking still decides whether it is reachable.
+        """
         t0 = time.perf_counter()
         try:
-            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0)
+            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0,
+                             self.runways if runways is None else list(runways))
         except Exception as exc:  # the last line of defence: a status, never an exception
             res = PlanResult(None, PlanErrorCode.UNKNOWN, f"internal planner error: {type(exc).__name__}: {exc}")
         res.planning_time_s = time.perf_counter() - t0
         res.wind = wind if isinstance(wind, Wind) else None
         return res
 
-    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0) -> PlanResult:
+    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0, runways) -> PlanResult:
         try:
             lat, lon, alt, crs = _state_tuple(state)
         except (TypeError, ValueError) as exc:
@@ -210,7 +215,7 @@ class Planner:
                               f"(Xi_n = {xi0:.2f}); no plan")
         try:
             kwargs = {"options": self.selection_options} if self.selection_options is not None else {}
-            ranking = rank_sites(lat, lon, alt, glide, self.runways, course_deg=crs, region=reg, **kwargs)
+            ranking = rank_sites(lat, lon, alt, glide, runways, course_deg=crs, region=reg, **kwargs)
         except SiteSelectionError as exc:
             return PlanResult(None, exc.error_code, str(exc))
         dropped = [(s.label, s.reason) for s in ranking.unreachable]
