@@ -10,7 +10,7 @@ setup(
     version="0.1.0",
     packages=find_namespace_packages(include=[PACKAGE, PACKAGE + ".*"]),
     include_package_data=True,
-    package_data={PACKAGE: ["data/**/*"]},
+    package_data={PACKAGE: ["data/**/*", "gcs/static/**/*"]},
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + PACKAGE]),
         ("share/" + PACKAGE, ["package.xml"]),
@@ -31,6 +31,7 @@ setup(
             'site_selection_node = aclm_planner.nodes.site_selection_node:main',
             'mavlink_bridge_node = aclm_planner.nodes.mavlink_bridge_node:main',
             'c182_sim_node = aclm_planner.nodes.sim_node:main',
+            'gcs_web_node = aclm_planner.nodes.gcs_web_node:main',
             'aclm-sites = aclm_planner.cli.sites:main',
             'aclm-plan = aclm_planner.cli.plan:main',
             'aclm-bench = aclm_planner.bench.cli:main',

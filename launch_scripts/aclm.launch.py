@@ -22,7 +22,8 @@ def _nodes(context):
     namespace = LaunchConfiguration("namespace").perform(context)
     scenario = LaunchConfiguration("scenario").perform(context)
     enabled = {"sim": LaunchConfiguration("sim").perform(context) == "true",
-               "bridge": LaunchConfiguration("bridge").perform(context) == "true"}
+               "bridge": LaunchConfiguration("bridge").perform(context) == "true",
+               "gcs": LaunchConfiguration("gcs").perform(context) == "true"}
     actions = []
     for spec in SUITE:
         if spec.optional and not enabled.get(spec.optional, False):
@@ -42,5 +43,6 @@ def generate_launch_description():
         DeclareLaunchArgument("scenario", default_value=""),
         DeclareLaunchArgument("sim", default_value="false"),
         DeclareLaunchArgument("bridge", default_value="true"),
+        DeclareLaunchArgument("gcs", default_value="false"),
         OpaqueFunction(function=_nodes),
     ])

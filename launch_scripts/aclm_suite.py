@@ -25,6 +25,7 @@ SUITE: tuple[NodeSpec, ...] = (
     NodeSpec("aclm_planner", "planner_node", "planner.yaml"),
     NodeSpec("aclm_planner", "mavlink_bridge_node", "mavlink_bridge.yaml", optional="bridge"),
     NodeSpec("aclm_planner", "c182_sim_node", "c182_sim.yaml", optional="sim"),
+    NodeSpec("aclm_planner", "gcs_web_node", "gcs_web.yaml", optional="gcs"),
 )
 
 

@@ -12,6 +12,7 @@ Subpackages, by concept (``docs/ARCHITECTURE.md`` has the diagram):
 * ``output`` - GeoJSON/KML export, PNG plots, planned-versus-flown reports;
 * ``mavlink`` - the MAVLink hand-off as pure state machines and their drivers;
 * ``sim`` - the JSBSim C182 engine-out simulator (ROS-free);
+* ``gcs`` - the ground-station web page: page state and choice check, aiohttp server, static files;
 * ``nodes`` - every ROS node of this package and its input/parameter helpers;
 * ``cli`` - the ``aclm-plan``, ``aclm-sites`` and ``aclm-fly`` commands;
 * ``bench`` - the benchmark harness (``aclm-bench``).

@@ -4,6 +4,10 @@
     # pymavlink connection string of the autopilot link: udpout:HOST:PORT (we send first),
     # udpin:HOST:PORT (we listen), tcp:HOST:PORT, or a serial device path.
     connection_url: "udpout:127.0.0.1:14550"
+    # Who picks the plan flown: autonomous (every final plan at once) or semi_auto (hold it for a
+    # pilot's plan/choice, e.g. from gcs_web_node, for choice_timeout_s, then the planner's pick).
+    mode: "autonomous"
+    choice_timeout_s: 30.0
     # Refuse endpoints other than 127.0.0.1/localhost (tests and the demo stay on loopback).
     loopback_only: true
     # MAVLink address of this GCS (190 = MAV_COMP_ID_MISSIONPLANNER).

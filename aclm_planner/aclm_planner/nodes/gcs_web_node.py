@@ -1,0 +1,97 @@
+"""``gcs_web_node``: the ground-station map page on 127.0.0.1, live over a WebSocket.
+
+Thin adapter: :class:`aclm_planner.gcs.board.GcsBoard` keeps what the page shows and checks
+every choice; :class:`aclm_planner.gcs.server.GcsServer` (aiohttp, own thread and loop) serves
+the page, the vendored Leaflet and the events. Subscribes ``airspace/layers``,
+``airspace/summary``, ``sites/ranked``, ``emergency``, ``aircraft/state``, ``plan``,
+``plan/status``, ``handoff/status``, ``handoff/state``; publishes a pilot's choice on
+``plan/choice`` (``aclm/plan_choice/v1``) once the board accepted it. A refused choice, or a
+malformed request, is answered on the page with its code and message, and nothing is published.
+``gcs/state`` (latched ``aclm/node_state/v1``) carries the page's URL (``info.url``).
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from rclpy.node import Node
+from std_msgs.msg import String
+
+from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode
+from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, declare, publish_if_alive, run_node
+from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, NODE_STATE_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_planner.gcs.board import KIND_SCHEMAS, ChoiceRefused, GcsBoard
+from aclm_planner.gcs.server import GcsServer
+
+#: (message kind, topic, QoS) of every subscription.
+TOPICS = (("layers", "airspace/layers", LATCHED_QOS), ("summary", "airspace/summary", LATCHED_QOS),
+          ("sites", "sites/ranked", LATCHED_QOS), ("emergency", "emergency", EMERGENCY_SUB_QOS),
+          ("state", "aircraft/state", STATE_QOS), ("plan", "plan", LATCHED_QOS),
+          ("plan_status", "plan/status", RELIABLE_QOS), ("handoff_status", "handoff/status", RELIABLE_QOS),
+          ("handoff_state", "handoff/state", NODE_STATE_QOS))
+
+
+class GcsWebNode(Node):
+    def __init__(self, **node_kwargs: Any) -> None:
+        """``node_kwargs`` go to rclpy's Node (``context``, ``namespace``, ``parameter_overrides``)."""
+        super().__init__("gcs_web", **node_kwargs)
+        host = declare(self, "host", "127.0.0.1", "Address served: loopback only (127.0.0.1, localhost, ::1)")
+        port = declare(self, "port", 8765, "TCP port of the page (0 = any free port; the URL is on gcs/state)",
+                       min_value=0, max_value=65535)
+        tile_url = declare(self, "tile_url", "", "Base-map tile URL template ({z}/{x}/{y}); '' = vector layers "
+                                                 "only (offline)")
+        attribution = declare(self, "tile_attribution", "", "Attribution text of the base map")
+        track_points = declare(self, "track_points", 3000, "Aircraft positions kept for the track of a new page",
+                               min_value=1, max_value=100000)
+        chooser = declare(self, "chooser", "gcs_web", "Who the page's choices are from (plan_choice.chooser)")
+        self.diag = Diagnostics(self)
+        self.state = NodeState(self, "gcs/state")
+        self.board = GcsBoard(track_points=track_points, chooser=chooser)
+        self.choice_pub = self.create_publisher(String, "plan/choice", RELIABLE_QOS)
+        self.counts = {"choices_sent": 0, "choices_refused": 0, "bad_messages": 0}
+        self.server = GcsServer(self.board.snapshot, self._on_request, host=host, port=port,
+                                config={"tile_url": tile_url, "tile_attribution": attribution,
+                                        "namespace": self.get_namespace(), "chooser": chooser})
+        url = self.server.start()
+        for kind, topic, qos in TOPICS:
+            self.create_subscription(String, topic, lambda m, k=kind: self._on_message(k, m), qos)
+        self.get_logger().info(f"ground-station page on {url}")
+        self.diag.set("ok", f"serving {url}", url=url)
+        self.state.set("active", True, f"serving {url}", url=url)
+
+    def _on_message(self, kind: str, msg: String) -> None:
+        try:
+            payload = decode(msg, expect=KIND_SCHEMAS[kind])
+        except MessageError as exc:
+            self.counts["bad_messages"] += 1
+            self.get_logger().warning(f"invalid {kind} message ignored: {exc}")
+            return
+        event = self.board.update(kind, payload)
+        if event is not None:
+            self.server.broadcast(event)
+
+    def _on_request(self, text: str) -> list[dict]:
+        """A page's request (server thread): a checked choice is published and broadcast; else an error."""
+        try:
+            choice = self.board.check_choice(text)
+        except ChoiceRefused as exc:
+            self.counts["choices_refused"] += 1
+            self.get_logger().warning(f"choice from the page refused: {exc.code.name}: {exc}")
+            return [exc.event()]
+        if not publish_if_alive(self, self.choice_pub, encode(choice)):
+            return [ChoiceRefused(PlanErrorCode.NOT_READY, "node shutting down: choice not sent").event()]
+        self.counts["choices_sent"] += 1
+        self.get_logger().info(f"choice {choice['choice_id']}: {choice['option']} {choice['plan_id']}")
+        self.server.broadcast({"type": "choice_sent", "data": choice})
+        return []
+
+    def destroy_node(self) -> None:
+        self.server.stop()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node(GcsWebNode, args)
+
+
+if __name__ == "__main__":
+    main()
