@@ -1,0 +1,164 @@
+"""The ground-station page in a real headless Chromium during a semi-autonomous demo run.
+
+``launch_scripts/aclm_demo --semi-auto`` runs the suite with ``gcs_web_node`` and the bridge in
+``semi_auto`` mode; Debian's ``chromium`` + ``chromium-driver`` (installed by scripts/setup.sh)
+open the page through selenium. Checked on the page: the plan polyline and the aircraft marker
+appear and move; bad requests (malformed, unknown plan id, unreachable site) are errors on the
+page and the bridge hands nothing off for them; "Use alternative" makes the bridge upload the
+final plan's alternative (its hand-off status names the alternative, chosen by the pilot). A
+screenshot is saved to out/gcs_web/.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+pytestmark = [pytest.mark.ros, pytest.mark.slow]
+REPO = Path(__file__).resolve().parents[1]
+CHROMIUM = shutil.which("chromium")
+CHROMEDRIVER = shutil.which("chromedriver")
+webdriver = pytest.importorskip("selenium.webdriver", reason="selenium is not installed (make setup)")
+if CHROMIUM is None or CHROMEDRIVER is None:
+    pytest.skip("Debian chromium/chromium-driver are not installed (scripts/setup.sh installs them as root)",
+                allow_module_level=True)
+
+
+class Demo:
+    """The demo as a subprocess; its timeline lines are collected by a reader thread."""
+
+    def __init__(self, out: Path) -> None:
+        cmd = [sys.executable, str(REPO / "launch_scripts" / "aclm_demo"), "--semi-auto", "--choice-timeout-s",
+               "120", "--time-scale", "20", "--timeout-s", "240", "--out", str(out)]
+        self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                                     start_new_session=True)
+        self.lines: list[str] = []
+        threading.Thread(target=self._read, daemon=True).start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            self.lines.append(line.rstrip())
+
+    def wait_for(self, text: str, timeout_s: float) -> str:
+        end = time.monotonic() + timeout_s
+        while time.monotonic() < end:
+            for line in list(self.lines):
+                if text in line:
+                    return line
+            if self.proc.poll() is not None:
+                break
+            time.sleep(0.1)
+        raise AssertionError(f"demo never printed {text!r}:\n" + "\n".join(self.lines[-60:]))
+
+    def timeline(self) -> str:
+        return "\n".join(self.lines)
+
+    def stop(self) -> None:
+        if self.proc.poll() is None:
+            os.killpg(self.proc.pid, signal.SIGINT)
+            try:
+                self.proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+
+
+def _browser():
+    from selenium.webdriver.chrome.options import Options
+    from selenium.webdriver.chrome.service import Service
+
+    opts = Options()
+    opts.binary_location = CHROMIUM
+    for arg in ("--headless=new", "--no-sandbox", "--disable-dev-shm-usage", "--disable-gpu",
+                "--window-size=1500,950", "--no-proxy-server", "--disable-background-networking"):
+        opts.add_argument(arg)
+    return webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
+
+
+def _until(predicate, timeout_s: float, what: str, poll_s: float = 0.2):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(poll_s)
+    raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}")
+
+
+def test_page_shows_the_plans_and_the_pilots_alternative_is_uploaded(tmp_path):
+    shots = REPO / "out" / "gcs_web"
+    shots.mkdir(parents=True, exist_ok=True)
+    demo = Demo(tmp_path)
+    driver = None
+    try:
+        url = demo.wait_for("GROUND STATION  open ", 120).split("open ", 1)[1].split()[0]
+        driver = _browser()
+        driver.get(url)
+        js = driver.execute_script
+        _until(lambda: js("return document.querySelectorAll('path.nofly').length") > 0, 20,
+               "the prohibited areas from airspace/layers")
+        # the plan: provisional first, then the final plan; both polylines drawn
+        demo.wait_for("AWAITING CHOICE", 90)
+        _until(lambda: js("return document.querySelector('path.plan-final') !== null"), 10, "the final plan polyline")
+        assert js("return document.querySelector('path.plan-provisional') !== null")
+        assert js("return window.gcs.stats.planUpdates") >= 2  # provisional, then final: the plan updated
+        final_d = js("return document.querySelector('path.plan-final').getAttribute('d')")
+        assert final_d and final_d.count("L") >= 2
+        # the aircraft marker appears and moves
+        marker_d = _until(lambda: js("var m = document.querySelector('path.aircraft-marker');"
+                                     "return m && m.getAttribute('d')"), 10, "the aircraft marker")
+        updates = js("return window.gcs.stats.aircraftUpdates")
+        _until(lambda: js("return document.querySelector('path.aircraft-marker').getAttribute('d')") != marker_d,
+               15, "the aircraft marker to move")
+        assert js("return window.gcs.stats.aircraftUpdates") > updates
+        final_id = js("return window.gcs.finalId")
+        assert final_id.endswith(".final")
+        assert js("return window.gcs.plans[arguments[0]].alternative !== null", final_id), "no alternative to choose"
+
+        # bad input: an error on the page each, and the bridge hands nothing off
+        unreachable = js("var s = window.gcs.sites.sites.filter(x => !x.reachable)[0];"
+                         "return s ? s.runway_end : null")
+        bad = ["{not json", json.dumps({"type": "choice", "option": "final", "plan_id": "no-such-plan"}),
+               json.dumps({"type": "choice", "option": "sideways", "plan_id": final_id})]
+        expect = ["INVALID_MESSAGE", "CHOICE_UNKNOWN_PLAN", "INVALID_MESSAGE"]
+        if unreachable:
+            bad.append(json.dumps({"type": "choice", "option": "site", "plan_id": final_id,
+                                   "site": {"airport_ident": unreachable["airport_ident"],
+                                            "runway": unreachable["runway"]}}))
+            expect.append("CHOICE_SITE_NOT_REACHABLE")
+        for text in bad:
+            js("window.gcs.send(arguments[0])", text)
+        _until(lambda: js("return window.gcs.errors.length") >= len(bad), 10, "the errors on the page")
+        names = js("return window.gcs.errors.map(e => e.name)")
+        assert names[:len(bad)] == expect, names
+        errors_text = driver.find_element("id", "errors").text
+        assert "CHOICE_UNKNOWN_PLAN" in errors_text and "no-such-plan" in errors_text
+        time.sleep(1.0)
+        assert "CHOICE " not in demo.timeline() and "MISSION UPLOADED" not in demo.timeline(), demo.timeline()
+
+        # the pilot chooses the alternative: the bridge uploads it
+        driver.find_element("id", "btn-alternative").click()
+        chosen = demo.wait_for("CHOICE  ", 15)
+        assert f"{final_id}.alt chosen by pilot" in chosen, demo.timeline()
+        uploaded = demo.wait_for("MISSION UPLOADED", 30)
+        alt_items = len(js("return window.gcs.plans[arguments[0]].alternative.waypoints", final_id))
+        assert alt_items >= 2 and "items" in uploaded
+        _until(lambda: js("return window.gcs.handoff && window.gcs.handoff.plan_id") == f"{final_id}.alt", 10,
+               "the page to show the alternative's hand-off")
+        assert js("return window.gcs.handoff.chosen_by") == "pilot"
+        assert "chosen by pilot" in driver.find_element("id", "handoff").text
+        _until(lambda: js("return window.gcs.activePlanId") == f"{final_id}.alt", 5, "the profile to follow it")
+        time.sleep(1.0)  # one more redraw of the aircraft and profile for the picture
+        driver.save_screenshot(str(shots / "gcs_web_semi_auto.png"))
+        assert (shots / "gcs_web_semi_auto.png").stat().st_size > 10000
+    finally:
+        if driver is not None:
+            driver.quit()
+        demo.stop()
