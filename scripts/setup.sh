@@ -24,6 +24,18 @@ if [ "$(cat "$VENV/.aclm-stamp" 2>/dev/null)" != "$stamp_src" ]; then
     --config-settings editable_mode=compat -e aclm_msgs_json -e aclm_airspace -e aclm_planner
   echo "$stamp_src" > "$VENV/.aclm-stamp"
 fi
+# Headless Chromium for the ground-station page test (tests/test_gcs_web_page.py): Debian's chromium
+# and chromium-driver, installed when missing and we are root; otherwise that test skips and says why.
+if ! command -v chromium >/dev/null || ! command -v chromedriver >/dev/null; then
+  if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "[setup] installing chromium and chromium-driver (apt-get; log: $VENV/apt-chromium.log)"
+    { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends \
+        chromium chromium-driver; } >"$VENV/apt-chromium.log" 2>&1 \
+      || echo "[setup] chromium could not be installed (see $VENV/apt-chromium.log): the page test will skip"
+  else
+    echo "[setup] chromium/chromedriver missing and not root: tests/test_gcs_web_page.py will skip"
+  fi
+fi
 # colcon: build the ament_python packages into ros2_ws/install (executables in lib/<pkg>/).
 eval "$("$VENV/bin/python" -m aclm_msgs_json.ros_env --sh)"
 cd ros2_ws

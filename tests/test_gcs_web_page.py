@@ -141,11 +141,11 @@ def test_page_shows_the_plans_and_the_pilots_alternative_is_uploaded(tmp_path):
         errors_text = driver.find_element("id", "errors").text
         assert "CHOICE_UNKNOWN_PLAN" in errors_text and "no-such-plan" in errors_text
         time.sleep(1.0)
-        assert "CHOICE " not in demo.timeline() and "MISSION UPLOADED" not in demo.timeline(), demo.timeline()
+        assert "] CHOICE" not in demo.timeline() and "MISSION UPLOADED" not in demo.timeline(), demo.timeline()
 
         # the pilot chooses the alternative: the bridge uploads it
         driver.find_element("id", "btn-alternative").click()
-        chosen = demo.wait_for("CHOICE  ", 15)
+        chosen = demo.wait_for("] CHOICE  ", 15)
         assert f"{final_id}.alt chosen by pilot" in chosen, demo.timeline()
         uploaded = demo.wait_for("MISSION UPLOADED", 30)
         alt_items = len(js("return window.gcs.plans[arguments[0]].alternative.waypoints", final_id))

@@ -106,6 +106,42 @@ def test_malformed_emergency_is_reported_and_the_node_keeps_planning(harness):
     assert h.spin_until(lambda: any(p["emergency_id"] == "eo-after-bad" and not p["provisional"] for p in h.plans), 30)
 
 
+def _site_choice(choice_id, airport, runway, eid="eo-choice"):
+    return encode(make("plan_choice", stamp_s=time.time(), choice_id=choice_id, emergency_id=eid,
+                       plan_id=f"{eid}.final", option="site", site={"airport_ident": airport, "runway": runway},
+                       chooser="test"))
+
+
+def test_a_site_choice_is_planned_to_that_site_only_and_bad_ones_are_refused(harness):
+    h = harness
+    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
+    choices = h.publisher("plan/choice", RELIABLE_QOS)
+    states = h.publisher("aircraft/state", STATE_QOS)
+    assert h.spin_until(lambda: choices.get_subscription_count() > 0, 10)
+    pub.publish(_emergency("eo-choice"))
+    assert h.spin_until(lambda: any(p["plan_id"] == "eo-choice.final" for p in h.plans), 30)
+    final = next(p for p in h.plans if p["plan_id"] == "eo-choice.final")
+    other = ("KDCA", "33") if final["site"]["runway"] != "33" else ("KDCA", "22")
+    states.publish(encode(make("aircraft_state", stamp_s=time.time(), **STATE)))
+    h.spin_until(lambda: False, 0.5)  # the state reaches the planner
+    n_plans = len(h.plans)
+    choices.publish(_site_choice("c1", *other))
+    assert h.spin_until(lambda: any(p["plan_id"] == "eo-choice.site.c1" for p in h.plans), 30), \
+        _statuses(h, "eo-choice")
+    site_plan = next(p for p in h.plans if p["plan_id"] == "eo-choice.site.c1")
+    assert (site_plan["site"]["airport_ident"], site_plan["site"]["runway"]) == other
+    assert not site_plan["provisional"] and site_plan["validity"]["valid"]
+    assert all(not p["provisional"] for p in h.plans[n_plans:]), "a site choice publishes no provisional plans"
+    for cid, airport, runway, eid, code in (("c2", "KXXX", "01", "eo-choice", PlanErrorCode.CHOICE_SITE_NOT_REACHABLE),
+                                            ("c3", "KDCA", "33", "eo-other", PlanErrorCode.CHOICE_UNKNOWN_PLAN)):
+        choices.publish(_site_choice(cid, airport, runway, eid))
+        assert h.spin_until(lambda c=cid, e=eid: any(s["phase"] == "failed" and s.get("plan_id") == f"{e}.site.{c}"
+                                                     for s in h.status), 10)
+        failed = next(s for s in h.status if s.get("plan_id") == f"{eid}.site.{cid}")
+        assert failed["error_code"] == code, failed
+    assert not any(".site.c2" in p["plan_id"] or ".site.c3" in p["plan_id"] for p in h.plans)
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(junk=st.one_of(st.text(max_size=60), st.dictionaries(
     st.sampled_from(["schema", "emergency_id", "kind", "state", "stamp_s"]),

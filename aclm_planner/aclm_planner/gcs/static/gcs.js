@@ -73,7 +73,7 @@ const HANDLERS = {
     const t = l.traffic;
     for (const [lat, lon, k] of t.cells) {
       L.rectangle([[lat - t.dlat_deg / 2, lon - t.dlon_deg / 2], [lat + t.dlat_deg / 2, lon + t.dlon_deg / 2]], {
-        stroke: false, fillColor: heat(k), fillOpacity: 0.12 + 0.5 * k, interactive: false, className: "traffic-cell",
+        stroke: false, fillColor: heat(k), fillOpacity: 0.2 + 0.6 * k, interactive: false, className: "traffic-cell",
       }).addTo(layers.traffic);
     }
     const prism = (p, group, color, cls) => L.polygon(p.ring, {color, weight: 2, fillOpacity: 0.12, className: cls})
@@ -109,7 +109,7 @@ const HANDLERS = {
 };
 
 function newEmergency(eid) {
-  S.emergencyId = eid; S.plans = {}; S.finalId = null; S.activePlanId = null; S.chosen = null;
+  S.emergencyId = eid; S.plans = {}; S.finalId = null; S.activePlanId = null; S.chosen = null; S.zoomedTo = null;
   for (const role of Object.keys(planLines)) { layers.plans.removeLayer(planLines[role]); delete planLines[role]; }
   $("plans").tBodies[0].innerHTML = "";
 }
@@ -147,6 +147,10 @@ function onPlan(p) {
   const role = roleOf(p);
   if (role === "final") S.finalId = p.plan_id;
   drawPlan(role, p.waypoints, p);
+  if (!S.zoomedTo) {  // the first plan of an emergency: show it and the sites around it
+    S.zoomedTo = p.plan_id;
+    map.fitBounds(planLines[role].getBounds().pad(0.6));
+  }
   if (role === "final" || role === "site") {
     if (p.alternative) {
       drawPlan("alternative", p.alternative.waypoints, p);
