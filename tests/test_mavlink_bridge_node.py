@@ -13,13 +13,14 @@ from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from test_mavlink_mission import make_plan
 
-from aclm_msgs_json import decode, encode
+from aclm_msgs_json import decode, encode, make
 from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
 from aclm_planner.mavlink.faults import FaultyVehicle
 from aclm_planner.mavlink.link import local_port, open_link
 from aclm_planner.mavlink.mission import plan_to_mission
 from aclm_planner.mavlink.vehicle import VehicleLink, VehicleMissionProtocol
 from aclm_planner.mavlink.wpl import read_wpl
+from aclm_planner.nodes.choice_gate import alternative_plan
 from aclm_planner.nodes.mavlink_bridge_node import MavlinkBridgeNode
 
 pytestmark = pytest.mark.ros
@@ -191,3 +192,52 @@ def test_bridge_node__worker_publishing_after_shutdown_does_not_raise(graph):
     finally:
         threading.excepthook = old_hook
     assert not errors, [repr(e.exc_value) for e in errors]
+
+
+def _held_plan():
+    """A final plan of emergency e1 with an alternative of a different shape."""
+    plan = make_plan("e1.final")
+    other = make_plan("other", n_vertices=2)
+    plan["emergency_id"] = "e1"
+    plan["alternative"] = {k: other[k] for k in ("method", "waypoints", "risk", "validity")}
+    return plan
+
+
+def _choice(option, plan_id="e1.final"):
+    return encode(make("plan_choice", stamp_s=time.time(), choice_id="c1", emergency_id="e1", plan_id=plan_id,
+                       option=option, chooser="test"))
+
+
+def test_bridge_node__semi_auto_holds_the_plan_then_flies_the_planners_pick_at_the_timeout(graph):
+    vp = VehicleMissionProtocol()
+    bridge, peer, pub, statuses, ex = graph(vp, mode="semi_auto", choice_timeout_s=1.5)
+    pub.publish(encode(_held_plan()))
+    assert spin_until(ex, lambda: any(s["step"] == "awaiting_choice" for s in statuses), 10.0)
+    spin_until(ex, lambda: False, 0.8)
+    assert vp.mission == [] and [s["step"] for s in statuses] == ["awaiting_choice"]  # held, nothing sent
+    assert spin_until(ex, lambda: any(s["step"] == "done" for s in statuses), 15.0), statuses
+    chosen = [s for s in statuses if s["step"] == "choice"]
+    assert chosen and chosen[0]["chosen_by"] == "timeout" and chosen[0]["ok"]
+    assert all(s.get("chosen_by") == "timeout" for s in statuses if s["step"] != "awaiting_choice")
+    assert vp.mission == plan_to_mission(_held_plan())
+
+
+def test_bridge_node__semi_auto_flies_the_pilots_alternative_and_refuses_bad_choices(graph):
+    vp = VehicleMissionProtocol()
+    bridge, peer, pub, statuses, ex = graph(vp, mode="semi_auto", choice_timeout_s=60.0)
+    choices = peer.create_publisher(String, "plan/choice", RELIABLE_QOS)
+    pub.publish(encode(_held_plan()))
+    assert spin_until(ex, lambda: any(s["step"] == "awaiting_choice" for s in statuses), 10.0)
+    assert spin_until(ex, lambda: choices.get_subscription_count() > 0, 5.0)
+    choices.publish(String(data='{"schema": "aclm/plan_choice/v1"}'))
+    choices.publish(_choice("final", plan_id="e1.nope"))
+    assert spin_until(ex, lambda: len([s for s in statuses if s["step"] == "choice"]) >= 2, 10.0)
+    refused = [s for s in statuses if s["step"] == "choice"]
+    assert [(s["ok"], s["result"]) for s in refused] == [(False, "INVALID_MESSAGE"), (False, "CHOICE_UNKNOWN_PLAN")]
+    spin_until(ex, lambda: False, 0.5)
+    assert vp.mission == [] and bridge.gate.waiting  # nothing changed
+    choices.publish(_choice("alternative"))
+    assert spin_until(ex, lambda: any(s["step"] == "done" for s in statuses), 15.0), statuses
+    done = next(s for s in statuses if s["step"] == "done")
+    assert done["plan_id"] == "e1.final.alt" and done["chosen_by"] == "pilot"
+    assert vp.mission == plan_to_mission(alternative_plan(_held_plan())) != plan_to_mission(_held_plan())
