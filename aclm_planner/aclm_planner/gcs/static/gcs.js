@@ -21,6 +21,18 @@ L.control.layers(null, {
   "Aircraft": layers.aircraft,
 }, {collapsed: false}).addTo(map);
 L.control.scale({imperial: true}).addTo(map);
+const legend = L.control({position: "bottomright"});
+legend.onAdd = () => {
+  const div = L.DomUtil.create("div", "legend");
+  div.innerHTML = [["#3af", "solid", "final plan"], ["#aaa", "dashed", "provisional plan"],
+    ["#c6f", "dashed", "alternative"], ["#4e4", "solid", "plan to a chosen site"], ["#fd4", "solid", "aircraft track"],
+    ["#f33", "solid", "prohibited area"], ["#f90", "solid", "helicopter corridor"]]
+    .map(([c, st, t]) => `<div><span style="border-top:3px ${st} ${c}"></span>${t}</div>`).join("")
+    + '<div><span class="heat"></span>traffic density kappa (column max)</div>'
+    + '<div><span class="dot"></span>ranked site (size = rank)</div>';
+  return div;
+};
+legend.addTo(map);
 
 const planLines = {};  // role -> L.Polyline (provisional, final, alternative, site)
 const track = L.polyline([], {className: "aircraft-track", weight: 2}).addTo(layers.aircraft);
