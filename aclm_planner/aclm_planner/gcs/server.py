@@ -73,13 +73,19 @@ class GcsServer:
 
     def stop(self, timeout_s: float = 5.0) -> None:
         if self._runner is not None and self._loop.is_running():
-            try:
+            try:  # open pages first: the runner's clean-up would wait for their handlers
+                asyncio.run_coroutine_threadsafe(self._close_pages(), self._loop).result(timeout_s)
                 asyncio.run_coroutine_threadsafe(self._runner.cleanup(), self._loop).result(timeout_s)
             except (TimeoutError, RuntimeError):
                 pass
         if self._loop.is_running():
             self._loop.call_soon_threadsafe(self._loop.stop)
             self._thread.join(timeout_s)
+
+    async def _close_pages(self) -> None:
+        for ws in list(self._clients):
+            await ws.close(message=b"server stopping")
+        self._clients.clear()
 
     # ------------------------------------------------------------------ events out
     def broadcast(self, event: dict) -> None:
@@ -117,7 +123,7 @@ class GcsServer:
             async for msg in ws:
                 if msg.type == WSMsgType.TEXT:
                     # the check publishes on ROS: run it off the loop, so a slow publish never stalls pages
-                    replies = await self._loop.run_in_executor(None, self._on_request, msg.data)
+                    replies = await self._loop.run_in_executor(None, self._answer, msg.data)
                     for event in replies:
                         queue.put_nowait(json.dumps(event, separators=(",", ":")))
                 elif msg.type == WSMsgType.BINARY:
@@ -128,6 +134,15 @@ class GcsServer:
             self._clients.pop(ws, None)
             sender.cancel()
         return ws
+
+    def _answer(self, text: str) -> list[dict]:
+        """``on_request``, with any failure of it an error on the page rather than a closed socket."""
+        try:
+            return self._on_request(text)
+        except Exception as exc:  # noqa: BLE001 - a page must always get an answer
+            code = PlanErrorCode.UNKNOWN
+            return [{"type": "choice_error", "data": {"error_code": int(code), "error_name": code.name,
+                                                      "error_msg": f"request failed: {type(exc).__name__}: {exc}"}}]
 
     async def _send_loop(self, ws: web.WebSocketResponse, queue: asyncio.Queue) -> None:
         while not ws.closed:
