@@ -143,3 +143,13 @@ def test_server_serves_the_page_and_vendored_leaflet_and_answers_on_the_websocke
     finally:
         server.stop()
     assert [c["option"] for c in sent] == ["alternative"]
+
+
+def test_the_plan_choice_contract_needs_a_site_for_option_site():
+    from aclm_msgs_json import MessageError, make
+
+    with pytest.raises(MessageError, match="site"):
+        make("plan_choice", stamp_s=1.0, choice_id="c1", emergency_id="e", plan_id="e.final", option="site",
+             chooser="x")
+    make("plan_choice", stamp_s=1.0, choice_id="c1", emergency_id="e", plan_id="e.final", option="final",
+         chooser="x")
