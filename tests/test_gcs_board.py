@@ -153,3 +153,16 @@ def test_the_plan_choice_contract_needs_a_site_for_option_site():
              chooser="x")
     make("plan_choice", stamp_s=1.0, choice_id="c1", emergency_id="e", plan_id="e.final", option="final",
          chooser="x")
+
+
+def test_a_port_in_use_is_an_os_error_and_leaves_no_thread_behind():
+    import socket
+    import threading
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        server = GcsServer(list, lambda text: [], config={}, port=busy.getsockname()[1])
+        with pytest.raises(OSError):
+            server.start()
+    assert not any(t.name == "gcs-web" and t.is_alive() for t in threading.enumerate())

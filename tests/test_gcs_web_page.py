@@ -125,14 +125,12 @@ def test_page_shows_the_plans_and_the_pilots_alternative_is_uploaded(tmp_path):
         # bad input: an error on the page each, and the bridge hands nothing off
         unreachable = js("var s = window.gcs.sites.sites.filter(x => !x.reachable)[0];"
                          "return s ? s.runway_end : null")
+        assert unreachable, "the dc ranking near DCA has unreachable runway ends"
         bad = ["{not json", json.dumps({"type": "choice", "option": "final", "plan_id": "no-such-plan"}),
-               json.dumps({"type": "choice", "option": "sideways", "plan_id": final_id})]
-        expect = ["INVALID_MESSAGE", "CHOICE_UNKNOWN_PLAN", "INVALID_MESSAGE"]
-        if unreachable:
-            bad.append(json.dumps({"type": "choice", "option": "site", "plan_id": final_id,
-                                   "site": {"airport_ident": unreachable["airport_ident"],
-                                            "runway": unreachable["runway"]}}))
-            expect.append("CHOICE_SITE_NOT_REACHABLE")
+               json.dumps({"type": "choice", "option": "sideways", "plan_id": final_id}),
+               json.dumps({"type": "choice", "option": "site", "plan_id": final_id,
+                           "site": {"airport_ident": unreachable["airport_ident"], "runway": unreachable["runway"]}})]
+        expect = ["INVALID_MESSAGE", "CHOICE_UNKNOWN_PLAN", "INVALID_MESSAGE", "CHOICE_SITE_NOT_REACHABLE"]
         for text in bad:
             js("window.gcs.send(arguments[0])", text)
         _until(lambda: js("return window.gcs.errors.length") >= len(bad), 10, "the errors on the page")

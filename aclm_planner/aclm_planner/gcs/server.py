@@ -56,7 +56,11 @@ class GcsServer:
     def start(self, timeout_s: float = 10.0) -> str:
         """Start serving; return the page's URL. Raises OSError if the port cannot be bound."""
         self._thread.start()
-        asyncio.run_coroutine_threadsafe(self._start(), self._loop).result(timeout_s)
+        try:
+            asyncio.run_coroutine_threadsafe(self._start(), self._loop).result(timeout_s)
+        except BaseException:
+            self.stop()
+            raise
         return self.url
 
     async def _start(self) -> None:

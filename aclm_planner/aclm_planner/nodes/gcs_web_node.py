@@ -51,7 +51,11 @@ class GcsWebNode(Node):
         self.server = GcsServer(self.board.snapshot, self._on_request, host=host, port=port,
                                 config={"tile_url": tile_url, "tile_attribution": attribution,
                                         "namespace": self.get_namespace(), "chooser": chooser})
-        url = self.server.start()
+        try:
+            url = self.server.start()
+        except OSError as exc:  # a clear one-line start failure (exit 2), not a traceback
+            raise ValueError(f"cannot serve the page on {host}:{port}: {exc}; set the parameter port to a free "
+                             "port, or 0 for any") from None
         for kind, topic, qos in TOPICS:
             self.create_subscription(String, topic, lambda m, k=kind: self._on_message(k, m), qos)
         self.get_logger().info(f"ground-station page on {url}")
