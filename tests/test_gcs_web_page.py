@@ -5,7 +5,8 @@
 open the page through selenium. Checked on the page: the plan polyline and the aircraft marker
 appear and move; bad requests (malformed, unknown plan id, unreachable site) are errors on the
 page and the bridge hands nothing off for them; "Use alternative" makes the bridge upload the
-final plan's alternative (its hand-off status names the alternative, chosen by the pilot). A
+final plan's alternative (its hand-off status names the alternative, chosen by the pilot); "fly
+to" another ranked site makes the planner plan to it and the bridge hand that plan off. A
 screenshot is saved to out/gcs_web/.
 """
 from __future__ import annotations
@@ -92,7 +93,7 @@ def _until(predicate, timeout_s: float, what: str, poll_s: float = 0.2):
     raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}")
 
 
-def test_page_shows_the_plans_and_the_pilots_alternative_is_uploaded(tmp_path):
+def test_page_shows_the_plans_and_the_pilots_alternative_and_site_are_uploaded(tmp_path):
     shots = REPO / "out" / "gcs_web"
     shots.mkdir(parents=True, exist_ok=True)
     demo = Demo(tmp_path)
@@ -156,6 +157,24 @@ def test_page_shows_the_plans_and_the_pilots_alternative_is_uploaded(tmp_path):
         time.sleep(1.0)  # one more redraw of the aircraft and profile for the picture
         driver.save_screenshot(str(shots / "gcs_web_semi_auto.png"))
         assert (shots / "gcs_web_semi_auto.png").stat().st_size > 10000
+
+        # then another ranked site: the planner plans to it, the bridge hands that plan off
+        flown = js("return window.gcs.plans[arguments[0]].site", final_id)
+        button = next(b for b in driver.find_elements("css selector", ".btn-site")
+                      if (b.get_attribute("data-airport"), b.get_attribute("data-runway"))
+                      != (flown["airport_ident"], flown["runway"]))
+        site = (button.get_attribute("data-airport"), button.get_attribute("data-runway"))
+        button.click()
+        site_plan_id = _until(lambda: js("return Object.keys(window.gcs.plans).find(k => k.includes('.site.'))"),
+                              40, "the planner's plan to the chosen site")
+        assert site_plan_id.startswith(final_id.removesuffix("final") + "site.")
+        plan = js("return window.gcs.plans[arguments[0]]", site_plan_id)
+        assert (plan["site"]["airport_ident"], plan["site"]["runway"]) == site and plan["validity"]["valid"]
+        assert js("return document.querySelector('path.plan-site') !== null")
+        done = _until(lambda: js("var h = window.gcs.handoffs[arguments[0]]; return h && h.step === 'done' && h",
+                                 site_plan_id), 30, "the site plan's hand-off")
+        assert done["chosen_by"] == "pilot" and done["ok"]
+        assert f"CHOICE  {site_plan_id} chosen by pilot" in demo.wait_for(site_plan_id + " chosen by", 10)
     finally:
         if driver is not None:
             driver.quit()

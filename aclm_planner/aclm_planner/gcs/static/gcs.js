@@ -6,7 +6,7 @@
 const FT_PER_M = 3.28084;
 const S = {
   config: {}, plans: {}, finalId: null, emergencyId: "", sites: null, aircraft: null, track: [],
-  activePlanId: null, handoff: null, errors: [], stats: {aircraftUpdates: 0, planUpdates: 0, events: 0},
+  activePlanId: null, handoff: null, handoffs: {}, errors: [], stats: {aircraftUpdates: 0, planUpdates: 0, events: 0},
 };
 window.gcs = S;
 
@@ -235,6 +235,7 @@ function drawSites() {
 // ------------------------------------------------------------------ hand-off
 function onHandoff(h) {
   S.handoff = h;
+  if (h.plan_id) S.handoffs[h.plan_id] = h;  // the newest step of each plan's hand-off
   const who = h.chosen_by ? `, chosen by ${h.chosen_by}` : "";
   $("handoff").innerHTML = `<b>${esc(h.plan_id || "")}</b>: ${esc(h.step)} ${esc(h.result)}`
     + ` <span class="${h.ok ? "ok" : "bad"}">${h.ok ? "ok" : "failed"}</span>${esc(who)}`
