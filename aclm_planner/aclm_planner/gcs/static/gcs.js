@@ -132,8 +132,9 @@ function onAircraft(p, live = true) {
   const ll = [p.lat_deg, p.lon_deg];
   if (!layers.aircraft.hasLayer(aircraft)) { aircraft.addTo(layers.aircraft); heading.addTo(layers.aircraft); }
   aircraft.setLatLng(ll);
-  aircraft.bindTooltip(`${(p.alt_msl_m * FT_PER_M).toFixed(0)} ft, ${(p.airspeed_mps * 1.94384).toFixed(0)} kt, `
-    + `course ${p.course_deg.toFixed(0)}°`);
+  const tip = `${(p.alt_msl_m * FT_PER_M).toFixed(0)} ft, ${(p.airspeed_mps * 1.94384).toFixed(0)} kt, `
+    + `course ${p.course_deg.toFixed(0)}°`;
+  if (aircraft.getTooltip()) aircraft.setTooltipContent(tip); else aircraft.bindTooltip(tip);
   const d = 0.02, c = p.course_deg * Math.PI / 180;
   heading.setLatLngs([ll, [p.lat_deg + d * Math.cos(c), p.lon_deg + d * Math.sin(c) / Math.cos(p.lat_deg * Math.PI / 180)]]);
   if (live) {
