@@ -43,7 +43,7 @@ class PlanErrorCode(IntEnum):
     CHOICE_UNKNOWN_PLAN = 501  # names a plan this node has not seen (or of another emergency)
     CHOICE_NO_ALTERNATIVE = 502  # "alternative" chosen, but the plan carries none
     CHOICE_SITE_NOT_REACHABLE = 503  # the site is not among the reachable ranked sites
-    CHOICE_NOT_AWAITED = 504  # the planner is still planning (a site choice waits for no job)
+    CHOICE_NOT_AWAITED = 504  # a site choice while the planner still plans: refused, not queued
 
 
 class PlanOutcome(IntEnum):
