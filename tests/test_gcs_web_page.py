@@ -159,12 +159,11 @@ def test_page_shows_the_plans_and_the_pilots_alternative_and_site_are_uploaded(t
         assert (shots / "gcs_web_semi_auto.png").stat().st_size > 10000
 
         # then another ranked site: the planner plans to it, the bridge hands that plan off
-        flown = js("return window.gcs.plans[arguments[0]].site", final_id)
-        button = next(b for b in driver.find_elements("css selector", ".btn-site")
-                      if (b.get_attribute("data-airport"), b.get_attribute("data-runway"))
-                      != (flown["airport_ident"], flown["runway"]))
-        site = (button.get_attribute("data-airport"), button.get_attribute("data-runway"))
-        button.click()
+        # found and clicked in one script: the list is redrawn whenever sites/ranked is re-published
+        site = tuple(js("var f = window.gcs.plans[arguments[0]].site;"
+                        "var b = [...document.querySelectorAll('.btn-site')].find("
+                        "  x => x.dataset.airport !== f.airport_ident || x.dataset.runway !== f.runway);"
+                        "b.click(); return [b.dataset.airport, b.dataset.runway];", final_id))
         site_plan_id = _until(lambda: js("return Object.keys(window.gcs.plans).find(k => k.includes('.site.'))"),
                               40, "the planner's plan to the chosen site")
         assert site_plan_id.startswith(final_id.removesuffix("final") + "site.")
