@@ -10,5 +10,6 @@ Modules:
   (build a scenario from a manifest), ``scenario`` (``load_scenario`` and its cache),
   ``recordings`` (public ADS-B recordings by name), ``reference`` (GGS-ACLM importers),
   ``dctraffic`` (modelled DCA traffic), ``maps`` (traffic density maps);
+* ``live`` (live traffic: ADS-B decoders, track table, prediction);
 * ``cli`` (``aclm-airspace``), ``nodes`` (``airspace_node``).
 """
