@@ -67,3 +67,9 @@ def sample(name: str) -> dict:
 SAMPLES["node_state"] = {"schema": "aclm/node_state/v1", "stamp_s": 1765650000.0, "node": "/aclm/planner",
                          "lifecycle": "active", "ready": True, "error_code": 0, "error_name": "NONE",
                          "detail": "ready for emergencies", "pid": 4242, "info": {"plans_published": 2}}
+SAMPLES["traffic_tracks"] = {"schema": "aclm/traffic_tracks/v1", "stamp_s": 1633608000.0, "max_age_s": 30.0,
+                             "tracks": [{"icao24": "39b415", "callsign": "AFR12", "lat_deg": 48.9, "lon_deg": 2.5,
+                                         "alt_msl_m": 914.4, "ground_speed_mps": 92.6, "course_deg": 90.0,
+                                         "vertical_rate_mps": -2.54, "age_s": 1.5, "velocity_age_s": 0.5,
+                                         "source": "sbs"}],
+                             "dropped": {"crc_fail": 3, "stale": 1}}

@@ -28,6 +28,14 @@ Checks (each a :class:`Check` with a human detail; the plan is valid iff all pas
 ``airspeed``        every segment's airspeed within [v_bg, v_FE] of the airframe
 ``outside_nofly``   no point (every ``NOFLY_STEP_FT``) inside a prohibited polyhedron,
                     exact membership ``scenario.nofly.contains(lat, lon, alt_ft)``
+``traffic_separation``  only when a traffic picture is given: no point (every
+                    ``TRAFFIC_STEP_S`` of flight, whole path to the threshold) inside the hard
+                    minimum of a predicted track; the detail and
+                    :attr:`ValidationReport.separation` give the minimum predicted separation
+                    and whether the separation minima were kept. Its own clock: the time of
+                    each point from the segment airspeeds through the given ground-speed
+                    function, and the prediction of :mod:`aclm_airspace.live.prediction`
+                    (numpy), not the planner's compiled term.
 ==================  ========================================================================
 """
 from __future__ import annotations
@@ -37,6 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aclm_airspace.live.prediction import NM_FT, Separation, TrafficPicture
 from aclm_planner.paths import FlightPath, Segment
 
 __all__ = ["Check", "ValidationReport", "RunwayGeometry", "validate_plan", "POS_TOL_FT", "COURSE_TOL_DEG"]
@@ -54,6 +63,8 @@ ALT_END_TOL_FT = 20.0
 #: Highest threshold-crossing height (ft above the elevation) a plan may aim at (search: 50 ft).
 TCH_MAX_FT = 50.0
 NOFLY_STEP_FT = 50.0
+#: time step of the traffic-separation samples (s): 1 s of a glide is ~150 ft, the minima are miles
+TRAFFIC_STEP_S = 1.0
 D_FINAL_FT = 1852.0 / 0.3048
 
 
@@ -66,10 +77,12 @@ class Check:
 
 @dataclass(frozen=True)
 class ValidationReport:
-    """``valid`` iff every check passed; ``checks`` in the order of the module table."""
+    """``valid`` iff every check passed; ``checks`` in the order of the module table;
+    ``separation`` the closest predicted approach to traffic (None when no picture was given)."""
 
     valid: bool
     checks: tuple[Check, ...]
+    separation: Separation | None = None
 
     def failed(self) -> list[str]:
         return [c.name for c in self.checks if not c.passed]
@@ -123,7 +136,8 @@ def _end(seg: Segment) -> tuple[float, float, float, float]:
 
 def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float], runway: RunwayGeometry,
                   turn_radius_ft: float, v_bg_kt: float, v_fe_kt: float, gamma_bg_deg, gamma_fe_deg,
-                  scenario=None, d_final_ft: float = D_FINAL_FT) -> ValidationReport:
+                  scenario=None, d_final_ft: float = D_FINAL_FT, traffic: TrafficPicture | None = None,
+                  ground_speed_kt=None) -> ValidationReport:
     """Validate ``path`` against the aircraft, the runway and the prohibited airspace.
 
     Parameters
@@ -135,6 +149,10 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     gamma_bg_deg, gamma_fe_deg : callables course_deg -> deg (GlideModel methods).
     scenario : provides ``frame.to_geodetic`` and ``nofly.contains``; None skips the no-fly check
         (the check is then reported as failed, never silently passed).
+    traffic : TrafficPicture in the same local frame, t = 0 at the path's start; None: no
+        ``traffic_separation`` check (no traffic input at all), an empty picture: checked, passes.
+    ground_speed_kt : callable(course_deg (N,), airspeed_kt (N,)) -> kt, the wind triangle; needed
+        with ``traffic`` (without it the check fails: the path's clock is unknown).
     """
     checks: list[Check] = []
     segs = path.segments
@@ -250,4 +268,35 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
         n_in = int(np.count_nonzero(inside))
         checks.append(Check("outside_nofly", n_in == 0, f"{n_in} of {len(x)} points inside prohibited airspace "
                             f"({int(cand.sum())} near it tested exactly)"))
-    return ValidationReport(all(c.passed for c in checks), tuple(checks))
+    separation = None
+    if traffic is not None:
+        if ground_speed_kt is None:
+            checks.append(Check("traffic_separation", False, "no ground-speed function: the path's clock is unknown"))
+        else:
+            separation = _separation(segs, traffic, ground_speed_kt)
+            m = traffic.minima
+            checks.append(Check("traffic_separation", separation.hard_kept,
+                                separation.describe() + f" (minima {m.horizontal_nm:g} NM / {m.vertical_ft:g} ft, "
+                                f"hard {m.hard_horizontal_nm:g} NM / {m.hard_vertical_ft:g} ft)"))
+    return ValidationReport(all(c.passed for c in checks), tuple(checks), separation)
+
+
+def _separation(segs, traffic: TrafficPicture, ground_speed_kt) -> Separation:
+    """Closest predicted approach of the whole path to ``traffic``, on the validator's own clock."""
+    ts, xs, ys, hs = [], [], [], []
+    t0 = 0.0
+    for s in segs:
+        vg_kt = float(np.asarray(ground_speed_kt(np.array([s.course0_deg % 360.0]), np.array([s.airspeed_kt])))[0])
+        if s.kind == "arc" and s.turn_deg != 0.0:  # the course turns: the ground speed at its middle
+            mid = (s.course0_deg + 0.5 * s.turn_deg) % 360.0
+            vg_kt = float(np.asarray(ground_speed_kt(np.array([mid]), np.array([s.airspeed_kt])))[0])
+        vg = max(vg_kt, 1.0) * NM_FT / 3600.0
+        dur = s.length_ft / vg
+        n = max(1, int(math.ceil(dur / TRAFFIC_STEP_S)))
+        x, y, _, h = _points(s, np.linspace(0.0, s.length_ft, n + 1))
+        ts.append(t0 + np.linspace(0.0, dur, n + 1))
+        xs.append(x)
+        ys.append(y)
+        hs.append(h)
+        t0 += dur
+    return traffic.separation(np.concatenate(ts), np.concatenate(xs), np.concatenate(ys), np.concatenate(hs))

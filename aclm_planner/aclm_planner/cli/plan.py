@@ -7,8 +7,11 @@
 exact glide tables are used unless ``--glide polar``) or a manifest/.npz path.
 ``--json`` prints one object: status, outcome, error_code, message, site (ICAO id), runway,
 method, method_reason, sigma_a, sigma_g, sigma_t (s), baseline_sigma_a (the Dubins
-baseline's), runtime_ms, expansions, valid, validity (failed checks). Exit status 0 when
-a valid plan was produced, 1 otherwise, 2 for bad arguments.
+baseline's), runtime_ms, expansions, valid, validity (failed checks), and with ``--traffic``
+``traffic`` (the separation from the live traffic: minima kept, closest approach, reason).
+``--traffic FILE`` plans around a snapshot of tracks (a ``traffic/tracks`` message saved as
+JSON; predicted from the snapshot's time, which is taken as the time of the state given).
+Exit status 0 when a valid plan was produced, 1 otherwise, 2 for bad arguments.
 """
 from __future__ import annotations
 
@@ -43,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--airframe", default="c182_paper", help="airframe name or YAML path")
     p.add_argument("--glide", choices=("auto", "polar", "reference"), default="auto",
                    help="glide model: polar (GlideModel) or the reference tables (auto: reference for ggs-reference)")
+    p.add_argument("--traffic", metavar="FILE",
+                   help="snapshot of live traffic tracks (traffic/tracks JSON) to keep separation from")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--png", help="write a PNG (top view + altitude profile)")
     p.add_argument("--geojson", help="write GeoJSON")
@@ -73,6 +78,7 @@ def result_summary(res) -> dict:
         "runtime_ms": round(1000.0 * res.planning_time_s, 1), "expansions": int(res.expansions),
         "valid": bool(res.valid), "failed_checks": ch.validity.failed() if ch else [],
         "sites_tried": [{"site": s, "status": st, "expansions": n} for s, st, n in res.search_status],
+        **({"traffic": res.traffic.as_message()} if res.traffic is not None else {}),
     }
 
 
@@ -95,7 +101,18 @@ def main(argv: list[str] | None = None) -> int:
     except (AirframeError, OSError, ValueError) as exc:
         print(f"aclm-plan: {exc}", file=sys.stderr)
         return 2
-    res = planner.plan((args.lat, args.lon, args.alt_ft, args.course_deg), args.wind, deadline_s=args.deadline)
+    picture = None
+    if args.traffic:
+        from aclm_airspace.live.snapshot import SnapshotError, read_snapshot
+
+        try:
+            stamp_s, tracks = read_snapshot(args.traffic)
+        except SnapshotError as exc:
+            print(f"aclm-plan: {exc}", file=sys.stderr)
+            return 2
+        picture = planner.traffic_picture(tracks, stamp_s)
+    res = planner.plan((args.lat, args.lon, args.alt_ft, args.course_deg), args.wind, deadline_s=args.deadline,
+                       traffic=picture)
     summary = result_summary(res)
     if args.json:
         print(json.dumps(summary, allow_nan=False))
@@ -105,6 +122,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  {summary['site']} {summary['runway']} by {summary['method']}: sigma_a {summary['sigma_a']} s, "
                   f"sigma_g {summary['sigma_g']} s, baseline sigma_a {summary['baseline_sigma_a']} s, "
                   f"{summary['expansions']} expansions, {summary['runtime_ms']} ms")
+        if res.traffic is not None:
+            print(f"  traffic: {res.traffic.reason}")
     if res.chosen is not None or res.baseline is not None:
         from aclm_planner.output.export import write_geojson, write_kml
 

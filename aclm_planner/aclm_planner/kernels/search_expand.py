@@ -12,8 +12,11 @@ Courses are a lattice chi_0 + 15 k; ``k`` (0..23) indexes the per-course tables.
 Array layouts
 -------------
 ``cfg`` float64 (C_N,): constants, indices ``C_*`` below.
-``nf`` float64 (cap, 8): per node x, y, h (straight-to-vertex), leg length, g, l (cum.
-length), ga (weighted integral of the creating leg), ha (look-ahead at the node).
+``nf`` float64 (cap, 9): per node x, y, h (straight-to-vertex), leg length, g, l (cum.
+length), ga (weighted integral of the creating leg), ha (look-ahead at the node), t (time
+at the vertex, s from the start, at the legs' ground speeds; read by the traffic term only).
+``tr``/``tp``: predicted traffic and separation minima (:mod:`aclm_planner.kernels.traffic_separation`);
+an empty ``tr`` adds nothing to g (identical search without traffic).
 ``ni`` int64 (cap, 4): course index k, parent, action (0..4 for -30..+30), depth.
 ``hf``/``hi``: heap keys f and node ids; ``keys``: open-addressing hash of
 (cell x, cell y, k, altitude bin); ``st`` int64: n_nodes, heap size, pops, status, goal.
@@ -31,7 +34,7 @@ import math
 import numpy as np
 from numba import njit
 
-from aclm_planner.kernels import dubins_csc, grid_lookup, search_costs
+from aclm_planner.kernels import dubins_csc, grid_lookup, search_costs, traffic_separation
 from aclm_planner.kernels.cache import invalidate_if_changed
 from aclm_planner.kernels.dubins_csc import csc_length, shortest_csc
 from aclm_planner.kernels.grid_lookup import masks_for
@@ -47,8 +50,10 @@ from aclm_planner.kernels.search_costs import (  # noqa: F401 - _cost, _lookahea
     _turn_tab,
     _wa,
 )
+from aclm_planner.kernels.traffic_separation import leg_intrusion
 
-invalidate_if_changed(__file__, [grid_lookup.__file__, dubins_csc.__file__, search_costs.__file__])
+invalidate_if_changed(__file__, [grid_lookup.__file__, dubins_csc.__file__, search_costs.__file__,
+                                 traffic_separation.__file__])
 
 _OFF = 1 << 20
 
@@ -206,7 +211,7 @@ def goal_test(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
 
 @njit(cache=True)
 def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt,
-             nf, ni, parent, a, child, keys):
+             nf, ni, parent, a, child, keys, tr, tp):
     """Fill node ``child`` as the successor of ``parent`` by action ``a``; return its f (inf = pruned)."""
     r = cfg[C_R]
     kp = ni[parent, 0]
@@ -225,16 +230,19 @@ def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp
     tg_t = tan_gt[kp, a]
     vx, vy = px, py
     lcum = nf[parent, 5]
+    tv = nf[parent, 8]
     if ni[parent, 3] == 0 and dc > 0.0:  # root: virtual vertex d_c ahead of s_0 (turn flown as an arc)
         vx += dc * math.sin(math.radians(chi_p))
         vy += dc * math.cos(math.radians(chi_p))
         ph = ph - dc * tg_p
         lcum += dc
+        tv += dc / vg_s[kp]
     x = vx + length * math.sin(math.radians(chi))
     y = vy + length * math.cos(math.radians(chi))
     h = ph - length * tg_s + dc * (tg_p + tg_s) - r * 2.0 * half * tg_t
     nf[child, 0], nf[child, 1], nf[child, 2], nf[child, 3] = x, y, h, length
     nf[child, 5] = lcum + length
+    nf[child, 8] = tv + length / vg_s[k]
     ni[child, 0], ni[child, 1], ni[child, 2], ni[child, 3] = k, parent, a, ni[parent, 3] + 1
     if h <= 0.0 or h < cfg[C_HN]:
         return INF
@@ -259,6 +267,11 @@ def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp
         return INF
     ga = _wa(cfg, ph) * ga_raw
     g = nf[parent, 4] + ga
+    if tr.shape[0] > 0:  # live traffic: the intrusion integral, weighted (tp[4]); a hard violation prunes
+        intr, hard = leg_intrusion(tr, tp, vx, vy, ph, chi, length, tg_s, vg_s[k], tv)
+        if hard:
+            return INF
+        g += tp[4] * intr
     ha = _lookahead_m(cfg, grids, vals_tr, vals_co, vals_nf, occ_co, occ_nf, fp, x, y, h, chi)
     nf[child, 4], nf[child, 6], nf[child, 7] = g, ga, ha
     if ha == INF:
@@ -277,19 +290,19 @@ def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp
 
 
 def run(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, fp, tan_gs, vg_s, tan_gt, tab_s, tab_bg, tab_vfe,
-        tg, nf, ni, hf, hi, keys, st, out, max_pops):
+        tg, nf, ni, hf, hi, keys, st, out, max_pops, tr, tp):
     """Pop up to ``max_pops`` nodes (see module docstring); returns the status.
 
     Adds the Xi grids' occupancy masks (:func:`masks_for`) to the compiled :func:`run_kernel`.
     """
     occ_co, occ_nf = masks_for(vals_co), masks_for(vals_nf)
     return run_kernel(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt,
-                      tab_s, tab_bg, tab_vfe, tg, nf, ni, hf, hi, keys, st, out, max_pops)
+                      tab_s, tab_bg, tab_vfe, tg, nf, ni, hf, hi, keys, st, out, max_pops, tr, tp)
 
 
 @njit(cache=True)
 def run_kernel(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt, tab_s,
-               tab_bg, tab_vfe, tg, nf, ni, hf, hi, keys, st, out, max_pops):
+               tab_bg, tab_vfe, tg, nf, ni, hf, hi, keys, st, out, max_pops, tr, tp):
     """Pop up to ``max_pops`` nodes (see module docstring); returns the status."""
     cap = nf.shape[0]
     max_exp = int(cfg[C_MAX_EXP])
@@ -314,7 +327,7 @@ def run_kernel(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, 
                 st[3] = 2
                 return 2
             f = evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt,
-                         nf, ni, node, a, child, keys)
+                         nf, ni, node, a, child, keys, tr, tp)
             if f == INF:
                 continue
             if not _hash_insert(keys, _key(cfg, nf[child, 0], nf[child, 1], ni[child, 0], nf[child, 2])):

@@ -99,3 +99,15 @@ def warm_up_kernels(planner) -> None:
     two_leg_loss(0.0, 0.0, 0.0, 4000.0, 3 * r, 3 * r, 90.0, 0.0, 8 * r, 0.0, r, tab.tab_ref, tab.tg)
     ev.metrics(PathBuilder(0.0, 0.0, 0.0, 4000.0).straight(r, 4.0, glide.v_ref_kt).arc(r, 90.0, 4.5, glide.v_ref_kt)
                .build("warm-up").segments)
+    # the live-traffic term: a search with one track and its profile integral (same array types as
+    # the empty picture, so the search kernel itself is not compiled twice)
+    import numpy as np
+
+    from aclm_airspace.live.prediction import TrafficPicture
+    from aclm_planner.risk.traffic import TrafficCost
+
+    track = np.array([[0.0, 2 * r, 4000.0, 0.0, 0.0, 0.0, 100.0, 1.0, 50.0, 1.0]])
+    one = TrafficCost(TrafficPicture(("000000",), track))
+    planner.search.start(p, traffic=one).advance(20)
+    RiskEvaluator(planner.scenario, glide.ground_speed_kt, traffic=one).metrics(
+        PathBuilder(0.0, 0.0, 0.0, 4000.0).straight(r, 4.0, glide.v_ref_kt).build("warm-up").segments)

@@ -38,13 +38,15 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
+from aclm_airspace.live.prediction import TrafficPicture
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
 from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.glide.model import GlideModel, GlideModelError, Wind
 from aclm_planner.paths import FlightPath
 from aclm_planner.planning.build import build_problem, runway_geometry, to_local
-from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoints
+from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoints, traffic_verdict
 from aclm_planner.risk.metrics import RiskEvaluator
+from aclm_planner.risk.traffic import TrafficCost
 from aclm_planner.search.driver import GradientSearch, SearchOptions
 from aclm_planner.sites.selection import SiteSelectionError, rank_sites
 from aclm_planner.validate import validate_plan
@@ -169,18 +171,29 @@ class Planner:
 
     # -- planning ------------------------------------------------------------------------------
     def plan(self, state, wind: Wind, deadline_s: float = 3.0, should_cancel: Callable[[], bool] | None = None,
-             on_provisional: Callable[[PlanResult], None] | None = None) -> PlanResult:
-        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises."""
+             on_provisional: Callable[[PlanResult], None] | None = None,
+             traffic: TrafficPicture | None = None) -> PlanResult:
+        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises.
+
+        ``traffic``: live traffic in the scenario's local frame with t = 0 at ``state``
+        (:meth:`traffic_picture`); its separation cost joins the search and the choice, the
+        validator checks the hard minimum, and the result's ``traffic`` reports the separation.
+        """
         t0 = time.perf_counter()
         try:
-            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0)
+            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, traffic)
         except Exception as exc:  # the last line of defence: a status, never an exception
             res = PlanResult(None, PlanErrorCode.UNKNOWN, f"internal planner error: {type(exc).__name__}: {exc}")
         res.planning_time_s = time.perf_counter() - t0
         res.wind = wind if isinstance(wind, Wind) else None
         return res
 
-    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0) -> PlanResult:
+    def traffic_picture(self, tracks, t_ref_s: float, **kwargs) -> TrafficPicture:
+        """The :class:`TrafficPicture` of ``tracks`` (aclm_airspace.live Track list) at ``t_ref_s``
+        in this planner's frame (``kwargs``: ``errors``, ``minima``)."""
+        return TrafficPicture.from_tracks(list(tracks), self.scenario.frame.to_local, t_ref_s, **kwargs)
+
+    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0, traffic=None) -> PlanResult:
         try:
             lat, lon, alt, crs = _state_tuple(state)
         except (TypeError, ValueError) as exc:
@@ -218,7 +231,8 @@ class Planner:
             return PlanResult(PlanOutcome.UNREACHABLE, PlanErrorCode.NO_REACHABLE_SITE,
                               f"{ranking.message}; every site: " + "; ".join(f"{lab} {why}" for lab, why in dropped),
                               dropped=dropped)
-        ev = RiskEvaluator(self.scenario, glide.ground_speed_kt)
+        ev = RiskEvaluator(self.scenario, glide.ground_speed_kt,
+                           traffic=None if traffic is None else TrafficCost(traffic))
         start = (lat, lon, alt, crs)
         best = ranking.ranked[0]
         baseline, base_k = self._first_dubins(ranking.ranked, start, glide, ev)
@@ -251,7 +265,7 @@ class Planner:
                     continue
                 if kind == "variant" and improve.spent(budget_end):
                     break
-                run = self.search.start(problem, opts)
+                run = self.search.start(problem, opts, traffic=ev.traffic)
                 status, reason = self._drive(run, improve, site, problem, deadline, budget_end, should_cancel)
                 expansions += run.expansions
                 label = f"{site.label} ({kind} {n_tree})" if kind else site.label
@@ -278,6 +292,8 @@ class Planner:
         res = self._decide(ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start,
                            glide, ev)
         res.trace, res.dropped = improve.trace, dropped
+        if traffic is not None:
+            res.traffic = traffic_verdict(res, traffic)
         if callback_errors:  # reported, never silently dropped; the plan itself is unaffected
             res.message += f"; {len(callback_errors)} on_provisional call(s) raised, first: {callback_errors[0]}"
         return res
@@ -340,7 +356,8 @@ class Planner:
             chosen = min(cands, key=lambda c: (c.risk.objective(obj), c.method != "search"))
             other = next((c for c in cands if c is not chosen), None)
             outcome = PlanOutcome.BEST_SITE if found_k == 0 else PlanOutcome.ALTERNATE_SITE
-            name = "sigma_t" if obj == "joint" else "sigma_a"
+            name = ("sigma_t" if obj == "joint" else "sigma_a") + (" + traffic cost" if ev.traffic is not None
+                                                                    and len(ev.traffic) else "")
             why = (f"{chosen.method} has the lower {name} ({chosen.risk.objective(obj):.2f} s vs "
                    f"{other.risk.objective(obj):.2f} s)" if other else f"only valid candidate: {chosen.method}")
             return PlanResult(outcome, PlanErrorCode.NONE, f"{site.label}: {why}", chosen=chosen, alternative=other,
@@ -392,7 +409,9 @@ class Planner:
         report = validate_plan(path, start=(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft),
                                runway=runway_geometry(problem), turn_radius_ft=glide.turn_radius_ft,
                                v_bg_kt=glide.v_bg_kt, v_fe_kt=glide.v_fe_kt, gamma_bg_deg=glide.gamma_bg_deg,
-                               gamma_fe_deg=glide.gamma_fe_deg, scenario=self.scenario)
+                               gamma_fe_deg=glide.gamma_fe_deg, scenario=self.scenario,
+                               traffic=None if ev.traffic is None else ev.traffic.picture,
+                               ground_speed_kt=glide.ground_speed_kt)
         wps = path_waypoints(path, self.scenario.frame, glide.ground_speed_kt)
         return CandidatePath(method, path, risk, report, reason, site.label, wps)
 

@@ -14,13 +14,14 @@ from dataclasses import dataclass, field
 import numpy as np
 from pyproj import Geod
 
+from aclm_airspace.live.prediction import Separation
 from aclm_msgs_json import make
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
 from aclm_planner.paths import FlightPath, densify, time_profile
 from aclm_planner.risk.metrics import RiskMetrics
 from aclm_planner.validate import ValidationReport
 
-__all__ = ["CandidatePath", "PlanResult", "path_waypoints", "OUTCOME_NAMES"]
+__all__ = ["CandidatePath", "PlanResult", "TrafficVerdict", "path_waypoints", "traffic_verdict", "OUTCOME_NAMES"]
 
 FT_TO_M = 0.3048
 KT_TO_MS = 1852.0 / 3600.0
@@ -90,6 +91,44 @@ class CandidatePath:
                 "validity": self.validity.as_message()}
 
 
+@dataclass(frozen=True)
+class TrafficVerdict:
+    """Did the plan keep its separation from the live traffic? ``separation`` of the chosen plan
+    (or of the best refused candidate when there is no plan), ``minima_kept``, and ``reason``:
+    "minima kept: ..." or "separation not achievable: ..." naming the closest track."""
+
+    separation: Separation | None
+    minima_kept: bool
+    reason: str
+
+    def as_message(self) -> dict:
+        """``landing_plan/v1#/properties/traffic`` payload (SI; null where no conflict was predicted)."""
+        sep = self.separation
+        finite = sep is not None and sep.icao24 is not None
+        return {"n_tracks": int(sep.n_tracks) if sep is not None else 0, "minima_kept": bool(self.minima_kept),
+                "hard_minimum_kept": bool(sep.hard_kept) if sep is not None else True,
+                "min_horizontal_m": sep.horizontal_ft * FT_TO_M if finite else None,
+                "min_vertical_m": sep.vertical_ft * FT_TO_M if finite else None,
+                "at_time_s": max(0.0, sep.t_s) if finite else None, "icao24": sep.icao24 if finite else None,
+                "intrusion_s": float(sep.intrusion_s) if sep is not None else 0.0, "reason": self.reason[:2000]}
+
+
+def traffic_verdict(res: PlanResult, picture) -> TrafficVerdict:
+    """The :class:`TrafficVerdict` of a plan result made with the traffic ``picture``."""
+    cand = res.chosen if res.valid else next(
+        (c for c in (res.search, res.baseline) if c is not None and c.validity.separation is not None), None)
+    sep = cand.validity.separation if cand is not None else None
+    if sep is None:
+        return TrafficVerdict(None, False, f"separation not achievable: no plan to check ({res.message[:300]})")
+    if res.valid and sep.minima_kept:
+        return TrafficVerdict(sep, True, "minima kept: " + sep.describe())
+    if res.valid:
+        return TrafficVerdict(sep, False, "separation not achievable: the lowest-cost valid plan comes within the "
+                                          "minima; " + sep.describe())
+    return TrafficVerdict(sep, False, "separation not achievable: no plan keeps the hard minimum; best refused "
+                                      f"candidate ({cand.method}): " + sep.describe())
+
+
 @dataclass
 class PlanResult:
     """Result of :meth:`aclm_planner.planning.planner.Planner.plan`.
@@ -119,6 +158,8 @@ class PlanResult:
     trace: list[tuple[float, str, float]] = field(default_factory=list)
     #: (label, reason) of every site the ranking found unreachable
     dropped: list[tuple[str, str]] = field(default_factory=list)
+    #: separation from live traffic (None when planned without a traffic picture)
+    traffic: TrafficVerdict | None = None
 
     @property
     def valid(self) -> bool:
@@ -148,6 +189,8 @@ class PlanResult:
                       baseline_risk=base.risk.as_message() if base else None, validity=ch.validity.as_message(),
                       planning_time_s=max(0.0, self.planning_time_s), expansions=int(self.expansions),
                       alternative=other.as_path_message() if other else None)
+        if self.traffic is not None:
+            fields["traffic"] = self.traffic.as_message()
         if self.wind is not None:
             fields["wind"] = {"speed_mps": self.wind.speed_kt * KT_TO_MS, "from_deg": float(self.wind.from_deg) % 360.0}
         return make("landing_plan", **fields)

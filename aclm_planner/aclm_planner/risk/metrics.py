@@ -36,6 +36,7 @@ from aclm_planner.glide.model import GlideModel
 from aclm_planner.kernels import risk_integrals as RK
 from aclm_planner.kernels.grid_lookup import frame_params, grid_params, masks_for
 from aclm_planner.paths import FT_PER_S_PER_KT, Segment
+from aclm_planner.risk.traffic import TrafficCost
 
 __all__ = ["RiskMetrics", "RiskEvaluator", "Comparison", "compare", "trapezoid", "TOTAL_RISK_A",
            "DT_AIRSPACE_S", "DT_GROUND_S", "H_CROSS_FT", "NOFLY_HARD_THRESHOLD"]
@@ -50,15 +51,21 @@ FT_TO_M = 0.3048
 
 @dataclass(frozen=True)
 class RiskMetrics:
-    """Risk of one path, seconds: ``sigma_a_s``, ``sigma_g_s``, ``sigma_t_s`` (inf = prohibited)."""
+    """Risk of one path, seconds: ``sigma_a_s``, ``sigma_g_s``, ``sigma_t_s`` (inf = prohibited).
+
+    ``traffic_s``: the live-traffic cost (:mod:`aclm_planner.risk.traffic`; inf = hard minimum
+    violated, 0 without traffic). It enters the objective, never the sigma figures.
+    """
 
     sigma_a_s: float
     sigma_g_s: float
     sigma_t_s: float
+    traffic_s: float = 0.0
 
     def objective(self, campaign: str) -> float:
-        """The figure a campaign minimises: sigma_a (airspace) or sigma_t (joint)."""
-        return self.sigma_t_s if campaign == "joint" else self.sigma_a_s
+        """The figure a campaign minimises: sigma_a (airspace) or sigma_t (joint), plus the traffic cost."""
+        base = self.sigma_t_s if campaign == "joint" else self.sigma_a_s
+        return base + self.traffic_s if self.traffic_s else base
 
     def as_message(self) -> dict:
         """``common/v1#/$defs/risk`` payload (finite values only; inf is never published)."""
@@ -108,11 +115,17 @@ class RiskEvaluator:
         ``population`` (RegularGrid) and ``weights`` (CostWeights).
     ground_speed_kt : callable(course_deg (N,), airspeed_kt (N,)) -> (N,) kt
         Usually ``GlideModel.ground_speed_kt``.
+    traffic : TrafficCost or None
+        Live traffic (t = 0 at the path's start): adds its cost to :meth:`objective` and
+        :meth:`metrics` (``traffic_s``). None or empty: no traffic term at all (kept, so that the
+        planner can hand the same picture to the search and the validator).
     """
 
     def __init__(self, scenario, ground_speed_kt: Callable[[np.ndarray, np.ndarray], np.ndarray],
-                 fine_step_ft: float = 20.0):
+                 fine_step_ft: float = 20.0, traffic: TrafficCost | None = None):
         self.scenario = scenario
+        self.traffic = traffic
+        self._has_traffic = traffic is not None and len(traffic) > 0
         self.ground_speed_kt = ground_speed_kt
         self.fine_step_ft = fine_step_ft  # dense step of the time profile (arc chord error < 0.02 ft)
         self._packed = _packed(scenario)
@@ -124,7 +137,7 @@ class RiskEvaluator:
         reported figures."""
         twin = getattr(self, "_coarse", None)
         if twin is None or twin.fine_step_ft != step_ft:
-            twin = RiskEvaluator(self.scenario, self.ground_speed_kt, fine_step_ft=step_ft)
+            twin = RiskEvaluator(self.scenario, self.ground_speed_kt, fine_step_ft=step_ft, traffic=self.traffic)
             self._coarse = twin
         return twin
 
@@ -190,18 +203,26 @@ class RiskEvaluator:
         pk = self._packed
         return float(RK.ground_integral(t, x, y, h, float(dt_s), pk.grids, pk.vals[3], pk.fp, H_CROSS_FT))
 
+    def traffic_cost(self, segments: tuple[Segment, ...]) -> float:
+        """The traffic cost (s) along ``segments``; inf if the hard minimum is violated; 0 without traffic."""
+        if not self._has_traffic:
+            return 0.0
+        cost, hard = self.traffic.cost(*self.profile(segments))
+        return math.inf if hard else cost
+
     def objective(self, segments: tuple[Segment, ...], campaign: str, dt_a_s: float = DT_AIRSPACE_S) -> float:
-        """The campaign's figure only (sigma_a; sigma_t for "joint", sigma_g at 10 dt_a)."""
+        """The campaign's figure (sigma_a; sigma_t for "joint", sigma_g at 10 dt_a) plus the traffic cost."""
         if campaign != "joint":
-            return self.sigma_a(segments, dt_a_s)
-        return self.metrics(segments, dt_a_s, max(DT_GROUND_S, 10 * dt_a_s)).sigma_t_s
+            base = self.sigma_a(segments, dt_a_s)
+            return base + self.traffic_cost(segments) if self._has_traffic else base
+        return self.metrics(segments, dt_a_s, max(DT_GROUND_S, 10 * dt_a_s)).objective(campaign)
 
     def metrics(self, segments: tuple[Segment, ...], dt_a_s: float = DT_AIRSPACE_S,
                 dt_g_s: float = DT_GROUND_S) -> RiskMetrics:
         """sigma_a, sigma_g and sigma_t of ``segments`` (usually ``path.manoeuvre().segments``)."""
         sa = self.sigma_a(segments, dt_a_s)
         sg = self.sigma_g(segments, dt_g_s)
-        return RiskMetrics(sa, sg, TOTAL_RISK_A * sa + (1.0 - TOTAL_RISK_A) * sg)
+        return RiskMetrics(sa, sg, TOTAL_RISK_A * sa + (1.0 - TOTAL_RISK_A) * sg, self.traffic_cost(segments))
 
 
 @dataclass(frozen=True)

@@ -69,8 +69,10 @@ from aclm_planner.glide.tables import tables_for
 from aclm_planner.kernels import search_expand as K
 from aclm_planner.kernels.dubins_csc import shortest_csc
 from aclm_planner.kernels.grid_lookup import frame_params, grid_params
+from aclm_planner.kernels.traffic_separation import no_traffic
 from aclm_planner.paths import FT_PER_S_PER_KT, FlightPath, PathBuilder
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt
+from aclm_planner.risk.traffic import TrafficCost
 from aclm_planner.sites.approach import THRESHOLD_CROSSING_HEIGHT_FT as TCH_FT
 
 __all__ = ["CAMPAIGN_WEIGHTS", "GROUND_RISK_WEIGHT", "SearchOptions", "PackedAirspace", "SearchRun",
@@ -206,9 +208,12 @@ def course_tables(glide, limited: bool) -> tuple[np.ndarray, np.ndarray, np.ndar
 class SearchRun:
     """One resumable search to one site. ``advance(n)`` pops up to n nodes; see :class:`GradientSearch`."""
 
-    def __init__(self, packed: PackedAirspace, problem: SiteProblem, weights, w_gp: float, opts: SearchOptions):
+    def __init__(self, packed: PackedAirspace, problem: SiteProblem, weights, w_gp: float, opts: SearchOptions,
+                 traffic: TrafficCost | None = None):
         p, g = problem, problem.glide
         self.problem, self.packed, self.opts = p, packed, opts
+        # live traffic (empty arrays = none: the kernel then adds nothing, the search is unchanged)
+        self.tr, self.tp = (traffic.tr, traffic.tp) if traffic is not None else no_traffic()
         r = p.turn_radius_ft
         lmin = 2.0 * r * math.tan(math.radians(15.0))
         gamma_t = float(g.gamma_turn_nominal_deg)
@@ -267,7 +272,7 @@ class SearchRun:
         self.tab_s, self.tab_bg, self.tab_vfe, self.tg = course_tables(g, p.limited)
         # search state
         cap = 5 * opts.max_expansions + 16
-        self.nf = np.zeros((cap, 8))
+        self.nf = np.zeros((cap, 9))
         self.ni = np.zeros((cap, 4), dtype=np.int64)
         self.hf = np.zeros(cap)
         self.hi = np.zeros(cap, dtype=np.int64)
@@ -312,7 +317,8 @@ class SearchRun:
         pk = self.packed
         self.status = int(K.run(self.cfg, pk.grids, pk.vals[0], pk.vals[1], pk.vals[2], pk.vals[3], pk.fp,
                                 self.tan_gs, self.vg_s, self.tan_gt, self.tab_s, self.tab_bg, self.tab_vfe, self.tg,
-                                self.nf, self.ni, self.hf, self.hi, self.keys, self.st, self.out, int(max_pops)))
+                                self.nf, self.ni, self.hf, self.hi, self.keys, self.st, self.out, int(max_pops),
+                                self.tr, self.tp))
         if self.status == 1:
             self.goals.append((int(self.st[4]), self.out.copy()))
         return self.status
@@ -426,6 +432,8 @@ class GradientSearch:
         self.options = options or SearchOptions()
         self.packed = PackedAirspace(scenario)
 
-    def start(self, problem: SiteProblem, options: SearchOptions | None = None) -> SearchRun:
-        """A new run to ``problem`` with this search's options, or ``options`` (same packed airspace)."""
-        return SearchRun(self.packed, problem, self.weights, self.w_gp, options or self.options)
+    def start(self, problem: SiteProblem, options: SearchOptions | None = None,
+              traffic: TrafficCost | None = None) -> SearchRun:
+        """A new run to ``problem`` with this search's options, or ``options`` (same packed airspace);
+        ``traffic`` adds the separation cost term and prunes legs that break the hard minimum."""
+        return SearchRun(self.packed, problem, self.weights, self.w_gp, options or self.options, traffic)

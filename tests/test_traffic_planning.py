@@ -1,0 +1,178 @@
+"""Planning around live traffic: prediction, the compiled cost term, the validator check, the planner.
+
+The scenario is the synthetic one of the planner tests with its traffic density zeroed (fast,
+deterministic single-shot search); intruders are placed with aclm_airspace.live.synthetic to
+meet the plan made without traffic.
+"""
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from test_planner_fixtures import synthetic_scenario
+
+from aclm_airspace.live.prediction import NM_FT, SeparationMinima, TrafficPicture
+from aclm_airspace.live.snapshot import read_snapshot, tracks_message
+from aclm_airspace.live.synthetic import intruder_meeting
+from aclm_airspace.live.tracks import Source, Track
+from aclm_msgs_json import decode_dict, encode_dict
+from aclm_planner.glide.model import Wind
+from aclm_planner.kernels.traffic_separation import profile_intrusion
+from aclm_planner.planning.planner import SINGLE_SHOT, Planner
+from aclm_planner.risk.traffic import TrafficCost
+
+SHIPPED = (38.84782705, -76.98221300, 7403.84, 1.5)
+WIND = Wind(7.0, 290.0)
+
+
+@pytest.fixture(scope="module")
+def planner():
+    scn = synthetic_scenario()
+    scn.traffic.values[:] = 0.0
+    return Planner(scn, anytime=SINGLE_SHOT)
+
+
+@pytest.fixture(scope="module")
+def clear_plan(planner):
+    res = planner.plan(SHIPPED, WIND)
+    assert res.valid
+    return res
+
+
+def _intruder(res, geometry, frac=0.4, icao="a1b2c3", dz_ft=0.0):
+    wps = res.chosen.waypoints
+    w = wps[int(frac * (len(wps) - 1))]
+    return intruder_meeting(icao, geometry, lat_deg=w["lat_deg"], lon_deg=w["lon_deg"],
+                            alt_ft=w["alt_msl_m"] / 0.3048 + dz_ft, path_course_deg=w["course_deg"],
+                            t_meet_s=w["time_s"])
+
+
+def test_prediction_is_constant_velocity_with_growing_uncertainty():
+    frame_to_local = lambda lat, lon: (np.asarray(lon) * 0.0 + 0.0, np.asarray(lat) * 0.0)  # noqa: E731
+    trk = Track("abcdef", Source.SYNTHETIC, 90.0, 0.0, 0.0, 5000.0, position_t_s=90.0, ground_speed_kt=120.0,
+                course_deg=90.0, vertical_rate_fpm=-600.0, velocity_t_s=90.0)
+    pic = TrafficPicture.from_tracks([trk], frame_to_local, t_ref_s=100.0)
+    x, y, z, r, zr = pic.at(np.array([0.0, 60.0]))
+    fps = 120.0 * NM_FT / 3600.0
+    assert x[:, 0] == pytest.approx([10 * fps, 70 * fps]) and y[:, 0] == pytest.approx([0.0, 0.0], abs=1e-9)
+    assert z[:, 0] == pytest.approx([4900.0, 4300.0])
+    assert r[1, 0] > r[0, 0] > 300.0 and zr[1, 0] > zr[0, 0] > 50.0
+
+
+def test_head_on_separation_is_the_analytic_one():
+    pic = TrafficPicture(("abcdef",), np.array([[0.0, 30000.0, 5000.0, 0.0, -200.0, 0.0, 0.0, 0.0, 0.0, 0.0]]))
+    t = np.linspace(0.0, 200.0, 2001)
+    sep = pic.separation(t, np.full_like(t, 9000.0), 100.0 * t, np.full_like(t, 5000.0))
+    assert sep.horizontal_ft == pytest.approx(9000.0, abs=1e-6) and sep.t_s == pytest.approx(100.0)
+    assert sep.minima_kept is False and sep.hard_kept is True  # 1.48 NM: inside 3 NM, outside 1 NM
+
+
+def test_compiled_intrusion_matches_the_numpy_reference():
+    rng = np.random.default_rng(4)
+    state = np.column_stack([rng.uniform(-4e4, 4e4, 6), rng.uniform(-4e4, 4e4, 6), rng.uniform(3000, 6000, 6),
+                             rng.uniform(-300, 300, 6), rng.uniform(-300, 300, 6), rng.uniform(-20, 20, 6),
+                             np.full(6, 300.0), np.full(6, 30.0), np.full(6, 50.0), np.full(6, 5.0)])
+    pic = TrafficPicture(tuple(f"00000{i}" for i in range(6)), state)
+    t = np.linspace(0.0, 300.0, 601)
+    x, y, h = 150.0 * t - 20000.0, 80.0 * t - 10000.0, 6000.0 - 8.0 * t
+    ref = pic.separation(t, x, y, h)
+    cost = TrafficCost(pic, weight=1.0, margin=1.0)
+    intr, hard = profile_intrusion(cost.tr, cost.tp, t, x, y, h)
+    assert intr == pytest.approx(ref.intrusion_s, rel=1e-9) and hard == (not ref.hard_kept)
+    assert ref.intrusion_s > 0.0
+
+
+def test_empty_picture_gives_the_plan_without_traffic(planner, clear_plan):
+    res = planner.plan(SHIPPED, WIND, traffic=TrafficPicture.empty())
+    assert res.valid and res.chosen.waypoints == clear_plan.chosen.waypoints
+    assert res.chosen.risk.sigma_a_s == clear_plan.chosen.risk.sigma_a_s
+    assert res.traffic.minima_kept and res.traffic.separation.n_tracks == 0
+    assert "traffic_separation" in [c.name for c in res.chosen.validity.checks]
+    assert "traffic_separation" not in [c.name for c in clear_plan.chosen.validity.checks]
+
+
+@pytest.mark.parametrize("geometry", ["crossing", "head_on"])
+def test_plan_keeps_the_minima_from_an_intruder_on_the_clear_plan(planner, clear_plan, geometry):
+    pic = planner.traffic_picture([_intruder(clear_plan, geometry)], 0.0)
+    res = planner.plan(SHIPPED, WIND, traffic=pic)
+    assert res.valid and res.chosen.validity.valid
+    assert res.traffic.minima_kept, res.traffic.reason
+    assert res.traffic.separation.horizontal_ft >= 3 * NM_FT or res.traffic.separation.vertical_ft >= 500.0
+    # the same intruder against the plan made without traffic: the minima are lost there
+    seg = clear_plan.chosen.path.segments
+    from aclm_planner.validate import _separation
+    assert not _separation(seg, pic, planner.glide(WIND).ground_speed_kt).minima_kept
+    msg = decode_dict(encode_dict(res.to_message("p-traffic")), expect="landing_plan")
+    assert msg["traffic"]["minima_kept"] is True and msg["traffic"]["icao24"] == "a1b2c3"
+    assert msg["traffic"]["min_horizontal_m"] >= 0.0
+
+
+def test_validator_refuses_a_path_through_the_hard_minimum(planner, clear_plan):
+    pic = planner.traffic_picture([_intruder(clear_plan, "crossing", frac=0.5)], 0.0)
+    from aclm_planner.planning.build import build_problem, runway_geometry
+    from aclm_planner.validate import validate_plan
+
+    glide = planner.glide(WIND)
+    problem = build_problem(planner.scenario.frame, SHIPPED, clear_plan.site, glide)
+    rep = validate_plan(clear_plan.chosen.path, start=(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft),
+                        runway=runway_geometry(problem), turn_radius_ft=glide.turn_radius_ft, v_bg_kt=glide.v_bg_kt,
+                        v_fe_kt=glide.v_fe_kt, gamma_bg_deg=glide.gamma_bg_deg, gamma_fe_deg=glide.gamma_fe_deg,
+                        scenario=planner.scenario, traffic=pic, ground_speed_kt=glide.ground_speed_kt)
+    assert not rep.valid and rep.failed() == ["traffic_separation"]
+    assert rep.separation.horizontal_ft < 1.0 * NM_FT and "violated" in rep.checks[-1].detail
+
+
+def test_unavoidable_conflict_is_reported_as_not_achievable(planner, clear_plan):
+    # intruders sitting over the runway's final approach at the aircraft's height bands: no plan can keep 3 NM
+    wps = clear_plan.chosen.waypoints
+    tracks = [intruder_meeting(f"00ff0{i}", "same_final", lat_deg=w["lat_deg"], lon_deg=w["lon_deg"],
+                               alt_ft=w["alt_msl_m"] / 0.3048, path_course_deg=w["course_deg"], t_meet_s=w["time_s"],
+                               speed_kt=0.0) for i, w in enumerate(wps[-3:])]
+    res = planner.plan(SHIPPED, WIND, traffic=planner.traffic_picture(tracks, 0.0))
+    assert not res.traffic.minima_kept
+    assert res.traffic.reason.startswith("separation not achievable")
+    if res.valid:
+        assert res.chosen.validity.valid and res.traffic.separation.hard_kept
+    else:
+        assert res.error_code != 0 and res.message
+
+
+def test_minima_must_be_consistent():
+    with pytest.raises(ValueError):
+        SeparationMinima(horizontal_nm=1.0, hard_horizontal_nm=2.0)
+    with pytest.raises(ValueError):
+        SeparationMinima(vertical_ft=math.nan)
+
+
+def test_snapshot_file_round_trip(tmp_path, clear_plan):
+    trk = _intruder(clear_plan, "crossing")
+    path = tmp_path / "snap.json"
+    path.write_text(json.dumps(tracks_message([trk], 0.0, 30.0, {"stale": 2})))
+    stamp, tracks = read_snapshot(path)
+    assert stamp == 0.0 and tracks[0].icao24 == trk.icao24
+    assert tracks[0].lat_deg == trk.lat_deg and tracks[0].ground_speed_kt == pytest.approx(trk.ground_speed_kt)
+    (tmp_path / "bad.json").write_text('{"schema": "aclm/traffic_tracks/v1"}')
+    from aclm_airspace.live.snapshot import SnapshotError
+    with pytest.raises(SnapshotError, match="bad.json"):
+        read_snapshot(tmp_path / "bad.json")
+
+
+def test_aclm_plan_takes_a_traffic_snapshot(tmp_path, capsys):
+    from aclm_planner.cli.plan import main
+
+    args = ["--lat", "38.84782705", "--lon", "-76.982213", "--alt-ft", "7403.84", "--course-deg", "1.5",
+            "--scenario", "dc", "--deadline", "1.5", "--json"]
+    trk = intruder_meeting("c0ffee", "head_on", lat_deg=38.90, lon_deg=-76.98, alt_ft=6500.0, path_course_deg=1.5,
+                           t_meet_s=60.0)
+    snap = tmp_path / "tracks.json"
+    snap.write_text(json.dumps(tracks_message([trk], 1.7e9, 30.0, {})))
+    rc = main(args + ["--traffic", str(snap)])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == (0 if out["valid"] else 1)
+    assert out["traffic"]["n_tracks"] == 1 and out["traffic"]["reason"]
+    assert out["traffic"]["minima_kept"] == out["traffic"]["reason"].startswith("minima kept")
+    (tmp_path / "broken.json").write_text("{not json")
+    assert main(args + ["--traffic", str(tmp_path / "broken.json")]) == 2
+    assert "broken.json" in capsys.readouterr().err
