@@ -30,7 +30,7 @@ Checks (each a :class:`Check` with a human detail; the plan is valid iff all pas
                     exact membership ``scenario.nofly.contains(lat, lon, alt_ft)``
 ``traffic_separation``  only when a traffic picture is given: no point (every
                     ``TRAFFIC_STEP_S`` of flight, whole path to the threshold) inside the hard
-                    minimum of a predicted track; the detail and
+                    minimum of a predicted track (from ``minima.hard_after_s`` on); the detail and
                     :attr:`ValidationReport.separation` give the minimum predicted separation
                     and whether the separation minima were kept. Its own clock: the time of
                     each point from the segment airspeeds through the given ground-speed
@@ -277,7 +277,8 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
             m = traffic.minima
             checks.append(Check("traffic_separation", separation.hard_kept,
                                 separation.describe() + f" (minima {m.horizontal_nm:g} NM / {m.vertical_ft:g} ft, "
-                                f"hard {m.hard_horizontal_nm:g} NM / {m.hard_vertical_ft:g} ft)"))
+                                f"hard {m.hard_horizontal_nm:g} NM / {m.hard_vertical_ft:g} ft from "
+                                f"{m.hard_after_s:g} s on)"))
     return ValidationReport(all(c.passed for c in checks), tuple(checks), separation)
 
 

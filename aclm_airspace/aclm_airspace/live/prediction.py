@@ -16,7 +16,9 @@ The minima (:class:`SeparationMinima`) are 3 NM horizontally / 500 ft vertically
 lost when both ``dh < horizontal`` and ``dv < vertical``. The *intrusion* of a point,
 ``min(1 - dh / H, 1 - dv / V)`` clipped to [0, 1], is 0 outside the minima and 1 at the
 track; the planner integrates it over time as a cost. The hard minimum (1 NM / 300 ft by
-default) is the volume no plan may enter.
+default) is the volume no plan may enter from ``hard_after_s`` (30 s) on: a conflict closer in
+time than that is collision avoidance's (TCAS, see and avoid), no glide path can resolve it, and
+refusing every path would leave the aircraft with no plan at all.
 
 Frame: the planner's local frame (x east, y north, ft; altitudes ft MSL); times ``t_s`` from
 the picture's reference time (the plan's start).
@@ -44,11 +46,15 @@ class SeparationMinima:
     vertical_ft: float = 500.0
     hard_horizontal_nm: float = 1.0
     hard_vertical_ft: float = 300.0
+    #: the hard minimum applies from this time after the plan's start on (s)
+    hard_after_s: float = 30.0
 
     def __post_init__(self) -> None:
         vals = (self.horizontal_nm, self.vertical_ft, self.hard_horizontal_nm, self.hard_vertical_ft)
         if not all(math.isfinite(v) and v > 0 for v in vals):
             raise ValueError(f"separation minima must be positive numbers, got {vals}")
+        if not (math.isfinite(self.hard_after_s) and self.hard_after_s >= 0):
+            raise ValueError(f"hard_after_s must be >= 0 s, got {self.hard_after_s!r}")
         if self.hard_horizontal_nm > self.horizontal_nm or self.hard_vertical_ft > self.vertical_ft:
             raise ValueError("the hard minimum must lie inside the separation minima")
 
@@ -167,6 +173,7 @@ class TrafficPicture:
         i, j = divmod(k, len(self))
         intr = np.clip(np.minimum(1.0 - dh / hmin, 1.0 - dv / m.vertical_ft), 0.0, 1.0).max(axis=1)
         integral = float(np.sum(0.5 * (intr[1:] + intr[:-1]) * np.diff(t))) if len(t) > 1 else 0.0
-        hard = bool(np.any((dh < hard_h) & (dv < m.hard_vertical_ft)))
+        late = (t >= m.hard_after_s)[:, None]
+        hard = bool(np.any((dh < hard_h) & (dv < m.hard_vertical_ft) & late))
         return Separation(float(dh[i, j]), float(dv[i, j]), float(t[i]), self.icao24[j], bool(norm[i, j] >= 1.0),
                           not hard, integral, len(self))

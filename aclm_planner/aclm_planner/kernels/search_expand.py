@@ -209,6 +209,33 @@ def goal_test(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
     return final_turn(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out)
 
 
+@njit(cache=True, inline="always")
+def _lattice_vg(cfg, vg_s, course_deg):
+    """Ground speed (ft/s) of the lattice course nearest ``course_deg``."""
+    k = int(math.floor(((course_deg - cfg[C_CHI0]) % 360.0) / 15.0 + 0.5)) % 24
+    return vg_s[k]
+
+
+@njit(cache=True)
+def final_clear_of_traffic(cfg, vg_s, nf, node, out, tr, tp):
+    """A goal's final turn (as its chord S -> E) and final approach (E -> threshold crossing) keep
+    the hard traffic minimum (``out`` as written by :func:`final_turn`). A goal that does not is
+    expanded like any node, so the search goes on to goals whose final is clear."""
+    sx, sy, sh, ex, ey, eh = out[10], out[11], out[7], out[12], out[13], out[8]
+    vg_s_e = _lattice_vg(cfg, vg_s, math.degrees(math.atan2(ex - sx, ey - sy)))
+    t_s = nf[node, 8] - out[0] / vg_s_e
+    d1 = math.hypot(ex - sx, ey - sy)
+    _, hard = leg_intrusion(tr, tp, sx, sy, sh, math.degrees(math.atan2(ex - sx, ey - sy)), d1,
+                            (sh - eh) / max(d1, 1.0), vg_s_e, t_s)
+    if hard:
+        return False
+    d2 = math.hypot(cfg[C_XT] - ex, cfg[C_YT] - ey)
+    vg_f = _lattice_vg(cfg, vg_s, cfg[C_CHIN])
+    _, hard = leg_intrusion(tr, tp, ex, ey, eh, cfg[C_CHIN], d2, (eh - cfg[C_ZT]) / max(d2, 1.0), vg_f,
+                            t_s + d1 / vg_s_e)
+    return not hard
+
+
 @njit(cache=True)
 def evaluate(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, fp, tan_gs, vg_s, tan_gt,
              nf, ni, parent, a, child, keys, tr, tp):
@@ -314,7 +341,8 @@ def run_kernel(cfg, grids, vals_tr, vals_co, vals_nf, vals_pop, occ_co, occ_nf, 
         node = _pop(hf, hi, st)
         st[2] += 1
         budget -= 1
-        if goal_test(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out):
+        if goal_test(cfg, tab_s, tab_bg, tab_vfe, tg, nf, ni, node, out) and (
+                tr.shape[0] == 0 or final_clear_of_traffic(cfg, vg_s, nf, node, out, tr, tp)):
             st[3] = 1
             st[4] = node
             return 1

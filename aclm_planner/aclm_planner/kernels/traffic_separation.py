@@ -6,12 +6,14 @@ the search's legs and the risk evaluator's time profiles. Inputs:
 ``tr`` float64 (M, 10): per track x, y (ft, local frame), z (ft MSL), vx, vy, vz (ft/s), r0
 (ft), rdot (ft/s), zr0 (ft), zrdot (ft/s) at t = 0 (the plan's start) -
 :meth:`aclm_airspace.live.prediction.TrafficPicture.packed`.
-``tp`` float64 (5,): horizontal minimum, vertical minimum, hard horizontal, hard vertical (ft),
-and the cost weight (s of cost per s of full intrusion; applied by the caller).
+``tp`` float64 (6,): horizontal minimum, vertical minimum, hard horizontal, hard vertical (ft),
+the cost weight (s of cost per s of full intrusion; applied by the caller) and the time from
+which the hard minimum applies (s).
 
 At a point (x, y, h) at time t, for each track: ``dh = max(0, hypot - r0 - rdot t)``,
 ``dv = max(0, |dz| - zr0 - zrdot t)``; intrusion ``min(1 - dh/H, 1 - dv/V)`` clipped to
-[0, 1] (the worst track counts); hard violation ``dh < H_hard and dv < V_hard``. An empty
+[0, 1] (the worst track counts); hard violation ``dh < H_hard and dv < V_hard`` at
+``t >= tp[5]``. An empty
 ``tr`` costs nothing and returns at once (the search's no-traffic plans are unchanged).
 """
 from __future__ import annotations
@@ -41,7 +43,7 @@ def point_intrusion(tr, tp, x, y, h, t):
         v = min(1.0 - dh / tp[0], 1.0 - dv / tp[1])
         if v > worst:
             worst = v
-        if dh < tp[2] and dv < tp[3]:
+        if dh < tp[2] and dv < tp[3] and t >= tp[5]:
             hard = True
     return min(worst, 1.0), hard
 
@@ -89,4 +91,4 @@ def profile_intrusion(tr, tp, t, x, y, h):
 
 def no_traffic() -> tuple[np.ndarray, np.ndarray]:
     """The (tr, tp) of an empty picture (what the search passes when there is no traffic)."""
-    return np.zeros((0, 10)), np.array([1.0, 1.0, 0.0, 0.0, 0.0])
+    return np.zeros((0, 10)), np.array([1.0, 1.0, 0.0, 0.0, 0.0, 0.0])

@@ -405,7 +405,7 @@ class Planner:
         return self._candidate("dubins", res.path, site, problem, start, glide, ev, res.reason)
 
     def _candidate(self, method, path, site, problem, start, glide, ev, reason) -> CandidatePath:
-        risk = ev.metrics(path.manoeuvre().segments)
+        risk = ev.metrics(path.manoeuvre().segments, traffic_segments=path.segments)
         report = validate_plan(path, start=(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft),
                                runway=runway_geometry(problem), turn_radius_ft=glide.turn_radius_ft,
                                v_bg_kt=glide.v_bg_kt, v_fe_kt=glide.v_fe_kt, gamma_bg_deg=glide.gamma_bg_deg,
@@ -485,7 +485,7 @@ class _Improver:
                            f"({tail.meta.get('candidate', '')})")
 
     def _consider(self, path, site, problem, reason: str) -> None:
-        obj = self.ev.objective(path.manoeuvre().segments, self.planner.campaign)
+        obj = self.ev.objective(path.manoeuvre().segments, self.planner.campaign, traffic_segments=path.segments)
         if not obj < self.search_obj:
             return
         cand = self.planner._candidate("search", path, site, problem, self.start, self.glide, self.ev, reason)

@@ -39,13 +39,14 @@ from aclm_planner.paths import FT_PER_S_PER_KT, Segment
 from aclm_planner.risk.traffic import TrafficCost
 
 __all__ = ["RiskMetrics", "RiskEvaluator", "Comparison", "compare", "trapezoid", "TOTAL_RISK_A",
-           "DT_AIRSPACE_S", "DT_GROUND_S", "H_CROSS_FT", "NOFLY_HARD_THRESHOLD"]
+           "DT_AIRSPACE_S", "DT_GROUND_S", "H_CROSS_FT", "NOFLY_HARD_THRESHOLD", "TRAFFIC_HARD_COST_S"]
 
 TOTAL_RISK_A = 0.9075  #: a of sigma_t = a sigma_a + (1 - a) sigma_g
 DT_AIRSPACE_S = 0.05  #: sampling step of sigma_a, s
 DT_GROUND_S = 0.5  #: sampling step of sigma_g, s
 H_CROSS_FT = 5000.0  #: ground risk ignored at and above this altitude (ft MSL)
 NOFLY_HARD_THRESHOLD = 0.5  #: Xi_n above which a sample is prohibited
+TRAFFIC_HARD_COST_S = 1e6  #: traffic cost added to a path that enters the hard traffic minimum, s
 FT_TO_M = 0.3048
 
 
@@ -53,8 +54,9 @@ FT_TO_M = 0.3048
 class RiskMetrics:
     """Risk of one path, seconds: ``sigma_a_s``, ``sigma_g_s``, ``sigma_t_s`` (inf = prohibited).
 
-    ``traffic_s``: the live-traffic cost (:mod:`aclm_planner.risk.traffic`; inf = hard minimum
-    violated, 0 without traffic). It enters the objective, never the sigma figures.
+    ``traffic_s``: the live-traffic cost (:mod:`aclm_planner.risk.traffic`; >= TRAFFIC_HARD_COST_S
+    when the hard minimum is violated, 0 without traffic). It enters the objective, never the sigma
+    figures.
     """
 
     sigma_a_s: float
@@ -204,25 +206,32 @@ class RiskEvaluator:
         return float(RK.ground_integral(t, x, y, h, float(dt_s), pk.grids, pk.vals[3], pk.fp, H_CROSS_FT))
 
     def traffic_cost(self, segments: tuple[Segment, ...]) -> float:
-        """The traffic cost (s) along ``segments``; inf if the hard minimum is violated; 0 without traffic."""
+        """The traffic cost (s) along ``segments``; 0 without traffic; :data:`TRAFFIC_HARD_COST_S` added
+        if the hard minimum is violated (finite, unlike a prohibited area's inf: such a path is then
+        refused by the validator's ``traffic_separation`` check, and reported as that)."""
         if not self._has_traffic:
             return 0.0
         cost, hard = self.traffic.cost(*self.profile(segments))
-        return math.inf if hard else cost
+        return cost + TRAFFIC_HARD_COST_S if hard else cost
 
-    def objective(self, segments: tuple[Segment, ...], campaign: str, dt_a_s: float = DT_AIRSPACE_S) -> float:
-        """The campaign's figure (sigma_a; sigma_t for "joint", sigma_g at 10 dt_a) plus the traffic cost."""
+    def objective(self, segments: tuple[Segment, ...], campaign: str, dt_a_s: float = DT_AIRSPACE_S,
+                  traffic_segments: tuple[Segment, ...] | None = None) -> float:
+        """The campaign's figure (sigma_a; sigma_t for "joint", sigma_g at 10 dt_a) plus the traffic
+        cost along ``traffic_segments`` (default ``segments``; the planner passes the whole path, final
+        approach included: traffic on the final matters, though sigma_a ends at the approach fix)."""
         if campaign != "joint":
             base = self.sigma_a(segments, dt_a_s)
-            return base + self.traffic_cost(segments) if self._has_traffic else base
-        return self.metrics(segments, dt_a_s, max(DT_GROUND_S, 10 * dt_a_s)).objective(campaign)
+            return base + self.traffic_cost(traffic_segments or segments) if self._has_traffic else base
+        return self.metrics(segments, dt_a_s, max(DT_GROUND_S, 10 * dt_a_s), traffic_segments).objective(campaign)
 
     def metrics(self, segments: tuple[Segment, ...], dt_a_s: float = DT_AIRSPACE_S,
-                dt_g_s: float = DT_GROUND_S) -> RiskMetrics:
-        """sigma_a, sigma_g and sigma_t of ``segments`` (usually ``path.manoeuvre().segments``)."""
+                dt_g_s: float = DT_GROUND_S, traffic_segments: tuple[Segment, ...] | None = None) -> RiskMetrics:
+        """sigma_a, sigma_g and sigma_t of ``segments`` (usually ``path.manoeuvre().segments``), the
+        traffic cost along ``traffic_segments`` (default ``segments``)."""
         sa = self.sigma_a(segments, dt_a_s)
         sg = self.sigma_g(segments, dt_g_s)
-        return RiskMetrics(sa, sg, TOTAL_RISK_A * sa + (1.0 - TOTAL_RISK_A) * sg, self.traffic_cost(segments))
+        traffic = self.traffic_cost(traffic_segments or segments) if self._has_traffic else 0.0
+        return RiskMetrics(sa, sg, TOTAL_RISK_A * sa + (1.0 - TOTAL_RISK_A) * sg, traffic)
 
 
 @dataclass(frozen=True)

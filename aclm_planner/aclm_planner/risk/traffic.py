@@ -8,9 +8,11 @@ planner's local frame, t = 0 at the plan's start) for the compiled term
 
 where the intrusion is 0 outside the separation minima (3 NM / 500 ft) widened by ``margin``
 (:data:`DEFAULT_MARGIN`) and 1 at a track; the hard minimum is not widened. With
-``DEFAULT_WEIGHT = 100`` a second spent deep inside the minima costs as much as 100 s at the
-highest airspace cost (g_a = 1), so a detour that keeps the minima wins over any sigma_a it
-adds on the scenarios here (sigma_a of a whole glide is 0-40 s). The term is added to the
+``DEFAULT_WEIGHT = 10`` a second spent deep inside the minima costs as much as 10 s at the
+highest airspace cost (g_a = 1): a conflict of tens of seconds outweighs the sigma_a of a
+whole glide here (0-40 s), while g stays small enough for the search's heuristics to guide it
+(at 100 the search degenerated towards uniform cost and ran out of pops more often; 8 trial
+cases: 3 of 8 kept the minima at 10 and at 3, 2 of 8 at 100). The term is added to the
 search's g and to the objective the planner chooses by (:meth:`RiskMetrics.objective`); the
 reported sigma_a / sigma_g / sigma_t stay the airspace and ground figures alone.
 """
@@ -26,7 +28,7 @@ from aclm_planner.kernels.traffic_separation import profile_intrusion
 __all__ = ["TrafficCost", "DEFAULT_WEIGHT"]
 
 #: cost (s) of one second of full intrusion into the separation minima
-DEFAULT_WEIGHT = 100.0
+DEFAULT_WEIGHT = 10.0
 #: the cost term's minima are the separation minima times this: the search's legs are sampled
 #: every 2 s, its final turn and approach are not costed, and the planned path is then flown by
 #: a guidance loop; a plan aimed exactly at 3 NM would keep it only half the time
@@ -50,7 +52,7 @@ class TrafficCost:
         m = self.picture.minima
         k = float(self.margin)
         return np.array([k * m.horizontal_nm * NM_FT, k * m.vertical_ft, m.hard_horizontal_nm * NM_FT,
-                         m.hard_vertical_ft, float(self.weight)])
+                         m.hard_vertical_ft, float(self.weight), m.hard_after_s])
 
     def __len__(self) -> int:
         return len(self.picture)
