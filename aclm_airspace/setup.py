@@ -29,6 +29,8 @@ setup(
         "console_scripts": [
             'airspace_node = aclm_airspace.nodes.airspace_node:main',
             'aclm-airspace = aclm_airspace.cli:main',
+            'traffic_node = aclm_airspace.nodes.traffic_node:main',
+            'aclm-adsb-replay = aclm_airspace.live.replay:main',
         ],
     },
 )
