@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     warnings.filterwarnings("ignore")
     from aclm_planner.bench.runner import BenchConfig, build_planner, sample_for_config
     from aclm_planner.glide.model import Wind
-    from aclm_planner.validate import _separation
+    from aclm_planner.validate import path_separation
 
     cfg = BenchConfig(scenario=args.scenario, seed=args.seed)
     scn, planner = build_planner(cfg)
@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         rng = np.random.default_rng([args.seed, st.index])
         tracks, kinds = place_intruders(r0, rng)
         pic = planner.traffic_picture(tracks, 0.0)
-        before = _separation(r0.chosen.path.segments, pic, planner.glide(wind).ground_speed_kt)
+        before = path_separation(r0.chosen.path.segments, pic, planner.glide(wind).ground_speed_kt)
         r1 = planner.plan(state, wind, deadline_s=cfg.budget_s, traffic=pic)
         sep = r1.traffic.separation
         row.update({

@@ -102,8 +102,8 @@ def test_plan_keeps_the_minima_from_an_intruder_on_the_clear_plan(planner, clear
     assert res.traffic.separation.horizontal_ft >= 3 * NM_FT or res.traffic.separation.vertical_ft >= 500.0
     # the same intruder against the plan made without traffic: the minima are lost there
     seg = clear_plan.chosen.path.segments
-    from aclm_planner.validate import _separation
-    assert not _separation(seg, pic, planner.glide(WIND).ground_speed_kt).minima_kept
+    from aclm_planner.validate import path_separation
+    assert not path_separation(seg, pic, planner.glide(WIND).ground_speed_kt).minima_kept
     msg = decode_dict(encode_dict(res.to_message("p-traffic")), expect="landing_plan")
     assert msg["traffic"]["minima_kept"] is True and msg["traffic"]["icao24"] == "a1b2c3"
     assert msg["traffic"]["min_horizontal_m"] >= 0.0

@@ -48,7 +48,8 @@ import numpy as np
 from aclm_airspace.live.prediction import NM_FT, Separation, TrafficPicture
 from aclm_planner.paths import FlightPath, Segment
 
-__all__ = ["Check", "ValidationReport", "RunwayGeometry", "validate_plan", "POS_TOL_FT", "COURSE_TOL_DEG"]
+__all__ = ["Check", "ValidationReport", "RunwayGeometry", "validate_plan", "path_separation", "POS_TOL_FT",
+           "COURSE_TOL_DEG"]
 
 POS_TOL_FT = 1.0
 COURSE_TOL_DEG = 0.5
@@ -273,7 +274,7 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
         if ground_speed_kt is None:
             checks.append(Check("traffic_separation", False, "no ground-speed function: the path's clock is unknown"))
         else:
-            separation = _separation(segs, traffic, ground_speed_kt)
+            separation = path_separation(segs, traffic, ground_speed_kt)
             m = traffic.minima
             checks.append(Check("traffic_separation", separation.hard_kept,
                                 separation.describe() + f" (minima {m.horizontal_nm:g} NM / {m.vertical_ft:g} ft, "
@@ -282,8 +283,9 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     return ValidationReport(all(c.passed for c in checks), tuple(checks), separation)
 
 
-def _separation(segs, traffic: TrafficPicture, ground_speed_kt) -> Separation:
-    """Closest predicted approach of the whole path to ``traffic``, on the validator's own clock."""
+def path_separation(segs, traffic: TrafficPicture, ground_speed_kt, from_t_s: float = 0.0) -> Separation:
+    """Closest predicted approach of the path ``segs`` (from ``from_t_s`` s after its start on; the
+    whole path by default) to ``traffic``, on the validator's own clock (see the module table)."""
     ts, xs, ys, hs = [], [], [], []
     t0 = 0.0
     for s in segs:
@@ -300,4 +302,6 @@ def _separation(segs, traffic: TrafficPicture, ground_speed_kt) -> Separation:
         ys.append(y)
         hs.append(h)
         t0 += dur
-    return traffic.separation(np.concatenate(ts), np.concatenate(xs), np.concatenate(ys), np.concatenate(hs))
+    t, x, y, h = (np.concatenate(v) for v in (ts, xs, ys, hs))
+    keep = t >= from_t_s
+    return traffic.separation(t[keep], x[keep], y[keep], h[keep])

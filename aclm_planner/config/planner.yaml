@@ -17,3 +17,7 @@
     default_wind_from_deg: 0.0
     # Configure and activate at start-up (as Nav2's lifecycle manager autostart does).
     autostart: true
+    # Live traffic (traffic/tracks): a picture further than this from the state's time is not planned around (s).
+    traffic_max_age_s: 10.0
+    # Least time between two replans caused by traffic breaking the plan being flown (s).
+    traffic_replan_interval_s: 10.0

@@ -120,7 +120,8 @@ class TrafficPicture:
         """Picture of ``tracks`` (with a position) at ``t_ref_s``.
 
         ``to_local(lat_deg (M,), lon_deg (M,)) -> (east_m, north_m)``: the planner's frame
-        (``LocalFrame.to_local``). Tracks are extrapolated from their position time to ``t_ref_s``.
+        (``LocalFrame.to_local``). Tracks are extrapolated from their position time to ``t_ref_s``
+        (forward or back), their uncertainty grown by the time between.
         """
         e = errors or PredictionErrors()
         ts = [t for t in tracks if t.has_position]
@@ -131,7 +132,8 @@ class TrafficPicture:
         east, north = to_local(lat, lon)
         x, y = np.asarray(east, dtype=float) / 0.3048, np.asarray(north, dtype=float) / 0.3048
         z = np.array([t.alt_ft for t in ts], dtype=float)
-        age = np.array([max(0.0, t_ref_s - (t.position_t_s if t.position_t_s is not None else t.t_s)) for t in ts])
+        # signed: a position newer than t_ref is flown back to it; the uncertainty grows either way
+        age = np.array([t_ref_s - (t.position_t_s if t.position_t_s is not None else t.t_s) for t in ts])
         has_v = np.array([t.has_velocity for t in ts])
         gs = np.array([t.ground_speed_kt if t.has_velocity else 0.0 for t in ts]) * _FPS_PER_KT
         crs = np.radians([t.course_deg if t.has_velocity else 0.0 for t in ts])
@@ -140,7 +142,7 @@ class TrafficPicture:
         rdot = np.where(has_v, e.velocity_kt, e.unknown_velocity_kt) * _FPS_PER_KT
         zrdot = np.full(len(ts), e.vertical_rate_fpm / 60.0)
         state = np.column_stack([x + vx * age, y + vy * age, z + vz * age, vx, vy, vz,
-                                 e.position_ft + rdot * age, rdot, e.altitude_ft + zrdot * age, zrdot])
+                                 e.position_ft + rdot * np.abs(age), rdot, e.altitude_ft + zrdot * np.abs(age), zrdot])
         return cls(tuple(t.icao24 for t in ts), np.ascontiguousarray(state), minima or SeparationMinima())
 
     def __len__(self) -> int:

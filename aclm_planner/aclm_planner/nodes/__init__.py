@@ -3,5 +3,6 @@
 Nodes (one class and one ``main`` each, entry points of the same name): ``planner_node``,
 ``site_selection_node``, ``mavlink_bridge_node``, ``sim_node`` (``c182_sim_node``).
 Helpers: ``inputs`` (aircraft_state payload -> planner units), ``parameters`` (parameters and
-state stream common to the planning nodes), ``site_messages`` (ranked sites as payloads).
+state stream common to the planning nodes), ``site_messages`` (ranked sites as payloads),
+``traffic_watch`` (planner_node's live-traffic picture and its replan test).
 """

@@ -23,6 +23,11 @@ Thin adapter around :class:`aclm_planner.planning.planner.Planner` (the algorith
 - A state or emergency stamped more than ``max_future_stamp_s`` ahead of this clock is
   refused (one ``stamp_s = 1e308`` used to shadow every real state after it), and an
   emergency is planned once per ``emergency_id``.
+- ``traffic/tracks`` (live traffic, ``traffic_node``): each plan is made around the newest
+  picture within ``traffic_max_age_s`` of the state (the final status says which); when a new
+  picture breaks the final plan being flown (hard minimum, or minima it had kept), the node
+  replans from the newest state as ``<id>.traffic<n>``, at most every
+  ``traffic_replan_interval_s`` (:mod:`aclm_planner.nodes.traffic_watch`).
 """
 from __future__ import annotations
 
@@ -40,6 +45,7 @@ from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, de
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.nodes.inputs import StateInputError, planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
+from aclm_planner.nodes.traffic_watch import FlownPlan, TrafficWatch
 
 #: Emergency ids remembered to plan each one once (a latched emergency is re-delivered to a
 #: restarted planner; DDS may duplicate it).
@@ -82,6 +88,12 @@ class PlannerNode(LifecycleNode):
                                            "An emergency declared longer ago than this (seconds) is not planned "
                                            "(e.g. a latched one re-delivered long after)", min_value=1.0,
                                            max_value=86400.0)
+        self.traffic_max_age_s = declare(self, "traffic_max_age_s", 10.0,
+                                         "A traffic/tracks picture further than this from the state's time is not "
+                                         "planned around, s", min_value=0.5, max_value=120.0)
+        self.traffic_replan_interval_s = declare(self, "traffic_replan_interval_s", 10.0,
+                                                 "Least time between two replans for traffic, s",
+                                                 min_value=1.0, max_value=600.0)
         if self.campaign not in ("airspace", "joint"):
             raise ValueError(f"parameter campaign must be 'airspace' or 'joint', got {self.campaign!r}")
 
@@ -109,6 +121,11 @@ class PlannerNode(LifecycleNode):
         self.create_subscription(String, "aircraft/state", self._on_state, STATE_QOS,
                                  event_callbacks=SubscriptionEventCallbacks(deadline=self._on_state_deadline))
         self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
+        # live traffic (issue 16): the picture each plan is made with, and a replan when it matters
+        self.traffic = TrafficWatch(self.traffic_max_age_s, self.traffic_replan_interval_s)
+        self._flown: FlownPlan | None = None
+        self._traffic_replans = 0
+        self.create_subscription(String, "traffic/tracks", self._on_traffic, RELIABLE_QOS)
         self._publish_status("unconfigured", PlanErrorCode.NOT_READY, "node created, not configured")
         self._worker = threading.Thread(target=self._work, daemon=True, name="planner-worker")
         self._worker.start()
@@ -257,7 +274,11 @@ class PlannerNode(LifecycleNode):
         self._seen[emergency_id] = None
         while len(self._seen) > SEEN_EMERGENCIES:
             self._seen.popitem(last=False)
-        job = _Job(emergency_id)
+        self._submit(_Job(emergency_id), inputs)
+
+    def _submit(self, job: _Job, inputs: Any) -> None:
+        """Make ``job`` the current one (the planning thread takes it next); supersede the old one."""
+        emergency_id = job.emergency_id
         with self._wake:
             old, self._job = self._job, job
             if old is not None:
@@ -323,9 +344,11 @@ class PlannerNode(LifecycleNode):
                                      progress=0.3 if first else 0.6, plan_id=_provisional_id(job),
                                      elapsed_s=time.monotonic() - t0)
 
+        picture, traffic_note = self.traffic.picture(self.planner, inputs.stamp_s)
         try:
             result = self.planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
-                                       should_cancel=job.cancel.is_set, on_provisional=on_provisional)
+                                       should_cancel=job.cancel.is_set, on_provisional=on_provisional,
+                                       traffic=picture)
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
             if self._finish_job(job):
@@ -339,8 +362,13 @@ class PlannerNode(LifecycleNode):
                 self._set_diag("warn", f"last emergency failed: {result.message}")
             return
         if self._publish_plan_if_current(job, result, provisional=False, finish=True):
-            self._publish_status("final", PlanErrorCode.NONE, result.message, emergency_id, progress=1.0,
-                                 plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
+            traffic_text = f"; traffic: {result.traffic.reason}" if result.traffic is not None else \
+                f"; {traffic_note}"
+            self._publish_status("final", PlanErrorCode.NONE, result.message + traffic_text, emergency_id,
+                                 progress=1.0, plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
+            self._flown = FlownPlan(result.chosen.path, inputs.stamp_s,
+                                    self.planner.glide(inputs.wind).ground_speed_kt,
+                                    result.traffic is None or result.traffic.minima_kept, emergency_id)
             self._set_diag("ok", "last emergency planned", last_plan=f"{emergency_id}.final",
                            planning_time_s=f"{result.planning_time_s:.3f}")
 
@@ -384,6 +412,33 @@ class PlannerNode(LifecycleNode):
                 self.plan_pub.publish(msg)
             self._plans_published += 1
         return True
+
+    def _on_traffic(self, msg: String) -> None:
+        """A new traffic picture: kept for the next plan; a replan if it breaks the plan being flown."""
+        try:
+            self.traffic.update(decode(msg, expect="traffic_tracks"))
+        except MessageError as exc:
+            self._warn_once("bad_traffic", f"rejecting malformed traffic/tracks (further ones not logged): {exc}")
+            return
+        flown = self._flown
+        if flown is None or not self._active or self.planner is None or self._job is not None:
+            return
+        reason = self.traffic.conflict(self.planner, flown, time.time())
+        latest, _ = self._states.latest()
+        if reason is None or latest is None or time.time() - float(latest["stamp_s"]) > self.stale_state_s:
+            return
+        try:
+            inputs = planning_inputs(latest, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
+        except StateInputError as exc:
+            self._publish_status("failed", exc.code, f"traffic replan impossible: {exc}", flown.emergency_id)
+            return
+        self.traffic.last_replan_s = time.time()
+        self._traffic_replans += 1
+        base = flown.emergency_id.split(".traffic")[0]
+        job = _Job(f"{base}.traffic{self._traffic_replans}"[:64])
+        self._flown = None
+        self._publish_status("planning", PlanErrorCode.NONE, f"replanning: {reason}", job.emergency_id)
+        self._submit(job, inputs)
 
     def _publish_status(self, phase: str, code: PlanErrorCode, message: str, emergency_id: str = "",
                         **extra: Any) -> None:
