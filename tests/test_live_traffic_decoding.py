@@ -178,3 +178,19 @@ def test_adsb_vehicle_round_trip_through_pymavlink():
     assert back.ground_speed_kt == pytest.approx(210.0, abs=0.02)
     assert back.course_deg == pytest.approx(275.5, abs=0.01)
     assert back.vertical_rate_fpm == pytest.approx(-800.0, abs=2.0)
+
+
+def test_synthetic_intruders_pass_through_their_meeting_point():
+    from aclm_airspace.live.replay import ReplayError, synthetic_observations
+
+    obs = synthetic_observations(["crossing:38.9,-76.98,6000,10,120", "head_on:38.95,-77.0,5000,180,90,150"],
+                                 t0_s=1000.0)
+    at = {(o.icao24, o.t_s): o for o in obs}
+    cross, head = at[("5e0000", 1120.0)], at[("5e0001", 1090.0)]
+    assert (cross.lat_deg, cross.lon_deg, cross.alt_ft) == pytest.approx((38.9, -76.98, 6000.0), abs=1e-7)
+    assert cross.course_deg == pytest.approx(100.0) and head.course_deg == pytest.approx(0.0)
+    assert (head.lat_deg, head.lon_deg) == pytest.approx((38.95, -77.0), abs=1e-7) and head.ground_speed_kt == 150.0
+    first = at[("5e0001", 1000.0)]  # 90 s earlier at 150 kt on course 0: 3.75 NM south
+    assert (38.95 - first.lat_deg) * 60.0 == pytest.approx(3.75, rel=2e-3)
+    with pytest.raises(ReplayError, match="GEOMETRY"):
+        synthetic_observations(["sideways:38.9,-76.98,6000,10,120"], 0.0)

@@ -4,6 +4,7 @@
     aclm-adsb-replay ../shared/adsb/quickstart.json.gz --format sbs --port 30003 --speed 10 \
         --start-s 1800 --duration-s 600 --max-alt-ft 10000
     aclm-adsb-replay ../shared/adsb/quickstart.json.gz --format mavlink --port 14560 --speed 10
+    aclm-adsb-replay synthetic --intruder crossing:38.90,-76.98,6000,10,120 --intruder head_on:... --format sbs
 
 Recordings: raw Beast frames (``.bin``, dump1090's port 30005 stream; times from its 12 MHz
 counter) or decoded state vectors (``.json`` / ``.json.gz`` records of the ``traffic``
@@ -16,6 +17,12 @@ ft, ``groundspeed`` kt, ``track`` deg, ``vertical_rate`` ft/min, ``onground``). 
   is decoded first, with :mod:`aclm_airspace.live.modes`);
 * ``mavlink``: ``ADSB_VEHICLE`` messages (and a 1 Hz HEARTBEAT of an ADS-B receiver) sent
   with pymavlink to ``udpout:127.0.0.1:PORT`` (where an autopilot link would deliver them).
+
+``synthetic`` instead of a file serves intruders built by
+:func:`aclm_airspace.live.synthetic.intruder_meeting`, one position and velocity per second from
+t = 0 to 60 s after their meeting: ``--intruder GEOMETRY:LAT,LON,ALT_FT,COURSE_DEG,T_MEET_S[,SPEED_KT]``
+(geometry ``crossing``, ``head_on`` or ``same_final``; the meeting point and the ownship's course
+there; repeatable), with times from the moment the replay starts (wall clock).
 
 The TCP servers bind 127.0.0.1 only and stream to every client connected; the replay starts
 when the first client connects (``--wait-s``, default 30 s) so no data is lost to a late
@@ -37,7 +44,7 @@ from aclm_airspace.live.modes import ModeSDecoder
 from aclm_airspace.live.sbs import format_sbs_lines
 from aclm_airspace.live.tracks import Observation, Source
 
-__all__ = ["main", "load_events", "ReplayError", "TcpBroadcaster", "FORMATS"]
+__all__ = ["main", "load_events", "synthetic_observations", "ReplayError", "TcpBroadcaster", "FORMATS"]
 
 FORMATS = ("sbs", "beast", "mavlink")
 
@@ -71,8 +78,34 @@ def _observation(rec: dict) -> Observation | None:
                        on_ground=bool(rec.get("onground")) if rec.get("onground") is not None else None)
 
 
+def synthetic_observations(specs: list[str], t0_s: float, step_s: float = 1.0) -> list[Observation]:
+    """Observations of the intruders ``specs`` (``--intruder`` syntax) every ``step_s`` from ``t0_s``."""
+    from aclm_airspace.live.synthetic import intruder_meeting
+
+    out = []
+    for k, spec in enumerate(specs):
+        try:
+            geometry, nums = spec.split(":", 1)
+            v = [float(x) for x in nums.split(",")]
+            lat, lon, alt, crs, t_meet = v[:5]
+            speed = v[5] if len(v) > 5 else 120.0
+            trk = intruder_meeting(f"5e{k:04x}", geometry, lat_deg=lat, lon_deg=lon, alt_ft=alt, path_course_deg=crs,
+                                   t_meet_s=t0_s + t_meet, t_ref_s=t0_s, speed_kt=speed, callsign=f"SYN{k}")
+        except ValueError as exc:
+            raise ReplayError(f"bad --intruder {spec!r}: {exc} (GEOMETRY:LAT,LON,ALT_FT,COURSE_DEG,T_MEET_S[,KT])") \
+                from None
+        for i in range(int((t_meet + 60.0) / step_s) + 1):
+            dt = i * step_s
+            nxt = intruder_meeting(trk.icao24, geometry, lat_deg=lat, lon_deg=lon, alt_ft=alt, path_course_deg=crs,
+                                   t_meet_s=t0_s + t_meet, t_ref_s=t0_s + dt, speed_kt=speed)
+            out.append(Observation(trk.icao24, t0_s + dt, Source.SYNTHETIC, nxt.lat_deg, nxt.lon_deg, nxt.alt_ft,
+                                   nxt.ground_speed_kt, nxt.course_deg, 0.0, trk.callsign, False))
+    return sorted(out, key=lambda o: o.t_s)
+
+
 def load_events(path: str | Path, fmt: str, *, start_s: float = 0.0, duration_s: float | None = None,
-                max_alt_ft: float | None = None) -> list[tuple[float, object]]:
+                max_alt_ft: float | None = None, intruders: list[str] | None = None,
+                t0_s: float = 0.0) -> list[tuple[float, object]]:
     """(time s from the recording's first event, payload) in time order, for ``fmt``.
 
     Payloads: ``bytes`` (a Beast frame or an SBS line with CRLF) or :class:`Observation` (mavlink).
@@ -82,10 +115,14 @@ def load_events(path: str | Path, fmt: str, *, start_s: float = 0.0, duration_s:
     p = Path(path)
     if fmt not in FORMATS:
         raise ReplayError(f"format must be one of {FORMATS}, got {fmt!r}")
-    if not p.is_file():
-        raise ReplayError(f"{p}: file not found")
     events: list[tuple[float, object]] = []
-    if p.suffix == ".bin":
+    if str(path) == "synthetic":
+        if fmt == "beast" or not intruders:
+            raise ReplayError("synthetic intruders need --intruder and --format sbs or mavlink")
+        events = [(o.t_s - t0_s, o) for o in synthetic_observations(intruders, t0_s)]
+    elif not p.is_file():
+        raise ReplayError(f"{p}: file not found")
+    elif p.suffix == ".bin":
         frames = BeastFramer().feed(p.read_bytes())
         if not frames:
             raise ReplayError(f"{p}: no Beast frames")
@@ -174,7 +211,7 @@ def _mavlink_sender(port: int):
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="aclm-adsb-replay", description=__doc__.split("\n\n")[0])
-    p.add_argument("recording", help="Beast .bin, or state vectors .json / .json.gz")
+    p.add_argument("recording", help="Beast .bin, state vectors .json / .json.gz, or 'synthetic'")
     p.add_argument("--format", choices=FORMATS, default="sbs")
     p.add_argument("--port", type=int, default=None,
                    help="TCP port (sbs 30003, beast 30005) or UDP port (mavlink 14560)")
@@ -184,6 +221,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-alt-ft", type=float, default=None, help="drop state vectors above this altitude")
     p.add_argument("--wait-s", type=float, default=30.0, help="TCP: wait this long for a first client")
     p.add_argument("--loop", action="store_true", help="repeat the recording until interrupted")
+    p.add_argument("--intruder", action="append", default=[],
+                   help="with 'synthetic': GEOMETRY:LAT,LON,ALT_FT,COURSE_DEG,T_MEET_S[,SPEED_KT] (repeatable)")
     return p
 
 
@@ -194,7 +233,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         events = load_events(args.recording, args.format, start_s=args.start_s, duration_s=args.duration_s,
-                             max_alt_ft=args.max_alt_ft)
+                             max_alt_ft=args.max_alt_ft, intruders=args.intruder, t0_s=time.time())
     except ReplayError as exc:
         print(f"aclm-adsb-replay: {exc}", file=sys.stderr)
         return 2
