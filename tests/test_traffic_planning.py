@@ -176,3 +176,16 @@ def test_aclm_plan_takes_a_traffic_snapshot(tmp_path, capsys):
     (tmp_path / "broken.json").write_text("{not json")
     assert main(args + ["--traffic", str(tmp_path / "broken.json")]) == 2
     assert "broken.json" in capsys.readouterr().err
+
+
+def test_no_path_clear_of_the_hard_minimum_still_gives_a_plan_that_says_so(planner, clear_plan):
+    # a hovering aircraft over every runway threshold: no landing path keeps 1 NM / 300 ft from them
+    parked = [intruder_meeting(f"dead{i:02x}", "same_final", lat_deg=rw.lat_deg, lon_deg=rw.lon_deg,
+                               alt_ft=rw.elevation_ft + 150.0, path_course_deg=rw.heading_deg, t_meet_s=0.0,
+                               speed_kt=0.0) for i, rw in enumerate(planner.runways)]
+    res = planner.plan(SHIPPED, WIND, traffic=planner.traffic_picture(parked, 0.0))
+    assert res.valid and res.chosen.validity.valid
+    assert res.traffic.reason.startswith("separation not achievable: no path keeps the hard minimum")
+    assert not res.traffic.separation.hard_kept and res.message.startswith("traffic: no plan keeps")
+    msg = decode_dict(encode_dict(res.to_message("p-hard")), expect="landing_plan")
+    assert msg["traffic"]["hard_minimum_kept"] is False and msg["traffic"]["minima_kept"] is False

@@ -44,15 +44,19 @@ from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.glide.model import GlideModel, GlideModelError, Wind
 from aclm_planner.paths import FlightPath
 from aclm_planner.planning.build import build_problem, runway_geometry, to_local
-from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoints, traffic_verdict
+from aclm_planner.planning.result import CandidatePath, PlanResult, TrafficVerdict, path_waypoints, traffic_verdict
 from aclm_planner.risk.metrics import RiskEvaluator
 from aclm_planner.risk.traffic import TrafficCost
 from aclm_planner.search.driver import GradientSearch, SearchOptions
 from aclm_planner.sites.selection import SiteSelectionError, rank_sites
-from aclm_planner.validate import validate_plan
+from aclm_planner.validate import path_separation, validate_plan
 
 __all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState", "AnytimeOptions", "SINGLE_SHOT"]
 
+#: failures that planning without the traffic cannot change (bad input, no site, cancelled)
+_NOT_TRAFFIC_FAILURES = (PlanErrorCode.INVALID_MESSAGE, PlanErrorCode.STATE_OUTSIDE_REGION,
+                         PlanErrorCode.WIND_OUT_OF_RANGE, PlanErrorCode.START_IN_PROHIBITED,
+                         PlanErrorCode.NO_REACHABLE_SITE, PlanErrorCode.CANCELED)
 SELECT_DT_S = 0.5  #: time step of the risk used to choose among Dubins candidates (final figures use 0.05 s)
 #: dense step (ft) of the time profile of that choice (the final figures use 20 ft): the choice
 #: only ranks candidates, and the profile, not the integral, was most of the baseline's time
@@ -182,10 +186,28 @@ class Planner:
         t0 = time.perf_counter()
         try:
             res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, traffic)
+            if traffic is not None and len(traffic) and res.chosen is None and res.outcome is not None \
+                    and res.error_code not in _NOT_TRAFFIC_FAILURES:
+                res = self._without_traffic(state, wind, deadline_s, should_cancel, on_provisional, t0, traffic, res)
         except Exception as exc:  # the last line of defence: a status, never an exception
             res = PlanResult(None, PlanErrorCode.UNKNOWN, f"internal planner error: {type(exc).__name__}: {exc}")
         res.planning_time_s = time.perf_counter() - t0
         res.wind = wind if isinstance(wind, Wind) else None
+        return res
+
+    def _without_traffic(self, state, wind, deadline_s, should_cancel, on_provisional, t0, traffic, refused):
+        """No plan keeps the hard traffic minimum: plan as if there were no traffic (same deadline,
+        counted from the first call: the Dubins baseline comes in milliseconds) rather than leave the
+        aircraft without a plan; the result says so and gives that plan's separation."""
+        res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, None)
+        if res.chosen is None:
+            res.traffic = refused.traffic
+            return res
+        sep = path_separation(res.chosen.path.segments, traffic, self.glide(wind).ground_speed_kt)
+        res.traffic = TrafficVerdict(sep, False, "separation not achievable: no path keeps the hard minimum "
+                                                 f"({refused.message[:300]}); plan made without the traffic: "
+                                                 + sep.describe())
+        res.message = "traffic: no plan keeps the hard minimum, planned without it; " + res.message
         return res
 
     def traffic_picture(self, tracks, t_ref_s: float, **kwargs) -> TrafficPicture:
