@@ -95,7 +95,11 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for st in sampled.states:
         state = (st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg)
-        r0 = planner.plan(state, wind, deadline_s=cfg.budget_s)
+        first: list[float] = []
+        t_call = time.perf_counter()
+        mark = lambda res: first.append(time.perf_counter() - t_call) if not first else None  # noqa: E731
+        r0 = planner.plan(state, wind, deadline_s=cfg.budget_s, on_provisional=mark)
+        first0 = first[0] if first else math.nan
         row = {"index": st.index, "lat_deg": st.lat_deg, "lon_deg": st.lon_deg, "alt_ft": st.alt_ft,
                "course_deg": st.course_deg, "clear_valid": r0.valid, "clear_time_s": r0.planning_time_s}
         if not r0.valid:
@@ -105,7 +109,10 @@ def main(argv: list[str] | None = None) -> int:
         tracks, kinds = place_intruders(r0, rng)
         pic = planner.traffic_picture(tracks, 0.0)
         before = path_separation(r0.chosen.path.segments, pic, planner.glide(wind).ground_speed_kt)
-        r1 = planner.plan(state, wind, deadline_s=cfg.budget_s, traffic=pic)
+        first.clear()
+        t_call = time.perf_counter()
+        r1 = planner.plan(state, wind, deadline_s=cfg.budget_s, traffic=pic, on_provisional=mark)
+        first1 = first[0] if first else math.nan
         sep = r1.traffic.separation
         row.update({
             "n_intruders": len(tracks), "geometries": "+".join(kinds),
@@ -116,6 +123,9 @@ def main(argv: list[str] | None = None) -> int:
             "traffic_site": r1.chosen.site_label if r1.valid else "", "traffic_method": r1.chosen.method if r1.valid
             else "", "traffic_sigma_a": r1.chosen.risk.sigma_a_s if r1.valid else math.nan,
             "traffic_time_s": r1.planning_time_s, "minima_kept": r1.traffic.minima_kept,
+            "clear_first_plan_s": first0, "traffic_first_plan_s": first1,
+            "traffic_validator_ok": bool(r1.chosen.validity.valid) if r1.valid else "",
+            "planned_without_traffic": r1.message.startswith("traffic: no plan keeps"),
             "hard_kept": bool(sep.hard_kept) if sep is not None else False,
             "min_h_nm": sep.horizontal_ft / 6076.12 if sep is not None and sep.icao24 else math.inf,
             "min_v_ft": sep.vertical_ft if sep is not None and sep.icao24 else math.inf,
@@ -160,14 +170,16 @@ def summarise(rows, cfg, args) -> dict:
     reasons: dict[str, int] = {}
     for r in not_kept:
         key = ("no valid plan (" + r["traffic_error"] + ")" if not r["traffic_valid"] else
-               "valid plan inside the minima, hard minimum kept") + f", closest: {r['closest_geometry'] or '-'}"
+               "no path keeps the hard minimum: planned without the traffic" if r.get("planned_without_traffic")
+               else "valid plan inside the minima, hard minimum kept") + f", closest: {r['closest_geometry'] or '-'}"
         reasons[key] = reasons.get(key, 0) + 1
     head = {
         "cases": len(rows), "clear_plans": len(done),
         "clear_plan_conflicts": sum(bool(r["clear_conflicts"]) for r in done),
         "minima_kept": len(kept), "minima_kept_fraction": len(kept) / len(done) if done else None,
         "separation_not_achievable": len(not_kept), "traffic_plans_valid": len(both),
-        "invalid_plans_published": 0,
+        "traffic_plans_refused_by_validator": sum(r["traffic_validator_ok"] is False for r in both),
+        "planned_without_traffic": sum(bool(r.get("planned_without_traffic")) for r in done),
         "detour_sigma_a_median_s": _med(dsa), "detour_sigma_a_mean_s": float(np.mean(dsa)) if dsa else None,
         "clear_sigma_a_median_s": _med([r["clear_sigma_a"] for r in both]),
         "traffic_sigma_a_median_s": _med([r["traffic_sigma_a"] for r in both]),
@@ -176,6 +188,8 @@ def summarise(rows, cfg, args) -> dict:
         "time_median_traffic_s": _med([r["traffic_time_s"] for r in done]),
         "time_p95_clear_s": float(np.percentile([r["clear_time_s"] for r in done], 95)) if done else None,
         "time_p95_traffic_s": float(np.percentile([r["traffic_time_s"] for r in done], 95)) if done else None,
+        "first_plan_median_clear_s": _med([r["clear_first_plan_s"] for r in done]),
+        "first_plan_median_traffic_s": _med([r["traffic_first_plan_s"] for r in done]),
     }
     return {"headline": head, "by_geometry": by_geom, "not_achievable_reasons": reasons,
             "config": {"scenario": cfg.scenario, "airframe": cfg.airframe, "wind": f"{cfg.wind_kt}@{cfg.wind_from_deg}",
@@ -200,7 +214,9 @@ def report(s: dict) -> str:
         f"| plan with traffic keeps 3 NM / 500 ft | **{h['minima_kept']} of {h['clear_plans']} "
         f"({100 * (h['minima_kept_fraction'] or 0):.1f} %)** |",
         f"| reported \"separation not achievable\" | {h['separation_not_achievable']} |",
-        f"| valid plans with traffic | {h['traffic_plans_valid']} (every published plan passed the validator) |",
+        f"| valid plans with traffic | {h['traffic_plans_valid']} (of which refused by the validator: "
+        f"{h['traffic_plans_refused_by_validator']}) |",
+        f"| ... planned without the traffic because no path kept the hard minimum | {h['planned_without_traffic']} |",
         f"| sigma_a of the detour (traffic minus clear plan, same case): median / mean | "
         f"{f(h['detour_sigma_a_median_s'])} / {f(h['detour_sigma_a_mean_s'])} s |",
         f"| sigma_a median, clear / traffic plan | {f(h['clear_sigma_a_median_s'])} / "
@@ -209,6 +225,8 @@ def report(s: dict) -> str:
         f"| planning time median, clear / traffic | {f(h['time_median_clear_s'], 3)} / "
         f"{f(h['time_median_traffic_s'], 3)} s |",
         f"| planning time p95, clear / traffic | {f(h['time_p95_clear_s'], 3)} / {f(h['time_p95_traffic_s'], 3)} s |",
+        f"| first (provisional) plan median, clear / traffic | {f(h['first_plan_median_clear_s'], 3)} / "
+        f"{f(h['first_plan_median_traffic_s'], 3)} s |",
         "", "Times are wall clock on a 2-core machine shared with other sessions (inflated by the load); "
         "both columns come from the same process, one case after the other.", "",
         "## By intruder geometry", "", "| cases | n | minima kept |", "|---|---|---|",
