@@ -104,6 +104,10 @@ def test_beast_sample_and_adsb_vehicle_reach_traffic_tracks():
                  max_age_s=60.0, publish_period_s=0.5)
     h = RosHarness()
     procs = []
+    markers: list = []
+    from visualization_msgs.msg import MarkerArray
+
+    h.probe.create_subscription(MarkerArray, f"{ns}/traffic/markers", markers.append, RELIABLE_QOS)
     try:
         got = h.record(f"{ns}/traffic/tracks", RELIABLE_QOS, expect="traffic_tracks")
         assert h.spin_until(lambda: bool(got), timeout_s=60.0), "traffic_node published nothing"
@@ -121,3 +125,6 @@ def test_beast_sample_and_adsb_vehicle_reach_traffic_tracks():
     assert t["callsign"] == "TRA89M" and t["alt_msl_m"] == pytest.approx(38000 * 0.3048)
     assert abs(t["lat_deg"] - 43.6566) < 0.01 and abs(t["lon_deg"] - 1.2296) < 0.01, log[-1500:]
     assert t["ground_speed_mps"] == pytest.approx(395 * 0.514444, abs=0.1)
+    spheres = [m for a in markers for m in a.markers if m.ns == "traffic_tracks" and m.id == int("48520a", 16)]
+    assert spheres and spheres[-1].text == "TRA89M" and spheres[-1].header.frame_id == "aclm_enu"
+    assert spheres[-1].pose.position.z == pytest.approx(38000 * 0.3048)
