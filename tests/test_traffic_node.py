@@ -116,8 +116,10 @@ def test_beast_sample_and_adsb_vehicle_reach_traffic_tracks():
         procs.append(_start("aclm_airspace", "aclm-adsb-replay", str(paris), "--format", "mavlink", "--port",
                             str(udp_port), "--speed", "10", "--start-s", "1800", "--duration-s", "30"))
         by_source = lambda s: {t["icao24"]: t for m in got for t in m["tracks"] if t["source"] == s}  # noqa: E731
-        assert h.spin_until(lambda: "48520a" in by_source("beast") and len(by_source("mavlink")) >= 5,
-                            timeout_s=90.0), f"beast {list(by_source('beast'))}, mavlink {len(by_source('mavlink'))}"
+        # the sample's last position of 48520a (43.6566 N) comes 12.7 s into it, its callsign at 7.6 s
+        done = lambda: (by_source("beast").get("48520a", {}).get("callsign") == "TRA89M"  # noqa: E731
+                        and by_source("beast")["48520a"]["lat_deg"] > 43.655 and len(by_source("mavlink")) >= 5)
+        assert h.spin_until(done, timeout_s=90.0), f"beast {by_source('beast')}, mavlink {len(by_source('mavlink'))}"
     finally:
         h.close()
         log = "".join(_stop(p) for p in procs) + _stop(node)
