@@ -65,7 +65,7 @@ def test_bad_requests_are_refused_with_their_code_and_change_nothing(text, code)
     before = board.snapshot()
     with pytest.raises(ChoiceRefused) as err:
         board.check_choice(text)
-    assert err.value.code == code and str(err.value)
+    assert err.value.error_code == code and str(err.value)
     event = err.value.event()
     assert event["type"] == "choice_error" and event["data"]["error_name"] == code.name
     assert board.snapshot() == before
@@ -76,7 +76,7 @@ def test_no_alternative_is_refused():
     board.update("plan", {**sample("landing_plan"), "alternative": None})
     with pytest.raises(ChoiceRefused) as err:
         board.check_choice(_request("alternative"))
-    assert err.value.code == PlanErrorCode.CHOICE_NO_ALTERNATIVE
+    assert err.value.error_code == PlanErrorCode.CHOICE_NO_ALTERNATIVE
 
 
 def test_snapshot_replays_the_current_emergency_only():

@@ -11,5 +11,6 @@ Modules:
   ``recordings`` (public ADS-B recordings by name), ``reference`` (GGS-ACLM importers),
   ``dctraffic`` (modelled DCA traffic), ``maps`` (traffic density maps), ``layers`` (the
   layers in WGS84 for a map: ``aclm/airspace_layers/v1``);
+* ``live`` (live traffic: ADS-B decoders, track table, prediction);
 * ``cli`` (``aclm-airspace``), ``nodes`` (``airspace_node``).
 """

@@ -19,7 +19,7 @@ import time
 from collections import deque
 from typing import Any
 
-from aclm_msgs_json import MessageError, PlanErrorCode, make
+from aclm_msgs_json import AclmError, MessageError, PlanErrorCode, make
 from aclm_msgs_json.choice import CHOICE_OPTIONS
 from aclm_msgs_json.codec import parse_json
 
@@ -35,16 +35,15 @@ MAX_STATUSES = 200
 MAX_REQUEST_CHARS = 4096
 
 
-class ChoiceRefused(Exception):
-    """A page's request that changes nothing; ``code`` is a PlanErrorCode."""
+class ChoiceRefused(AclmError):
+    """A page's request that changes nothing; ``error_code`` is a PlanErrorCode."""
 
     def __init__(self, code: PlanErrorCode, message: str) -> None:
-        super().__init__(message)
-        self.code = code
+        super().__init__(message, error_code=code)
 
     def event(self) -> dict:
         """The ``choice_error`` event shown on the page."""
-        return {"type": "choice_error", "data": {"error_code": int(self.code), "error_name": self.code.name,
+        return {"type": "choice_error", "data": {"error_code": int(self.error_code), "error_name": self.error_code.name,
                                                  "error_msg": str(self)}}
 
 

@@ -79,7 +79,7 @@ class GcsWebNode(Node):
             choice = self.board.check_choice(text)
         except ChoiceRefused as exc:
             self.counts["choices_refused"] += 1
-            self.get_logger().warning(f"choice from the page refused: {exc.code.name}: {exc}")
+            self.get_logger().warning(f"choice from the page refused: {exc.error_code.name}: {exc}")
             return [exc.event()]
         if not publish_if_alive(self, self.choice_pub, encode(choice)):
             return [ChoiceRefused(PlanErrorCode.NOT_READY, "node shutting down: choice not sent").event()]

@@ -40,23 +40,29 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from aclm_airspace.compiled import Scenario
+from aclm_airspace.live.prediction import TrafficPicture
 from aclm_msgs_json.error_codes import PlanErrorCode, PlanOutcome
 from aclm_planner.glide.aircraft import Airframe, load_airframe
 from aclm_planner.glide.base import GlideBase
 from aclm_planner.glide.model import GlideModel, GlideModelError, Wind
 from aclm_planner.paths import FlightPath
 from aclm_planner.planning.build import build_problem, runway_geometry, to_local
-from aclm_planner.planning.result import CandidatePath, PlanResult, path_waypoints
+from aclm_planner.planning.result import CandidatePath, PlanResult, TrafficVerdict, path_waypoints, traffic_verdict
 from aclm_planner.risk.metrics import RiskEvaluator
+from aclm_planner.risk.traffic import TrafficCost
 from aclm_planner.search.completion import completion_nodes
 from aclm_planner.search.driver import GradientSearch, SearchOptions, SearchStatus
 from aclm_planner.sites.runways import RunwayEnd
 from aclm_planner.sites.selection import SelectionOptions, SiteSelectionError, rank_sites
 from aclm_planner.state import AircraftState
-from aclm_planner.validate import validate_plan
+from aclm_planner.validate import path_separation, validate_plan
 
 __all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState", "AnytimeOptions", "SINGLE_SHOT"]
 
+#: failures that planning without the traffic cannot change (bad input, no site, cancelled)
+_NOT_TRAFFIC_FAILURES = (PlanErrorCode.INVALID_MESSAGE, PlanErrorCode.STATE_OUTSIDE_REGION,
+                         PlanErrorCode.WIND_OUT_OF_RANGE, PlanErrorCode.START_IN_PROHIBITED,
+                         PlanErrorCode.NO_REACHABLE_SITE, PlanErrorCode.CANCELED)
 SELECT_DT_S = 0.5  #: time step of the risk used to choose among Dubins candidates (final figures use 0.05 s)
 #: dense step (ft) of the time profile of that choice (the final figures use 20 ft): the choice
 #: only ranks candidates, and the profile, not the integral, was most of the baseline's time
@@ -180,23 +186,52 @@ class Planner:
     def plan(self, state: AircraftState | Sequence[float], wind: Wind, deadline_s: float = 3.0,
              should_cancel: Callable[[], bool] | None = None,
              on_provisional: Callable[[PlanResult], None] | None = None,
-             runways: Sequence[RunwayEnd] | None = None) -> PlanResult:
+             runways: Sequence[RunwayEnd] | None = None,
+             traffic: TrafficPicture | None = None) -> PlanResult:
         """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises.
 
         ``runways`` restricts this call to those runway ends (default: all of ``self.runways``), e.g.
         the one site a pilot chose; the ranking still decides whether it is reachable.
+        ``traffic``: live traffic in the scenario's local frame with t = 0 at ``state``
+        (:meth:`traffic_picture`); its separation cost joins the search and the choice, the
+        validator checks the hard minimum, and the result's ``traffic`` reports the separation.
         """
         t0 = time.perf_counter()
+        sites = self.runways if runways is None else list(runways)
         try:
-            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0,
-                             self.runways if runways is None else list(runways))
+            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, sites, traffic)
+            if traffic is not None and len(traffic) and res.chosen is None and res.outcome is not None \
+                    and res.error_code not in _NOT_TRAFFIC_FAILURES:
+                res = self._without_traffic(state, wind, deadline_s, should_cancel, on_provisional, t0, sites,
+                                            traffic, res)
         except Exception as exc:  # the last line of defence: a status, never an exception
             res = PlanResult(None, PlanErrorCode.UNKNOWN, f"internal planner error: {type(exc).__name__}: {exc}")
         res.planning_time_s = time.perf_counter() - t0
         res.wind = wind if isinstance(wind, Wind) else None
         return res
 
-    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0, runways) -> PlanResult:
+    def _without_traffic(self, state, wind, deadline_s, should_cancel, on_provisional, t0, runways, traffic,
+                         refused):
+        """No plan keeps the hard traffic minimum: plan as if there were no traffic (same deadline,
+        counted from the first call: the Dubins baseline comes in milliseconds) rather than leave the
+        aircraft without a plan; the result says so and gives that plan's separation."""
+        res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, runways, None)
+        if res.chosen is None or res.chosen.path is None:
+            res.traffic = refused.traffic
+            return res
+        sep = path_separation(res.chosen.path.segments, traffic, self.glide(wind).ground_speed_kt)
+        res.traffic = TrafficVerdict(sep, False, "separation not achievable: no path keeps the hard minimum "
+                                                 f"({refused.message[:300]}); plan made without the traffic: "
+                                                 + sep.describe())
+        res.message = "traffic: no plan keeps the hard minimum, planned without it; " + res.message
+        return res
+
+    def traffic_picture(self, tracks, t_ref_s: float, **kwargs) -> TrafficPicture:
+        """The :class:`TrafficPicture` of ``tracks`` (aclm_airspace.live Track list) at ``t_ref_s``
+        in this planner's frame (``kwargs``: ``errors``, ``minima``)."""
+        return TrafficPicture.from_tracks(list(tracks), self.scenario.frame.to_local, t_ref_s, **kwargs)
+
+    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0, runways, traffic=None) -> PlanResult:
         try:
             lat, lon, alt, crs = AircraftState.of(state)
         except (TypeError, ValueError) as exc:
@@ -233,7 +268,8 @@ class Planner:
             return PlanResult(PlanOutcome.UNREACHABLE, PlanErrorCode.NO_REACHABLE_SITE,
                               f"{ranking.message}; every site: " + "; ".join(f"{lab} {why}" for lab, why in dropped),
                               dropped=dropped)
-        ev = RiskEvaluator(self.scenario, glide.ground_speed_kt)
+        ev = RiskEvaluator(self.scenario, glide.ground_speed_kt,
+                           traffic=None if traffic is None else TrafficCost(traffic))
         start = (lat, lon, alt, crs)
         best = ranking.ranked[0]
         baseline, base_k = self._first_dubins(ranking.ranked, start, glide, ev)
@@ -270,7 +306,7 @@ class Planner:
                     continue
                 if kind == "variant" and improve.spent(budget_end):
                     break
-                run = self.search.start(problem, opts)
+                run = self.search.start(problem, opts, traffic=ev.traffic)
                 runs.append(run)
                 status, reason = self._drive(run, improve, site, problem, search_deadline, budget_end,
                                              should_cancel)
@@ -313,6 +349,8 @@ class Planner:
         res = self._decide(ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start,
                            glide, ev)
         res.trace, res.dropped = improve.trace, dropped
+        if traffic is not None:
+            res.traffic = traffic_verdict(res, traffic)
         if callback_errors:  # reported, never silently dropped; the plan itself is unaffected
             res.message += f"; {len(callback_errors)} on_provisional call(s) raised, first: {callback_errors[0]}"
         return res
@@ -375,7 +413,8 @@ class Planner:
             chosen = min(cands, key=lambda c: (c.risk.objective(obj), c.method != "search"))
             other = next((c for c in cands if c is not chosen), None)
             outcome = PlanOutcome.BEST_SITE if found_k == 0 else PlanOutcome.ALTERNATE_SITE
-            name = "sigma_t" if obj == "joint" else "sigma_a"
+            name = ("sigma_t" if obj == "joint" else "sigma_a") + (" + traffic cost" if ev.traffic is not None
+                                                                    and len(ev.traffic) else "")
             why = (f"{chosen.method} has the lower {name} ({chosen.risk.objective(obj):.2f} s vs "
                    f"{other.risk.objective(obj):.2f} s)" if other else f"only valid candidate: {chosen.method}")
             return PlanResult(outcome, PlanErrorCode.NONE, f"{site.label}: {why}", chosen=chosen, alternative=other,
@@ -423,11 +462,13 @@ class Planner:
         return self._candidate("dubins", res.path, site, problem, start, glide, ev, res.reason)
 
     def _candidate(self, method, path, site, problem, start, glide, ev, reason) -> CandidatePath:
-        risk = ev.metrics(path.manoeuvre().segments)
+        risk = ev.metrics(path.manoeuvre().segments, traffic_segments=path.segments)
         report = validate_plan(path, start=(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft),
                                runway=runway_geometry(problem), turn_radius_ft=glide.turn_radius_ft,
                                v_bg_kt=glide.v_bg_kt, v_fe_kt=glide.v_fe_kt, gamma_bg_deg=glide.gamma_bg_deg,
-                               gamma_fe_deg=glide.gamma_fe_deg, scenario=self.scenario)
+                               gamma_fe_deg=glide.gamma_fe_deg, scenario=self.scenario,
+                               traffic=None if ev.traffic is None else ev.traffic.picture,
+                               ground_speed_kt=glide.ground_speed_kt)
         wps = path_waypoints(path, self.scenario.frame, glide.ground_speed_kt)
         return CandidatePath(method, path, risk, report, reason, site.label, wps)
 
@@ -528,7 +569,7 @@ class _Improver:
         self._consider(joined, site, problem, f"{reason} ({word})")
 
     def _consider(self, path, site, problem, reason: str) -> None:
-        obj = self.ev.objective(path.manoeuvre().segments, self.planner.campaign)
+        obj = self.ev.objective(path.manoeuvre().segments, self.planner.campaign, traffic_segments=path.segments)
         if not obj < self.search_obj:
             return
         cand = self.planner._candidate("search", path, site, problem, self.start, self.glide, self.ev, reason)
