@@ -35,6 +35,7 @@ setup(
             'aclm-plan = aclm_planner.cli.plan:main',
             'aclm-bench = aclm_planner.bench.cli:main',
             'aclm-fly = aclm_planner.cli.fly:main',
+            'aclm-coverage = aclm_planner.cli.coverage:main',
         ],
     },
 )

@@ -38,6 +38,8 @@ FT_PER_M = 1.0 / 0.3048
 NAV_COMMANDS = {16, 17, 18, 19, 21, 22}
 #: MAV_FRAME values: 0 global MSL, 3 relative to home (the float frames of WPL; 5, 6 their INT twins)
 MSL_FRAMES, RELATIVE_FRAMES = {0, 5}, {3, 6}
+GEOJSON_TYPES = {"Feature", "FeatureCollection", "GeometryCollection", "Point", "MultiPoint", "LineString",
+                 "MultiLineString", "Polygon", "MultiPolygon"}
 
 
 class CoverageErrorCode(enum.IntEnum):
@@ -209,8 +211,16 @@ def _is_number(text: str) -> bool:
 
 
 def read_route(path: str | Path) -> Route:
-    """Read a route file in any of the module's formats; raises :class:`CoverageError`."""
-    p = Path(path)
+    """Read a route file in any of the module's formats; raises :class:`CoverageError` naming the file."""
+    try:
+        return _read(Path(path))
+    except CoverageError as exc:
+        if str(path) in str(exc):
+            raise
+        raise CoverageError(exc.code, f"{path}: {exc}") from None
+
+
+def _read(p: Path) -> Route:
     try:
         text = p.read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as exc:
@@ -227,7 +237,7 @@ def read_route(path: str | Path) -> Route:
             raise CoverageError(CoverageErrorCode.ROUTE_UNREADABLE, f"{p}: JSON is not an object")
         if doc.get("fileType") == "Plan":
             return _qgc_plan(p, doc)
-        if doc.get("type") in ("LineString", "Feature", "FeatureCollection"):
+        if doc.get("type") in GEOJSON_TYPES:
             return _geojson_line(p, doc)
         raise CoverageError(CoverageErrorCode.ROUTE_UNREADABLE,
                             f"{p}: JSON is neither GeoJSON (type {doc.get('type')!r}) nor a QGC .plan")

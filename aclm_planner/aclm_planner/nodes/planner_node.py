@@ -20,6 +20,12 @@ Thin adapter around :class:`aclm_planner.planning.planner.Planner` (the algorith
   ``planner/state`` topic (``aclm/node_state/v1``; ``ready`` is true while active).
 - Job identity: the current job is checked and its plans published under one lock, so a
   superseded or cancelled job never publishes (not even a plan it had finished computing).
+- ``coverage_table`` (a route's ``aclm-coverage`` Parquet table, optional): on an emergency the
+  precomputed site of the nearest reachable sample (within ``coverage_prior_max_nm``) is tried
+  first, as a prior only - the live plan is still ranked, made and validated from the live
+  state; the final ``plan/status`` carries ``site_prior`` (the prior's site, its sample and
+  distance, whether it was reachable, whether it agreed with the live ranking's best site,
+  and the site chosen).
 - A state or emergency stamped more than ``max_future_stamp_s`` ahead of this clock is
   refused (one ``stamp_s = 1e308`` used to shadow every real state after it), and an
   emergency is planned once per ``emergency_id``.
@@ -82,6 +88,13 @@ class PlannerNode(LifecycleNode):
                                            "An emergency declared longer ago than this (seconds) is not planned "
                                            "(e.g. a latched one re-delivered long after)", min_value=1.0,
                                            max_value=86400.0)
+        self.coverage_table = declare(self, "coverage_table", "",
+                                      "Path of a route's aclm-coverage Parquet table: its nearest sample's site is "
+                                      "tried first on an emergency (a prior only); empty = none")
+        self.coverage_prior_max_nm = declare(self, "coverage_prior_max_nm", 5.0,
+                                             "A coverage sample farther than this (NM) from the aircraft gives no "
+                                             "prior", min_value=0.1, max_value=100.0)
+        self.coverage_prior: Any = None
         if self.campaign not in ("airspace", "joint"):
             raise ValueError(f"parameter campaign must be 'airspace' or 'joint', got {self.campaign!r}")
 
@@ -141,9 +154,13 @@ class PlannerNode(LifecycleNode):
             from aclm_planner.planning.planner import Planner
 
             self.scenario = load_scenario(self.scenario_name)
+            if self.coverage_table:
+                from aclm_planner.coverage.prior import CoveragePrior
+
+                self.coverage_prior = CoveragePrior.load(self.coverage_table, self.coverage_prior_max_nm)
             self.planner = Planner(self.scenario, airframe=self.airframe_name, campaign=self.campaign)
         except Exception as exc:  # noqa: BLE001 - any load failure is reported, node stays unconfigured
-            self.planner = self.scenario = None  # nothing half-built stays behind
+            self.planner = self.scenario = self.coverage_prior = None  # nothing half-built stays behind
             self.get_logger().error(f"configure failed: {exc}")
             self._publish_status("failed", PlanErrorCode.SCENARIO_NOT_LOADED, f"configure failed: {exc}")
             self.state.set("unconfigured", False, f"configure failed: {exc}", PlanErrorCode.SCENARIO_NOT_LOADED)
@@ -323,24 +340,35 @@ class PlannerNode(LifecycleNode):
                                      progress=0.3 if first else 0.6, plan_id=_provisional_id(job),
                                      elapsed_s=time.monotonic() - t0)
 
+        prior = None
+        if self.coverage_prior is not None:
+            st = inputs.state
+            prior = self.coverage_prior.nearest(st.lat_deg, st.lon_deg, st.alt_ft)
         try:
             result = self.planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
-                                       should_cancel=job.cancel.is_set, on_provisional=on_provisional)
+                                       should_cancel=job.cancel.is_set, on_provisional=on_provisional,
+                                       site_prior=prior.site_label if prior is not None else None)
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
             if self._finish_job(job):
                 self._publish_status("failed", PlanErrorCode.UNKNOWN, f"planner error: {exc!r}", emergency_id)
             return
         elapsed = time.monotonic() - t0
+        extra = {}
+        if self.coverage_prior is not None:
+            extra["site_prior"] = ({"site": "", "reachable": False, "agreed": False, "detail": "no coverage sample "
+                                    f"within {self.coverage_prior_max_nm:g} NM"} if prior is None else
+                                   {**(result.prior or {}), "sample": prior.sample,
+                                    "distance_nm": round(prior.distance_nm, 3)})
         if result.chosen is None:
             if self._finish_job(job):
                 self._publish_status("failed", PlanErrorCode(int(result.error_code)), result.message, emergency_id,
-                                     elapsed_s=elapsed)
+                                     elapsed_s=elapsed, **extra)
                 self._set_diag("warn", f"last emergency failed: {result.message}")
             return
         if self._publish_plan_if_current(job, result, provisional=False, finish=True):
             self._publish_status("final", PlanErrorCode.NONE, result.message, emergency_id, progress=1.0,
-                                 plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
+                                 plan_id=f"{emergency_id}.final", elapsed_s=elapsed, **extra)
             self._set_diag("ok", "last emergency planned", last_plan=f"{emergency_id}.final",
                            planning_time_s=f"{result.planning_time_s:.3f}")
 

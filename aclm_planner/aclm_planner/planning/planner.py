@@ -169,18 +169,24 @@ class Planner:
 
     # -- planning ------------------------------------------------------------------------------
     def plan(self, state, wind: Wind, deadline_s: float = 3.0, should_cancel: Callable[[], bool] | None = None,
-             on_provisional: Callable[[PlanResult], None] | None = None) -> PlanResult:
-        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises."""
+             on_provisional: Callable[[PlanResult], None] | None = None, site_prior: str | None = None) -> PlanResult:
+        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises.
+
+        ``site_prior``: a runway-end label (e.g. a coverage table's precomputed site) tried first
+        when the live ranking finds it reachable - a prior only: the live ranking decides which
+        sites exist, and the plan is made and validated from the live state. The result says
+        whether the prior agreed with the live ranking's best site (``prior_agreed``).
+        """
         t0 = time.perf_counter()
         try:
-            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0)
+            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, site_prior)
         except Exception as exc:  # the last line of defence: a status, never an exception
             res = PlanResult(None, PlanErrorCode.UNKNOWN, f"internal planner error: {type(exc).__name__}: {exc}")
         res.planning_time_s = time.perf_counter() - t0
         res.wind = wind if isinstance(wind, Wind) else None
         return res
 
-    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0) -> PlanResult:
+    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0, site_prior=None) -> PlanResult:
         try:
             lat, lon, alt, crs = _state_tuple(state)
         except (TypeError, ValueError) as exc:
@@ -218,6 +224,9 @@ class Planner:
             return PlanResult(PlanOutcome.UNREACHABLE, PlanErrorCode.NO_REACHABLE_SITE,
                               f"{ranking.message}; every site: " + "; ".join(f"{lab} {why}" for lab, why in dropped),
                               dropped=dropped)
+        prior = _apply_prior(ranking, site_prior)
+        if prior is not None:
+            ranking = prior.ranking
         ev = RiskEvaluator(self.scenario, glide.ground_speed_kt)
         start = (lat, lon, alt, crs)
         best = ranking.ranked[0]
@@ -226,7 +235,7 @@ class Planner:
         on_provisional = _guarded(on_provisional, callback_errors)
         if baseline is not None and baseline.valid and on_provisional is not None:
             base_site = ranking.ranked[base_k]
-            on_provisional(PlanResult(PlanOutcome.BEST_SITE if base_k == 0 else PlanOutcome.ALTERNATE_SITE,
+            on_provisional(PlanResult(_site_outcome(base_site),
                                       PlanErrorCode.NONE, "provisional Dubins baseline",
                                       chosen=baseline, baseline=baseline, site=base_site,
                                       method_reason="provisional: the Dubins baseline while the search runs",
@@ -278,6 +287,8 @@ class Planner:
         res = self._decide(ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start,
                            glide, ev)
         res.trace, res.dropped = improve.trace, dropped
+        if prior is not None:
+            res.prior = prior.report(res)
         if callback_errors:  # reported, never silently dropped; the plan itself is unaffected
             res.message += f"; {len(callback_errors)} on_provisional call(s) raised, first: {callback_errors[0]}"
         return res
@@ -339,7 +350,7 @@ class Planner:
             cands = [c for c in (found, dub) if c is not None and c.valid and math.isfinite(c.risk.objective(obj))]
             chosen = min(cands, key=lambda c: (c.risk.objective(obj), c.method != "search"))
             other = next((c for c in cands if c is not chosen), None)
-            outcome = PlanOutcome.BEST_SITE if found_k == 0 else PlanOutcome.ALTERNATE_SITE
+            outcome = _site_outcome(site)
             name = "sigma_t" if obj == "joint" else "sigma_a"
             why = (f"{chosen.method} has the lower {name} ({chosen.risk.objective(obj):.2f} s vs "
                    f"{other.risk.objective(obj):.2f} s)" if other else f"only valid candidate: {chosen.method}")
@@ -481,12 +492,44 @@ class _Improver:
             self.published = obj
             self.trace.append((time.perf_counter() - self.t0, "search", obj))
             if self.on_provisional is not None:
-                outcome = PlanOutcome.BEST_SITE if site.rank in (None, 1) else PlanOutcome.ALTERNATE_SITE
+                outcome = _site_outcome(site)
                 why = f"provisional: search plan {obj:.2f} s, better than every earlier plan"
                 self.on_provisional(PlanResult(outcome, PlanErrorCode.NONE, why, chosen=cand,
                                                alternative=self.baseline, baseline=self.baseline, search=cand,
                                                site=site, method_reason=why,
                                                planning_time_s=time.perf_counter() - self.t0, wind=self.glide.wind))
+
+
+def _site_outcome(site) -> PlanOutcome:
+    """BEST_SITE for the live ranking's first site (rank 1), else ALTERNATE_SITE - also when a
+    site prior made another site the first one tried."""
+    return PlanOutcome.BEST_SITE if getattr(site, "rank", None) in (None, 1) else PlanOutcome.ALTERNATE_SITE
+
+
+@dataclass
+class _Prior:
+    """A site prior applied to one ranking (``Planner.plan(site_prior=...)``)."""
+
+    label: str
+    live_best: str  # the live ranking's best site, before the prior
+    reachable: bool  # the prior's site is among the live reachable sites
+    ranking: object  # the ranking with the prior's site moved first
+
+    def report(self, res: PlanResult) -> dict:
+        chosen = res.site.label if res.valid and res.site is not None else ""
+        return {"site": self.label, "reachable": self.reachable, "live_best": self.live_best,
+                "agreed": self.label == self.live_best, "chosen": chosen}
+
+
+def _apply_prior(ranking, label: str | None) -> _Prior | None:
+    """The ranking with the site labelled ``label`` tried first, if it is reachable (else unchanged)."""
+    if not label:
+        return None
+    ranked = list(ranking.ranked)
+    k = next((i for i, s in enumerate(ranked) if s.label == label), None)
+    if k is not None:
+        ranked.insert(0, ranked.pop(k))
+    return _Prior(label, ranking.ranked[0].label, k is not None, replace(ranking, ranked=ranked))
 
 
 def _selection_risk(ev: RiskEvaluator, campaign: str) -> Callable:

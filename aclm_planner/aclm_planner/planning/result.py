@@ -119,6 +119,8 @@ class PlanResult:
     trace: list[tuple[float, str, float]] = field(default_factory=list)
     #: (label, reason) of every site the ranking found unreachable
     dropped: list[tuple[str, str]] = field(default_factory=list)
+    #: the site prior's report when one was given: site, reachable, live_best, agreed, chosen
+    prior: dict | None = None
 
     @property
     def valid(self) -> bool:
