@@ -13,8 +13,9 @@ Subpackages, by concept (``docs/ARCHITECTURE.md`` has the diagram):
 * ``mavlink`` - the MAVLink hand-off as pure state machines and their drivers;
 * ``sim`` - the JSBSim C182 engine-out simulator (ROS-free);
 * ``nodes`` - every ROS node of this package and its input/parameter helpers;
-* ``cli`` - the ``aclm-plan``, ``aclm-sites`` and ``aclm-fly`` commands;
-* ``bench`` - the benchmark harness (``aclm-bench``).
+* ``cli`` - the ``aclm-plan``, ``aclm-sites``, ``aclm-fly`` and ``aclm-coverage`` commands;
+* ``bench`` - the benchmark harness (``aclm-bench``);
+* ``coverage`` - pre-flight contingency coverage of a route or an area, on Ray.
 
 Top-level modules, the vocabulary the subpackages share: ``units`` (conversions and
 constants), ``paths`` (segments, flight paths, densification and time sampling), ``problem``

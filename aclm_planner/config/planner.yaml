@@ -17,3 +17,8 @@
     default_wind_from_deg: 0.0
     # Configure and activate at start-up (as Nav2's lifecycle manager autostart does).
     autostart: true
+    # A route's aclm-coverage Parquet table: on an emergency the nearest sample's precomputed
+    # site is tried first (a prior only; the live plan is still made and validated). "" = none.
+    coverage_table: ""
+    # A coverage sample farther than this (NM) from the aircraft gives no prior.
+    coverage_prior_max_nm: 5.0

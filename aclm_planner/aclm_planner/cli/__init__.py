@@ -1,4 +1,5 @@
-"""Command-line tools: ``plan`` (``aclm-plan``), ``sites`` (``aclm-sites``), ``fly`` (``aclm-fly``).
+"""Command-line tools: ``plan`` (``aclm-plan``), ``sites`` (``aclm-sites``), ``fly`` (``aclm-fly``),
+``coverage`` (``aclm-coverage``).
 
 ``aclm-bench`` lives with its harness in ``aclm_planner.bench.cli``.
 """
