@@ -20,7 +20,7 @@ pytestmark = pytest.mark.ros
 def test_every_package_declares_its_executables_in_lib():
     names = {exe for pkg in PACKAGES for exe in declared_executables(pkg, ENV)}
     for expected in ["json_echo_node", "airspace_node", "planner_node", "site_selection_node",
-                     "mavlink_bridge_node", "aclm-plan", "aclm-sites", "aclm-airspace"]:
+                     "mavlink_bridge_node", "aclm-plan", "aclm-sites", "aclm-airspace", "aclm-coverage"]:
         assert expected in names
 
 

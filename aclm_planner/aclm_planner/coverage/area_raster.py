@@ -4,9 +4,9 @@ Raster: one row per (cell_row, cell_col, alt_ft) with ``lat_deg``/``lon_deg`` (c
 ``headings`` (planned), ``reachable_headings``, ``best_sigma_a`` (the lowest sigma_a of the
 reachable headings, s; NaN when none is reachable), ``worst_sigma_a`` (the highest of them),
 ``best_site`` (the runway end of the best heading) and ``unreachable`` (no heading has a valid
-plan). The map paints best sigma_a per cell over :func:`aclm_airspace.maps.draw_traffic`
-(traffic density, no-fly zones, corridors, airports); unreachable cells are hatched red, cells
-reachable on only some headings are outlined.
+plan: no reachable site, or a start in a prohibited area's buffer - the table's ``outcome``
+says which). The map (:func:`write_area_maps`) puts best sigma_a per cell beside the
+scenario's airspace layers over the same box.
 """
 from __future__ import annotations
 
@@ -50,8 +50,20 @@ def area_raster(table: pa.Table) -> pa.Table:
                      "best_site": pa.array(list(best_site), pa.string()), "unreachable": reach == 0})
 
 
+def _outlines(ax, scenario) -> None:
+    """No-fly zones (red) and helicopter corridors (orange) as outlines, above the coverage."""
+    for pset, color in ((scenario.nofly, "red"), (scenario.corridors, "orange")):
+        for pr in pset.prisms:
+            ax.plot(np.append(pr.lon_deg, pr.lon_deg[0]), np.append(pr.lat_deg, pr.lat_deg[0]), color=color, lw=1.0)
+
+
 def write_area_maps(raster: pa.Table, grid: AreaGrid, scenario, out_dir: str | Path, stem: str) -> list[Path]:
-    """One PNG per altitude (``<stem>_<alt>ft.png``) in ``out_dir``; the paths written."""
+    """One PNG per altitude (``<stem>_<alt>ft.png``) in ``out_dir``; the paths written.
+
+    Left: best sigma_a per cell (viridis), cells with no valid plan on any heading hatched red,
+    cells with some heading unplanned outlined red, no-fly zones and corridors outlined. Right:
+    the scenario's airspace layers over the same box (:func:`aclm_airspace.maps.draw_traffic`).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -61,6 +73,7 @@ def write_area_maps(raster: pa.Table, grid: AreaGrid, scenario, out_dir: str | P
 
     cols = {k: raster.column(k).to_numpy(zero_copy_only=False) for k in raster.column_names}
     la, lo = grid.lat_edges, grid.lon_edges
+    extent = (la[0], la[-1], lo[0], lo[-1])
     vmax = float(np.nanmax(cols["best_sigma_a"])) if np.isfinite(cols["best_sigma_a"]).any() else 1.0
     written = []
     for alt in np.unique(cols["alt_ft"]):
@@ -68,22 +81,27 @@ def write_area_maps(raster: pa.Table, grid: AreaGrid, scenario, out_dir: str | P
         img = np.full((len(la) - 1, len(lo) - 1), np.nan)
         r, c = cols["cell_row"][m], cols["cell_col"][m]
         img[r, c] = cols["best_sigma_a"][m]
-        fig, ax = plt.subplots(figsize=(8, 7))
-        pad = 0.05
-        draw_traffic(ax, scenario, extent=(la[0] - pad, la[-1] + pad, lo[0] - pad, lo[-1] + pad), colorbar=False)
+        fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 5.8))
         mesh = ax.pcolormesh(lo, la, np.ma.masked_invalid(img), cmap="viridis", vmin=0, vmax=max(vmax, 1e-6),
-                             alpha=0.75, shading="flat")
-        fig.colorbar(mesh, ax=ax, shrink=0.8, label="best sigma_a over headings (s)")
+                             shading="flat")
+        fig.colorbar(mesh, ax=ax, shrink=0.8, label="best sigma_a over the headings (s)")
         for rr, cc, un, part in zip(r, c, cols["unreachable"][m], cols["reachable_headings"][m] < cols["headings"][m]):
             if un or part:
                 ax.add_patch(plt.Rectangle((lo[cc], la[rr]), lo[cc + 1] - lo[cc], la[rr + 1] - la[rr],
-                                           fill=bool(un), facecolor="#d62728" if un else "none", alpha=0.5 if un else 1,
+                                           fill=bool(un), facecolor="#d62728" if un else "none", alpha=0.6 if un else 1,
                                            hatch="//" if un else None, edgecolor="#d62728", lw=0.8))
+        _outlines(ax, scenario)
+        ax.set_xlim(extent[2], extent[3])
+        ax.set_ylim(extent[0], extent[1])
+        ax.set_aspect(1.0 / np.cos(np.radians(0.5 * (extent[0] + extent[1]))))
         n_un = int(cols["unreachable"][m].sum())
-        ax.set_title(f"{stem}: contingency coverage at {alt:g} ft, {int(m.sum())} cells, {n_un} unreachable "
-                     "(red), outlined = some headings unreachable", fontsize=9)
+        ax.set_title(f"{stem} at {alt:g} ft: {int(m.sum())} cells, {n_un} with no valid plan (red);\n"
+                     "outlined: some headings without a plan", fontsize=9)
         ax.set_xlabel("longitude (deg)")
         ax.set_ylabel("latitude (deg)")
+        draw_traffic(ax2, scenario, extent=extent)
+        ax2.set_title("airspace layers: traffic density, no-fly zones (red), corridors (orange)", fontsize=9)
+        ax2.set_xlabel("longitude (deg)")
         path = Path(out_dir) / f"{stem}_{alt:g}ft.png"
         fig.tight_layout()
         fig.savefig(path, dpi=100)
