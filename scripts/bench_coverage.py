@@ -7,14 +7,16 @@ The same samples (the shipped DC sample route, one sample every ``--every-s`` s 
 are planned three ways per round, side by side: in this process (one ChunkPlanner, no
 Ray: the in-process rate), on the embedded local Ray with 1 planner actor and with 2. The
 clock of a Ray run starts when every actor is warm (numba warm-up is paid once per actor
-and reported apart) and stops when the last chunk is in the store. ``uptime``'s load
+and reported apart; then every worker plans one chunk off the clock) and stops when the last
+chunk is in the store. ``uptime``'s load
 averages are recorded before and after every measurement: the machine is shared, and a
 load above its 2 cores makes the ratios say more about the other sessions than about Ray.
 The Ray tables are checked equal to the in-process one (every column but planning time).
 ``busy_fraction`` is the share of the workers' wall time spent inside ``Planner.plan`` (sum of
 the measured per-plan times / (workers x wall)): what scheduling, transfer and the store cost
 shows as 1 - busy_fraction, whatever the load.
-Writes ``results.json`` and ``scaling.md`` into ``--out``.
+Writes ``results.json`` and ``scaling.md`` (the table, the verdict on the targets and the paper
+estimate for a national map) into ``--out``; ``--report-only`` rewrites ``scaling.md``.
 """
 from __future__ import annotations
 
@@ -39,8 +41,11 @@ def load() -> list[float]:
 def measure(samples, job, executor, chunk: int) -> dict:
     """Plan ``samples`` with ``executor`` into a scratch store; rate, loads and the rows."""
     from aclm_planner.coverage.job import TIMING_COLUMNS, fingerprint
-    from aclm_planner.coverage.runner import run_samples
+    from aclm_planner.coverage.runner import chunk_columns, run_samples
     from aclm_planner.coverage.store import ChunkStore
+
+    first = chunk_columns(samples, chunk)[:executor.workers]
+    list(executor.run(list(enumerate(first))))  # one untimed chunk per worker: first-call costs off the clock
 
     with tempfile.TemporaryDirectory() as tmp:
         store = ChunkStore(Path(tmp) / "t.parquet", fingerprint(job, samples.columns(), chunk), resume=False)
@@ -64,13 +69,99 @@ def same(a: dict, b: dict) -> bool:
     return all(len(a[n]) == len(b[n]) and all(eq(x, y) for x, y in zip(a[n], b[n])) for n in a)
 
 
+#: contiguous United States, total area 8.08 million km2 = 2.36 million NM2 (1 NM2 = 3.43 km2)
+CONUS_NM2 = 8.08e6 / 1.852 ** 2
+#: national grids of the estimate: (name, cell NM, altitudes, headings)
+NATIONAL_GRIDS = (("1 NM x 16 altitudes (2000-9500 ft every 500 ft) x 8 headings", 1.0, 16, 8),
+                  ("2 NM x 8 altitudes (2000-9000 ft every 1000 ft) x 8 headings", 2.0, 8, 8))
+NODE_CORES = 64
+HEADER = "\n".join(["| " + " | ".join((
+    "round", "in process, plans/s (median plan)", "Ray 1 worker", "Ray 2 workers", "2 / 1 (target >= 1.8)",
+    "Ray 1 / in process", "Ray 2 per worker / in process (target >= 0.9)", "busy fraction 1 / 2 workers",
+    "load avg, 1 min", "tables identical")) + " |", "|---" * 10 + "|"])
+
+
+def report(doc: dict) -> str:
+    """scaling.md from the results: the measured table, the verdict on the targets, the estimate."""
+    rows, ratios = [], []
+    for i, r in enumerate(doc["rounds"], start=1):
+        ip, r1, r2 = (r[k] for k in ("in_process", "ray_1", "ray_2"))
+        rows.append(f"| {i} | {ip['plans_per_s']:.2f} ({ip['median_plan_ms']:.0f} ms) | {r1['plans_per_s']:.2f} | "
+                    f"{r2['plans_per_s']:.2f} | {r['ratio_2_over_1']:.2f} | {r['ray_1_over_in_process']:.2f} | "
+                    f"{r['ray_2_per_worker_over_in_process']:.2f} | {r1['busy_fraction']:.2f} / "
+                    f"{r2['busy_fraction']:.2f} | {ip['load_before'][0]:.1f} .. {r2['load_after'][0]:.1f} | "
+                    f"{'yes' if r['identical_tables'] else 'NO'} |")
+        ratios.append(r)
+    loads = [x for r in doc["rounds"] for k in ("in_process", "ray_1", "ray_2")
+             for x in (r[k]["load_before"][0], r[k]["load_after"][0])]
+    loaded = min(loads) > doc["cpus"]
+    eff1 = statistics.median(r["ray_1_over_in_process"] for r in ratios)
+    rate = statistics.median(r["ray_1"]["plans_per_s"] for r in ratios)
+    est = []
+    for name, cell, alts, heads in NATIONAL_GRIDS:
+        plans = CONUS_NM2 / cell ** 2 * alts * heads
+        core_h = plans / rate / 3600.0
+        est.append(f"| {name} | {plans / 1e6:.0f} M | {core_h:,.0f} | {core_h / (10 * NODE_CORES):.1f} h | "
+                   f"{core_h / (50 * NODE_CORES):.1f} h |")
+    verdict = (f"**The 2-worker targets could not be judged on this run**: the 1-minute load average stayed "
+               f"between {min(loads):.1f} and {max(loads):.1f} on {doc['cpus']} cores, i.e. other sessions kept both "
+               "cores busy, and a second worker then only shares the same CPU time. What the run does show: "
+               if loaded else
+               "The machine was not overloaded during the run (1-minute load average "
+               f"{min(loads):.1f} .. {max(loads):.1f} on {doc['cpus']} cores). ")
+    return f"""# aclm-coverage scaling on Ray (issue 15)
+
+`scripts/bench_coverage.py --rounds {len(doc['rounds'])}`, finished {doc['finished_utc']}: the shipped sample route
+`{doc['route']}` sampled every {doc['every_s']:g} s at 110 kt ({doc['samples']} states), planned three ways per round,
+side by side on the same states: in this process (one warmed planner, no Ray), on the embedded local Ray with 1
+planner actor, and with 2 (chunks of {doc['chunk']}). Scenario `{doc['job']['scenario']}`, `{doc['job']['airframe']}`,
+{doc['job']['campaign']} campaign, 7 kt from 290, one search to its first goal (the method as published). The
+clock starts once every actor is warm and has planned one chunk off the clock; warm-up is reported apart in
+`results.json`. Machine: {doc['cpus']} cores, **shared with about six other sessions** - the load average is
+recorded before and after every measurement. Timings are inflated by that load; the plans are not (every Ray
+table equals the in-process one in every column but planning time).
+
+{HEADER}
+{chr(10).join(rows)}
+
+{verdict}one Ray worker plans at {eff1:.2f} of the in-process rate (median of the rounds), and the busy fraction
+(the share of the workers' wall time spent inside `Planner.plan`) is the scheduling, transfer and Parquet
+cost seen from the workers: 1 - busy fraction. A fair test of the 2-worker targets needs the machine to
+itself: `python scripts/bench_coverage.py --rounds 3` on an idle 2-core machine (or more workers on a bigger
+one, same script).
+
+## Paper estimate: a national map
+
+From the figures above (median Ray 1-worker rate, {rate:.1f} plans/s per core, measured on a loaded machine: an
+idle core is faster, so these are upper bounds on time), assuming the cluster keeps the per-worker rate (the
+per-worker efficiency at 2 workers could not be measured here), for the contiguous United States
+({CONUS_NM2 / 1e6:.2f} million NM2):
+
+| grid | plans | core-hours | 10 nodes x {NODE_CORES} cores | 50 nodes x {NODE_CORES} cores |
+|---|---|---|---|---|
+{chr(10).join(est)}
+
+Caveats, all of them figures we did not measure: the sample route is mostly far from busy airspace; cells near
+busy terminal areas cost more (the area south of DCA in `docs/coverage.md` ran at 16 plans/s on 2 loaded
+workers, median plan 74 ms, against {statistics.median(r['in_process']['median_plan_ms'] for r in ratios):.0f} ms here);
+a national map needs scenarios (traffic, prohibited areas, corridors, runways) covering the country, tiled
+into regions like `dc`; at that scale chunks of a few hundred states keep the task count (and the number of
+Parquet parts) in the hundred-thousands rather than millions.
+"""
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--rounds", type=int, default=2)
     p.add_argument("--every-s", type=float, default=15.0)
     p.add_argument("--chunk", type=int, default=16)
     p.add_argument("--out", default="docs/benchmarks/coverage")
+    p.add_argument("--report-only", action="store_true", help="rewrite scaling.md from results.json")
     args = p.parse_args()
+    out = Path(args.out)
+    if args.report_only:
+        (out / "scaling.md").write_text(report(json.loads((out / "results.json").read_text())), encoding="utf-8")
+        return 0
     import warnings
 
     from aclm_airspace.scenario import load_scenario
@@ -111,13 +202,13 @@ def main() -> int:
                   f"2/1 = {r2 / r1:.2f}, per worker {r2 / 2 / ip:.2f} of in-process; load {load()}", flush=True)
     finally:
         stop_ray()
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     doc = {"route": str(ROUTE.relative_to(REPO)), "samples": len(samples), "every_s": args.every_s,
            "chunk": args.chunk, "job": job.__dict__, "cpus": os.cpu_count(), "rounds": rounds,
            "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
     (out / "results.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    print(f"wrote {out / 'results.json'}")
+    (out / "scaling.md").write_text(report(doc), encoding="utf-8")
+    print(f"wrote {out / 'results.json'} and scaling.md")
     return 0
 
 

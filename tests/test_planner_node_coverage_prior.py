@@ -90,3 +90,17 @@ def test_unreadable_coverage_table_fails_configure_with_a_clear_status(tmp_path)
         assert "coverage table" in failed["error_msg"] and "missing.parquet" in failed["error_msg"]
     finally:
         h.close()
+
+
+def test_prior_status_is_schema_valid_when_the_planner_stopped_early_or_no_sample_is_near():
+    from types import SimpleNamespace
+
+    from aclm_planner.coverage.prior import SitePrior
+    from aclm_planner.nodes.planner_node import _prior_status
+
+    early = SimpleNamespace(prior=None, message="no reachable site: nearest KHEF 34R needs 300 ft more")
+    for prior in (None, SitePrior("KHEF 34R", 3, 0.4)):
+        status = _prior_status(prior, early, 5.0)
+        assert status["reachable"] is False and status["agreed"] is False and status["detail"]
+        make("plan_status", stamp_s=time.time(), emergency_id="e", phase="failed", error_code=307,
+             error_name="NO_REACHABLE_SITE", error_msg="x", site_prior=status)  # raises if the schema refuses it

@@ -356,10 +356,7 @@ class PlannerNode(LifecycleNode):
         elapsed = time.monotonic() - t0
         extra = {}
         if self.coverage_prior is not None:
-            extra["site_prior"] = ({"site": "", "reachable": False, "agreed": False, "detail": "no coverage sample "
-                                    f"within {self.coverage_prior_max_nm:g} NM"} if prior is None else
-                                   {**(result.prior or {}), "sample": prior.sample,
-                                    "distance_nm": round(prior.distance_nm, 3)})
+            extra["site_prior"] = _prior_status(prior, result, self.coverage_prior_max_nm)
         if result.chosen is None:
             if self._finish_job(job):
                 self._publish_status("failed", PlanErrorCode(int(result.error_code)), result.message, emergency_id,
@@ -418,6 +415,18 @@ class PlannerNode(LifecycleNode):
         payload = make("plan_status", stamp_s=time.time(), emergency_id=emergency_id, phase=phase,
                        error_code=int(code), error_name=code.name, error_msg=message[:2000], **extra)
         publish_if_alive(self, self.status_pub, encode(payload))
+
+
+def _prior_status(prior: Any, result: Any, max_nm: float) -> dict:
+    """The ``site_prior`` field of the final status: the planner's report of the prior, or why there was none."""
+    if prior is None:
+        return {"site": "", "reachable": False, "agreed": False,
+                "detail": f"no reachable coverage sample within {max_nm:g} NM"}
+    where = {"sample": prior.sample, "distance_nm": round(prior.distance_nm, 3)}
+    if result.prior is None:  # the planner stopped before ranking sites (bad state, prohibited start, ...)
+        return {"site": prior.site_label, "reachable": False, "agreed": False, **where,
+                "detail": f"not applied: {result.message}"[:200]}
+    return {**result.prior, **where}
 
 
 def main(args: list[str] | None = None) -> None:
