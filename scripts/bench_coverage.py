@@ -75,6 +75,9 @@ CONUS_NM2 = 8.08e6 / 1.852 ** 2
 NATIONAL_GRIDS = (("1 NM x 16 altitudes (2000-9500 ft every 500 ft) x 8 headings", 1.0, 16, 8),
                   ("2 NM x 8 altitudes (2000-9000 ft every 1000 ft) x 8 headings", 2.0, 8, 8))
 NODE_CORES = 64
+#: plans/s per worker of the area south of DCA (docs/coverage.md: 1152 plans, 16.0 plans/s on 2 loaded workers),
+#: a mix of states nearer busy airspace than the sample route
+AREA_RATE_PER_WORKER = 16.0 / 2
 HEADER = "\n".join(["| " + " | ".join((
     "round", "in process, plans/s (median plan)", "Ray 1 worker", "Ray 2 workers", "2 / 1 (target >= 1.8)",
     "Ray 1 / in process", "Ray 2 per worker / in process (target >= 0.9)", "busy fraction 1 / 2 workers",
@@ -100,9 +103,9 @@ def report(doc: dict) -> str:
     est = []
     for name, cell, alts, heads in NATIONAL_GRIDS:
         plans = CONUS_NM2 / cell ** 2 * alts * heads
-        core_h = plans / rate / 3600.0
-        est.append(f"| {name} | {plans / 1e6:.0f} M | {core_h:,.0f} | {core_h / (10 * NODE_CORES):.1f} h | "
-                   f"{core_h / (50 * NODE_CORES):.1f} h |")
+        lo, hi = plans / rate / 3600.0, plans / AREA_RATE_PER_WORKER / 3600.0
+        est.append(f"| {name} | {plans / 1e6:.0f} M | {lo:,.0f} - {hi:,.0f} | {lo / (10 * NODE_CORES):.1f} - "
+                   f"{hi / (10 * NODE_CORES):.1f} h | {lo / (50 * NODE_CORES):.1f} - {hi / (50 * NODE_CORES):.1f} h |")
     verdict = (f"**The 2-worker targets could not be judged on this run**: the 1-minute load average stayed "
                f"between {min(loads):.1f} and {max(loads):.1f} on {doc['cpus']} cores, i.e. other sessions kept both "
                "cores busy, and a second worker then only shares the same CPU time. What the run does show: "
@@ -132,19 +135,20 @@ one, same script).
 
 ## Paper estimate: a national map
 
-From the figures above (median Ray 1-worker rate, {rate:.1f} plans/s per core, measured on a loaded machine: an
-idle core is faster, so these are upper bounds on time), assuming the cluster keeps the per-worker rate (the
-per-worker efficiency at 2 workers could not be measured here), for the contiguous United States
-({CONUS_NM2 / 1e6:.2f} million NM2):
+A range from two measured rates per worker: the median Ray 1-worker rate above, {rate:.1f} plans/s (the sample
+route, mostly far from busy airspace), and {AREA_RATE_PER_WORKER:.1f} plans/s (the area south of DCA in
+`docs/coverage.md`, 2 workers, nearer busy airspace). Both were measured on a loaded machine (an idle core is
+probably faster). Assumed, not measured: that a cluster keeps the per-worker rate (the 2-worker efficiency
+could not be judged here; the 1-worker busy fraction says Ray's own cost is a few per cent). For the
+contiguous United States ({CONUS_NM2 / 1e6:.2f} million NM2):
 
 | grid | plans | core-hours | 10 nodes x {NODE_CORES} cores | 50 nodes x {NODE_CORES} cores |
 |---|---|---|---|---|
 {chr(10).join(est)}
 
-Caveats, all of them figures we did not measure: the sample route is mostly far from busy airspace; cells near
-busy terminal areas cost more (the area south of DCA in `docs/coverage.md` ran at 16 plans/s on 2 loaded
-workers, median plan 74 ms, against {statistics.median(r['in_process']['median_plan_ms'] for r in ratios):.0f} ms here);
-a national map needs scenarios (traffic, prohibited areas, corridors, runways) covering the country, tiled
+Caveats: the state mix of a whole country is neither of the two measured ones (median plan 74 ms over the
+area, {statistics.median(r['in_process']['median_plan_ms'] for r in ratios):.0f} ms on the route here); a national map
+needs scenarios (traffic, prohibited areas, corridors, runways) covering the country, tiled
 into regions like `dc`; at that scale chunks of a few hundred states keep the task count (and the number of
 Parquet parts) in the hundred-thousands rather than millions.
 """
