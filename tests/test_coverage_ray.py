@@ -172,3 +172,20 @@ def test_killed_run_resumes_where_it_stopped(tmp_path, monkeypatch, route_file, 
     (out / "short_route.parquet.parts").mkdir()
     (out / "short_route.parquet.parts" / "job.json").write_text('{"fingerprint": "other"}')
     assert main([*argv, "--resume"]) == 2
+
+
+def test_compare_ranks_routes_and_altitudes_on_their_summaries(tmp_path, route_file):
+    other = tmp_path / "north.csv"
+    other.write_text("lat,lon,alt_ft\n39.08,-77.56,4500\n38.90,-77.54,4500\n")
+    argv = ["route", str(route_file), "--compare", str(other), "--alts", "2500,6500", "--every-s", "480",
+            "--out", str(tmp_path / "cmp"), "--workers", "0", "--no-progress"]
+    assert main(argv) == 0
+    ranking = json.loads((tmp_path / "cmp" / "compare.json").read_text())["ranking"]
+    names = {r["run"] for r in ranking}
+    assert names == {"short_route@2500ft", "short_route@6500ft", "north@2500ft", "north@6500ft"}
+    summaries = {r["run"]: json.loads((tmp_path / "cmp" / f"{r['run']}_summary.json").read_text())
+                 for r in ranking}
+    keys = [(summaries[r["run"]]["fraction_unreachable"], summaries[r["run"]]["sigma_a_s"]["mean"] or 0.0)
+            for r in ranking]
+    assert keys == sorted(keys) and [r["rank"] for r in ranking] == [1, 2, 3, 4]
+    assert summaries["short_route@2500ft"]["samples"] == summaries["short_route@6500ft"]["samples"]

@@ -141,24 +141,17 @@ def _nav_points(path: Path, items: list[tuple[str, int, int, float, float, float
     return Route(path.stem, np.array(lat), np.array(lon), np.array(alt))
 
 
-def _wpl(path: Path, lines: list[str]) -> Route:
-    items, home_alt = [], None
-    for n, line in enumerate(lines[1:], start=2):
-        if not line.strip():
-            continue
-        f = line.split("\t") if "\t" in line else line.split()
-        if len(f) != 12:
-            raise _bad(path, f"line {n}: expected 12 fields, got {len(f)}")
-        try:
-            seq, frame, cmd = int(f[0]), int(f[2]), int(f[3])
-            la, lo, al = float(f[8]), float(f[9]), float(f[10])
-        except ValueError as exc:
-            raise _bad(path, f"line {n}: {exc}") from None
-        if seq == 0:  # QGC's home position (absolute altitude)
-            home_alt = al
-            continue
-        items.append((f"line {n}", frame, cmd, la, lo, al))
-    return _nav_points(path, items, home_alt)
+def _wpl(path: Path) -> Route:
+    """QGC WPL 110 through the mission-file reader of the hand-off (:func:`aclm_planner.mavlink.wpl.read_wpl`)."""
+    from aclm_planner.mavlink.wpl import read_wpl
+
+    try:
+        items = read_wpl(path)
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise _bad(path, str(exc).removeprefix(f"{path}:").strip()) from None
+    home = next((it.z for it in items if it.seq == 0), None)  # QGC's home position (absolute altitude)
+    return _nav_points(path, [(f"item {it.seq}", it.frame, it.command, it.x * 1e-7, it.y * 1e-7, it.z)
+                              for it in items if it.seq != 0], home)
 
 
 def _qgc_plan(path: Path, doc: dict) -> Route:
@@ -227,7 +220,7 @@ def _read(p: Path) -> Route:
         raise CoverageError(CoverageErrorCode.ROUTE_UNREADABLE, f"cannot read route {p}: {exc}") from None
     head = text.lstrip()
     if head.startswith("QGC WPL 110"):
-        return _wpl(p, head.splitlines())
+        return _wpl(p)
     if head.startswith("{"):
         try:
             doc = json.loads(text)
