@@ -231,3 +231,23 @@ def test_planner_site_prior__agreeing_or_unknown_prior_leaves_the_plan_unchanged
     assert unknown.prior["reachable"] is False and unknown.prior["agreed"] is False
     for res in (agreed, unknown):
         assert res.site.label == plain.site.label and res.chosen.risk.sigma_a_s == plain.chosen.risk.sigma_a_s
+
+
+def test_ray_executor__a_failed_task_is_a_run_error_not_a_traceback():
+    from types import SimpleNamespace
+
+    from aclm_planner.coverage.ray_pool import RayExecutor, RayRunError
+
+    class TaskError(Exception):
+        pass
+
+    def get(_ref):
+        raise TaskError("actor died")
+
+    fake_ray = SimpleNamespace(exceptions=SimpleNamespace(RayError=TaskError), get=get,
+                               wait=lambda refs, num_returns: (refs[:1], refs[1:]))
+    actor = SimpleNamespace(plan=SimpleNamespace(remote=lambda cid, cols: f"ref-{cid}"))
+    ex = object.__new__(RayExecutor)
+    ex.ray, ex.actors, ex.workers = fake_ray, [actor], 1
+    with pytest.raises(RayRunError, match="actor died"):
+        list(ex.run([(0, {}), (1, {})]))

@@ -181,7 +181,7 @@ def _outputs(args, name, samples, extra, table, scn, out: Path) -> dict:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     from aclm_planner.coverage.job import fingerprint
-    from aclm_planner.coverage.ray_pool import RayStartError
+    from aclm_planner.coverage.ray_pool import RayRunError, RayStartError
     from aclm_planner.coverage.routes import CoverageError
     from aclm_planner.coverage.runner import chunk_columns, run_samples
     from aclm_planner.coverage.store import ChunkStore
@@ -226,6 +226,9 @@ def main(argv: list[str] | None = None) -> int:
                   f"worker(s) -> {out / (name + '_summary.json')}")
             if summary["invalid_plans"]:
                 status = 1
+    except RayRunError as exc:
+        print(f"aclm-coverage: {exc}; the chunks finished so far are kept: rerun with --resume", file=sys.stderr)
+        status = 1
     finally:
         close = getattr(executor, "close", None)
         if close is not None:

@@ -27,7 +27,7 @@ import numpy as np
 
 from aclm_planner.coverage.job import ChunkPlanner, CoverageJob
 
-__all__ = ["start_ray", "stop_ray", "RayExecutor", "IN_FLIGHT_PER_ACTOR"]
+__all__ = ["start_ray", "stop_ray", "RayExecutor", "RayStartError", "RayRunError", "IN_FLIGHT_PER_ACTOR"]
 
 IN_FLIGHT_PER_ACTOR = 2
 #: a small object store: chunks are a few kB (the default reserves 30 % of the machine's memory)
@@ -36,6 +36,10 @@ OBJECT_STORE_BYTES = 256 * 1024 * 1024
 
 class RayStartError(RuntimeError):
     """Ray could not be started or joined, or came up on a non-loopback address."""
+
+
+class RayRunError(RuntimeError):
+    """An actor died or a task failed during the run (the chunks already stored are kept for --resume)."""
 
 
 def _import_ray(local: bool) -> Any:
@@ -103,7 +107,11 @@ class RayExecutor:
         actor_cls = ray.remote(num_cpus=1)(_PlannerActor)
         t0 = time.perf_counter()
         self.actors = [actor_cls.remote(job) for _ in range(workers)]
-        ray.get([a.warm_s.remote() for a in self.actors])  # every actor warm before the clock starts
+        try:
+            ray.get([a.warm_s.remote() for a in self.actors])  # every actor warm before the clock starts
+        except ray.exceptions.RayError as exc:
+            self.close()
+            raise RayStartError(f"a planner actor failed to start: {str(exc)[:500]}") from exc
         self.warm_s = time.perf_counter() - t0
 
     def run(self, chunks: list[tuple[int, dict[str, np.ndarray]]]) -> Iterator[tuple[int, dict]]:
@@ -119,10 +127,14 @@ class RayExecutor:
             ready, _ = ray.wait(list(owner), num_returns=1)
             ref = ready[0]
             actor = owner.pop(ref)
+            try:
+                done = ray.get(ref)
+            except ray.exceptions.RayError as exc:
+                raise RayRunError(f"a Ray task failed: {type(exc).__name__}: {str(exc)[:500]}") from exc
             if queue:
                 cid, cols = queue.pop()
                 owner[actor.plan.remote(cid, cols)] = actor
-            yield ray.get(ref)
+            yield done
 
     def close(self) -> None:
         for a in self.actors:
