@@ -4,7 +4,7 @@
 valid plan), ``fraction_unreachable``, ``sigma_a_s`` (mean / median / max over the
 reachable samples, s), ``sigma_t_s`` likewise, ``sites`` (samples per chosen runway end),
 ``invalid_plans`` (a returned plan the validator refused: must be 0), ``worst_stretch``
-and ``planning_time_ms`` (median, p95, measured). On a route the worst stretch is the
+and ``planning_time_ms`` (median, p95, max; measured). On a route the worst stretch is the
 longest run of consecutive unreachable samples (start/end NM and s along the route); with
 none, it is the stretch of consecutive samples around the highest sigma_a whose sigma_a
 stays above half that maximum. In an area ``worst_stretch`` is None (see the raster).
@@ -75,7 +75,8 @@ def summarize(cols: dict[str, np.ndarray]) -> dict[str, Any]:
         "invalid_plans": invalid,
         "worst_stretch": worst_stretch(cols),
         "planning_time_ms": {"median": round(float(np.median(times)), 2) if n else None,
-                             "p95": round(float(np.percentile(times, 95)), 2) if n else None},
+                             "p95": round(float(np.percentile(times, 95)), 2) if n else None,
+                             "max": round(float(times.max()), 2) if n else None},
     }
 
 
