@@ -8,7 +8,9 @@
   before Ray is imported; Ray otherwise advertises and binds the machine's address). The
   node IP is checked after start-up and a non-loopback one ends the run.
 * ``address="host:port"`` (or ``"auto"``): joins the cluster started by ``ray start --head``;
-  then the cluster's own network settings apply (docs/coverage.md).
+  then the cluster's own network settings apply (docs/coverage.md). A loopback address
+  (a head started with ``--node-ip-address 127.0.0.1`` and the variable above) gets the same
+  loopback setting, without which Ray would look for the head on the machine's address.
 
 :class:`RayExecutor` creates ``workers`` actors (``num_cpus=1`` each), each building one
 :class:`~aclm_planner.coverage.job.ChunkPlanner` (scenario load and numba warm-up paid once
@@ -51,13 +53,22 @@ def _import_ray(local: bool) -> Any:
     return ray
 
 
+def _is_loopback(address: str) -> bool:
+    """``address`` (HOST:PORT) names this machine's loopback (a cluster started with --node-ip-address 127.0.0.1)."""
+    host = address.rsplit(":", 1)[0].strip("[]")
+    try:
+        return host == "localhost" or ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
 def start_ray(workers: int, address: str | None = None) -> tuple[Any, bool]:
     """Start the embedded local Ray (``workers`` CPUs) or join ``address``.
 
     Returns (the ray module, whether this call started it): a Ray session already running in
     this process (a test's) is used as it is and left running.
     """
-    ray = _import_ray(local=address is None)
+    ray = _import_ray(local=address is None or _is_loopback(address))
     if ray.is_initialized():
         return ray, False
     env = {"RAY_USAGE_STATS_ENABLED": "0"}
