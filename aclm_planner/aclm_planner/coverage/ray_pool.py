@@ -2,7 +2,8 @@
 
 :func:`start_ray` starts or joins Ray:
 
-* embedded (``address=None``): a local Ray with ``workers`` CPUs, no dashboard, no usage
+* embedded (``address=None``): a new local Ray of its own (never a cluster that ``ray start``
+  left running on the machine) with ``workers`` CPUs, no dashboard, no usage
   statistics (``RAY_USAGE_STATS_ENABLED=0``) and every Ray server on 127.0.0.1: Ray uses the
   loopback address as the node IP only where ``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0`` (set
   before Ray is imported; Ray otherwise advertises and binds the machine's address). The
@@ -75,8 +76,9 @@ def start_ray(workers: int, address: str | None = None) -> tuple[Any, bool]:
     try:
         if address is None:
             env["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False, configure_logging=False,
-                     object_store_memory=OBJECT_STORE_BYTES, runtime_env={"env_vars": env})
+            # address="local": always a new Ray of our own, never one a `ray start` left on this machine
+            ray.init(address="local", num_cpus=workers, include_dashboard=False, log_to_driver=False,
+                     configure_logging=False, object_store_memory=OBJECT_STORE_BYTES, runtime_env={"env_vars": env})
         else:
             ray.init(address=address, log_to_driver=False, configure_logging=False, runtime_env={"env_vars": env})
     except Exception as exc:  # noqa: BLE001 - reported as one clear line by the CLI
