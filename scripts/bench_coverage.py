@@ -86,6 +86,16 @@ HEADER = "\n".join(["| " + " | ".join((
 
 def report(doc: dict) -> str:
     """scaling.md from the results: the measured table, the verdict on the targets, the estimate."""
+    earlier = ""
+    if doc.get("earlier_runs"):
+        lines = [f"| {run['finished_utc']} | {k} | {r['in_process']:.2f} | {r['ray_1']:.2f} | {r['ray_2']:.2f} | "
+                 f"{r['ray_2'] / r['ray_1']:.2f} | {r['load_1min']:.1f} |"
+                 for run in doc["earlier_runs"] for k, r in enumerate(run["rounds"], start=1)]
+        notes = "; ".join(f"{run['finished_utc']}: {run['note']}" for run in doc["earlier_runs"])
+        earlier = ("Earlier runs on the same machine (plans/s; " + notes + "):\n\n"
+                   "| run | round | in process | Ray 1 | Ray 2 | 2 / 1 | load avg, 1 min |\n"
+                   "|---|---|---|---|---|---|---|\n"
+                   + "\n".join(lines) + "\n\n")
     rows, ratios = [], []
     for i, r in enumerate(doc["rounds"], start=1):
         ip, r1, r2 = (r[k] for k in ("in_process", "ray_1", "ray_2"))
@@ -133,7 +143,7 @@ cost seen from the workers: 1 - busy fraction. A fair test of the 2-worker targe
 itself: `python scripts/bench_coverage.py --rounds 3` on an idle 2-core machine (or more workers on a bigger
 one, same script).
 
-## Paper estimate: a national map
+{earlier}## Paper estimate: a national map
 
 A range from two measured rates per worker: the median Ray 1-worker rate above, {rate:.1f} plans/s (the sample
 route, mostly far from busy airspace), and {AREA_RATE_PER_WORKER:.1f} plans/s (the area south of DCA in
@@ -210,6 +220,14 @@ def main() -> int:
     doc = {"route": str(ROUTE.relative_to(REPO)), "samples": len(samples), "every_s": args.every_s,
            "chunk": args.chunk, "job": job.__dict__, "cpus": os.cpu_count(), "rounds": rounds,
            "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
+    old = out / "results.json"
+    if old.is_file():  # every earlier run stays beside the new one, in short
+        prev = json.loads(old.read_text(encoding="utf-8"))
+        doc["earlier_runs"] = prev.get("earlier_runs", []) + [{
+            "finished_utc": prev["finished_utc"], "note": f"{len(prev['rounds'])} rounds, every {prev['every_s']:g} s",
+            "rounds": [{"in_process": r["in_process"]["plans_per_s"], "ray_1": r["ray_1"]["plans_per_s"],
+                        "ray_2": r["ray_2"]["plans_per_s"], "load_1min": r["in_process"]["load_before"][0]}
+                       for r in prev["rounds"]]}]
     (out / "results.json").write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
     (out / "scaling.md").write_text(report(doc), encoding="utf-8")
     print(f"wrote {out / 'results.json'} and scaling.md")

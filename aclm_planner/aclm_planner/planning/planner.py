@@ -174,8 +174,10 @@ class Planner:
 
         ``site_prior``: a runway-end label (e.g. a coverage table's precomputed site) tried first
         when the live ranking finds it reachable - a prior only: the live ranking decides which
-        sites exist, and the plan is made and validated from the live state. The result says
-        whether the prior agreed with the live ranking's best site (``prior_agreed``).
+        sites exist, and the plan is made and validated from the live state. With a prior, the
+        site tried first (and the Dubins fallback's site) is the prior's; ``outcome`` stays relative
+        to the live ranking. ``result.prior`` reports it: site, reachable, live_best, agreed (the
+        prior is the live ranking's best site), chosen.
         """
         t0 = time.perf_counter()
         try:
