@@ -108,7 +108,9 @@ def report(doc: dict) -> str:
     loads = [x for r in doc["rounds"] for k in ("in_process", "ray_1", "ray_2")
              for x in (r[k]["load_before"][0], r[k]["load_after"][0])]
     loaded = min(loads) > doc["cpus"]
-    eff1 = statistics.median(r["ray_1_over_in_process"] for r in ratios)
+    e1 = [r["ray_1_over_in_process"] for r in ratios]
+    eff1 = statistics.median(e1)
+    busy = [r[k]["busy_fraction"] for r in ratios for k in ("ray_1", "ray_2")]
     rate = statistics.median(r["ray_1"]["plans_per_s"] for r in ratios)
     est = []
     for name, cell, alts, heads in NATIONAL_GRIDS:
@@ -118,7 +120,9 @@ def report(doc: dict) -> str:
                    f"{hi / (10 * NODE_CORES):.1f} h | {lo / (50 * NODE_CORES):.1f} - {hi / (50 * NODE_CORES):.1f} h |")
     verdict = (f"**The 2-worker targets could not be judged on this run**: the 1-minute load average stayed "
                f"between {min(loads):.1f} and {max(loads):.1f} on {doc['cpus']} cores, i.e. other sessions kept both "
-               "cores busy, and a second worker then only shares the same CPU time. What the run does show: "
+               "cores busy, and a second worker then only shares the same CPU time. Under that load even the "
+               f"1-worker ratio to the in-process rate ranges from {min(e1):.2f} to {max(e1):.2f} between rounds (the "
+               "other sessions decide it, not Ray). What holds whatever the load: "
                if loaded else
                "The machine was not overloaded during the run (1-minute load average "
                f"{min(loads):.1f} .. {max(loads):.1f} on {doc['cpus']} cores). ")
@@ -137,9 +141,11 @@ table equals the in-process one in every column but planning time).
 {HEADER}
 {chr(10).join(rows)}
 
-{verdict}one Ray worker plans at {eff1:.2f} of the in-process rate (median of the rounds), and the busy fraction
-(the share of the workers' wall time spent inside `Planner.plan`) is the scheduling, transfer and Parquet
-cost seen from the workers: 1 - busy fraction. A fair test of the 2-worker targets needs the machine to
+{verdict}the Ray workers spent {min(busy):.2f} to {max(busy):.2f} of their wall time inside `Planner.plan` (busy
+fraction: sum of the measured plan times / (workers x wall)): a worker spent {100 * (1 - max(busy)):.0f} to
+{100 * (1 - min(busy)):.0f} % of the run outside `plan()` - waiting for, receiving and returning chunks - so the
+chunking keeps Ray's dispatch cost small against the plans (the median 1-worker ratio to in process is {eff1:.2f}).
+A fair test of the 2-worker targets needs the machine to
 itself: `python scripts/bench_coverage.py --rounds 3` on an idle 2-core machine (or more workers on a bigger
 one, same script).
 
