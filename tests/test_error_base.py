@@ -19,7 +19,9 @@ REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("aclm_msgs_json", "aclm_airspace", "aclm_planner")
 BUILTIN_EXCEPTIONS = {n for n, v in vars(builtins).items() if isinstance(v, type) and issubclass(v, BaseException)}
 #: exceptions that are not domain errors: a tooling lookup with no plan to report
-NOT_DOMAIN_ERRORS = {"ExecutableNotFound"}
+NOT_DOMAIN_ERRORS = {"ExecutableNotFound",
+                     # the coverage runner's compute cluster failing (start-up, a dead actor): infrastructure
+                     "RayStartError", "RayRunError"}
 
 
 def _exception_classes() -> dict[str, tuple[list[str], str]]:

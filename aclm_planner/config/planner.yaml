@@ -21,3 +21,8 @@
     traffic_max_age_s: 10.0
     # Least time between two replans caused by traffic breaking the plan being flown (s).
     traffic_replan_interval_s: 10.0
+    # A route's aclm-coverage Parquet table: on an emergency the nearest sample's precomputed
+    # site is tried first (a prior only; the live plan is still made and validated). "" = none.
+    coverage_table: ""
+    # A coverage sample farther than this (NM) from the aircraft gives no prior.
+    coverage_prior_max_nm: 5.0

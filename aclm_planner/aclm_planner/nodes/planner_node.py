@@ -25,6 +25,12 @@ Thin adapter around :class:`aclm_planner.planning.planner.Planner` (the algorith
   ``planner/state`` topic (``aclm/node_state/v1``; ``ready`` is true while active).
 - Job identity: the current job is checked and its plans published under one lock, so a
   superseded or cancelled job never publishes (not even a plan it had finished computing).
+- ``coverage_table`` (a route's ``aclm-coverage`` Parquet table, optional): on an emergency the
+  precomputed site of the nearest reachable sample (within ``coverage_prior_max_nm``) is tried
+  first, as a prior only - the live plan is still ranked, made and validated from the live
+  state; the final ``plan/status`` carries ``site_prior`` (the prior's site, its sample and
+  distance, whether it was reachable, whether it agreed with the live ranking's best site,
+  and the site chosen).
 - A state or emergency stamped more than ``max_future_stamp_s`` ahead of this clock is
   refused (one ``stamp_s = 1e308`` used to shadow every real state after it), and an
   emergency is planned once per ``emergency_id``.
@@ -102,6 +108,13 @@ class PlannerNode(LifecycleNode):
         self.traffic_replan_interval_s = declare(self, "traffic_replan_interval_s", 10.0,
                                                  "Least time between two replans for traffic, s",
                                                  min_value=1.0, max_value=600.0)
+        self.coverage_table = declare(self, "coverage_table", "",
+                                      "Path of a route's aclm-coverage Parquet table: its nearest sample's site is "
+                                      "tried first on an emergency (a prior only); empty = none")
+        self.coverage_prior_max_nm = declare(self, "coverage_prior_max_nm", 5.0,
+                                             "A coverage sample farther than this (NM) from the aircraft gives no "
+                                             "prior", min_value=0.1, max_value=100.0)
+        self.coverage_prior: Any = None
         if self.campaign not in ("airspace", "joint"):
             raise ValueError(f"parameter campaign must be 'airspace' or 'joint', got {self.campaign!r}")
 
@@ -169,9 +182,13 @@ class PlannerNode(LifecycleNode):
             from aclm_planner.planning.planner import Planner
 
             self.scenario = load_scenario(self.scenario_name)
+            if self.coverage_table:
+                from aclm_planner.coverage.prior import CoveragePrior
+
+                self.coverage_prior = CoveragePrior.load(self.coverage_table, self.coverage_prior_max_nm)
             self.planner = Planner(self.scenario, airframe=self.airframe_name, campaign=self.campaign)
         except Exception as exc:  # noqa: BLE001 - any load failure is reported, node stays unconfigured
-            self.planner = self.scenario = None  # nothing half-built stays behind
+            self.planner = self.scenario = self.coverage_prior = None  # nothing half-built stays behind
             self.get_logger().error(f"configure failed: {exc}")
             self._publish_status(PlanPhase.FAILED, PlanErrorCode.SCENARIO_NOT_LOADED, f"configure failed: {exc}")
             self.state.set("unconfigured", False, f"configure failed: {exc}", PlanErrorCode.SCENARIO_NOT_LOADED)
@@ -407,11 +424,15 @@ class PlannerNode(LifecycleNode):
                                      elapsed_s=time.monotonic() - t0)
 
         picture, traffic_note = self.traffic.picture(self.planner, inputs.stamp_s)
+        prior = None
+        if self.coverage_prior is not None:
+            st = inputs.state
+            prior = self.coverage_prior.nearest(st.lat_deg, st.lon_deg, st.alt_ft)
         try:
             result = self.planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
                                        should_cancel=job.cancel.is_set, runways=job.runways,
                                        on_provisional=on_provisional if job.runways is None else None,
-                                       traffic=picture)
+                                       traffic=picture, site_prior=prior.site_label if prior is not None else None)
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
             if self._finish_job(job):
@@ -419,17 +440,20 @@ class PlannerNode(LifecycleNode):
                                      plan_id=job.final_id)
             return
         elapsed = time.monotonic() - t0
+        extra = {}
+        if self.coverage_prior is not None:
+            extra["site_prior"] = _prior_status(prior, result, self.coverage_prior_max_nm)
         if result.chosen is None:
             if self._finish_job(job):
                 self._publish_status(PlanPhase.FAILED, PlanErrorCode(int(result.error_code)), result.message,
-                                     emergency_id, elapsed_s=elapsed, plan_id=job.final_id)
+                                     emergency_id, elapsed_s=elapsed, plan_id=job.final_id, **extra)
                 self._set_diag("warn", f"last emergency failed: {result.message}")
             return
         if self._publish_plan_if_current(job, result, provisional=False, finish=True):
             traffic_text = f"; traffic: {result.traffic.reason}" if result.traffic is not None else \
                 f"; {traffic_note}"
             self._publish_status(PlanPhase.FINAL, PlanErrorCode.NONE, result.message + traffic_text, emergency_id,
-                                 progress=1.0, plan_id=job.final_id, elapsed_s=elapsed)
+                                 progress=1.0, plan_id=job.final_id, elapsed_s=elapsed, **extra)
             self._flown = FlownPlan(result.chosen.path, inputs.stamp_s,
                                     self.planner.glide(inputs.wind).ground_speed_kt,
                                     result.traffic is None or result.traffic.minima_kept, emergency_id)
@@ -511,6 +535,18 @@ class PlannerNode(LifecycleNode):
         payload = make("plan_status", stamp_s=time.time(), emergency_id=emergency_id, phase=PlanPhase(phase).value,
                        error_code=int(code), error_name=code.name, error_msg=message[:2000], **extra)
         publish_if_alive(self, self.status_pub, encode(payload))
+
+
+def _prior_status(prior: Any, result: Any, max_nm: float) -> dict:
+    """The ``site_prior`` field of the final status: the planner's report of the prior, or why there was none."""
+    if prior is None:
+        return {"site": "", "reachable": False, "agreed": False,
+                "detail": f"no reachable coverage sample within {max_nm:g} NM"}
+    where = {"sample": prior.sample, "distance_nm": round(prior.distance_nm, 3)}
+    if result.prior is None:  # the planner stopped before ranking sites (bad state, prohibited start, ...)
+        return {"site": prior.site_label, "reachable": False, "agreed": False, **where,
+                "detail": f"not applied: {result.message}"[:200]}
+    return {**result.prior, **where}
 
 
 def main(args: list[str] | None = None) -> None:

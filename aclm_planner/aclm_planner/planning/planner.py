@@ -187,7 +187,7 @@ class Planner:
              should_cancel: Callable[[], bool] | None = None,
              on_provisional: Callable[[PlanResult], None] | None = None,
              runways: Sequence[RunwayEnd] | None = None,
-             traffic: TrafficPicture | None = None) -> PlanResult:
+             traffic: TrafficPicture | None = None, site_prior: str | None = None) -> PlanResult:
         """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises.
 
         ``runways`` restricts this call to those runway ends (default: all of ``self.runways``), e.g.
@@ -195,15 +195,21 @@ class Planner:
         ``traffic``: live traffic in the scenario's local frame with t = 0 at ``state``
         (:meth:`traffic_picture`); its separation cost joins the search and the choice, the
         validator checks the hard minimum, and the result's ``traffic`` reports the separation.
+        ``site_prior``: a runway-end label (e.g. a coverage table's precomputed site) tried first
+        when the live ranking finds it reachable - a prior only: the live ranking decides which
+        sites exist, and the plan is made and validated from the live state. With a prior, the
+        site tried first (and the Dubins fallback's site) is the prior's; ``outcome`` stays relative
+        to the live ranking. ``result.prior`` reports it: site, reachable, live_best, agreed (the
+        prior is the live ranking's best site), chosen.
         """
         t0 = time.perf_counter()
         sites = self.runways if runways is None else list(runways)
         try:
-            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, sites, traffic)
+            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, sites, traffic, site_prior)
             if traffic is not None and len(traffic) and res.chosen is None and res.outcome is not None \
                     and res.error_code not in _NOT_TRAFFIC_FAILURES:
                 res = self._without_traffic(state, wind, deadline_s, should_cancel, on_provisional, t0, sites,
-                                            traffic, res)
+                                            traffic, res, site_prior)
         except Exception as exc:  # the last line of defence: a status, never an exception
             res = PlanResult(None, PlanErrorCode.UNKNOWN, f"internal planner error: {type(exc).__name__}: {exc}")
         res.planning_time_s = time.perf_counter() - t0
@@ -211,11 +217,11 @@ class Planner:
         return res
 
     def _without_traffic(self, state, wind, deadline_s, should_cancel, on_provisional, t0, runways, traffic,
-                         refused):
+                         refused, site_prior=None):
         """No plan keeps the hard traffic minimum: plan as if there were no traffic (same deadline,
         counted from the first call: the Dubins baseline comes in milliseconds) rather than leave the
         aircraft without a plan; the result says so and gives that plan's separation."""
-        res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, runways, None)
+        res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, runways, None, site_prior)
         if res.chosen is None or res.chosen.path is None:
             res.traffic = refused.traffic
             return res
@@ -231,7 +237,8 @@ class Planner:
         in this planner's frame (``kwargs``: ``errors``, ``minima``)."""
         return TrafficPicture.from_tracks(list(tracks), self.scenario.frame.to_local, t_ref_s, **kwargs)
 
-    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0, runways, traffic=None) -> PlanResult:
+    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0, runways, traffic=None,
+              site_prior=None) -> PlanResult:
         try:
             lat, lon, alt, crs = AircraftState.of(state)
         except (TypeError, ValueError) as exc:
@@ -268,6 +275,9 @@ class Planner:
             return PlanResult(PlanOutcome.UNREACHABLE, PlanErrorCode.NO_REACHABLE_SITE,
                               f"{ranking.message}; every site: " + "; ".join(f"{lab} {why}" for lab, why in dropped),
                               dropped=dropped)
+        prior = _apply_prior(ranking, site_prior)
+        if prior is not None:
+            ranking = prior.ranking
         ev = RiskEvaluator(self.scenario, glide.ground_speed_kt,
                            traffic=None if traffic is None else TrafficCost(traffic))
         start = (lat, lon, alt, crs)
@@ -277,7 +287,7 @@ class Planner:
         on_provisional = _guarded(on_provisional, callback_errors)
         if baseline is not None and baseline.valid and on_provisional is not None:
             base_site = ranking.ranked[base_k]
-            on_provisional(PlanResult(PlanOutcome.BEST_SITE if base_k == 0 else PlanOutcome.ALTERNATE_SITE,
+            on_provisional(PlanResult(_site_outcome(base_site),
                                       PlanErrorCode.NONE, "provisional Dubins baseline",
                                       chosen=baseline, baseline=baseline, site=base_site,
                                       method_reason="provisional: the Dubins baseline while the search runs",
@@ -351,6 +361,8 @@ class Planner:
         res.trace, res.dropped = improve.trace, dropped
         if traffic is not None:
             res.traffic = traffic_verdict(res, traffic)
+        if prior is not None:
+            res.prior = prior.report(res)
         if callback_errors:  # reported, never silently dropped; the plan itself is unaffected
             res.message += f"; {len(callback_errors)} on_provisional call(s) raised, first: {callback_errors[0]}"
         return res
@@ -412,7 +424,7 @@ class Planner:
             cands = [c for c in (found, dub) if c is not None and c.valid and math.isfinite(c.risk.objective(obj))]
             chosen = min(cands, key=lambda c: (c.risk.objective(obj), c.method != "search"))
             other = next((c for c in cands if c is not chosen), None)
-            outcome = PlanOutcome.BEST_SITE if found_k == 0 else PlanOutcome.ALTERNATE_SITE
+            outcome = _site_outcome(site)
             name = ("sigma_t" if obj == "joint" else "sigma_a") + (" + traffic cost" if ev.traffic is not None
                                                                     and len(ev.traffic) else "")
             why = (f"{chosen.method} has the lower {name} ({chosen.risk.objective(obj):.2f} s vs "
@@ -584,12 +596,44 @@ class _Improver:
             self.published = obj
             self.trace.append((time.perf_counter() - self.t0, "search", obj))
             if self.on_provisional is not None:
-                outcome = PlanOutcome.BEST_SITE if site.rank in (None, 1) else PlanOutcome.ALTERNATE_SITE
+                outcome = _site_outcome(site)
                 why = f"provisional: search plan {obj:.2f} s, better than every earlier plan"
                 self.on_provisional(PlanResult(outcome, PlanErrorCode.NONE, why, chosen=cand,
                                                alternative=self.baseline, baseline=self.baseline, search=cand,
                                                site=site, method_reason=why,
                                                planning_time_s=time.perf_counter() - self.t0, wind=self.glide.wind))
+
+
+def _site_outcome(site) -> PlanOutcome:
+    """BEST_SITE for the live ranking's first site (rank 1), else ALTERNATE_SITE - also when a
+    site prior made another site the first one tried."""
+    return PlanOutcome.BEST_SITE if getattr(site, "rank", None) in (None, 1) else PlanOutcome.ALTERNATE_SITE
+
+
+@dataclass
+class _Prior:
+    """A site prior applied to one ranking (``Planner.plan(site_prior=...)``)."""
+
+    label: str
+    live_best: str  # the live ranking's best site, before the prior
+    reachable: bool  # the prior's site is among the live reachable sites
+    ranking: object  # the ranking with the prior's site moved first
+
+    def report(self, res: PlanResult) -> dict:
+        chosen = res.site.label if res.valid and res.site is not None else ""
+        return {"site": self.label, "reachable": self.reachable, "live_best": self.live_best,
+                "agreed": self.label == self.live_best, "chosen": chosen}
+
+
+def _apply_prior(ranking, label: str | None) -> _Prior | None:
+    """The ranking with the site labelled ``label`` tried first, if it is reachable (else unchanged)."""
+    if not label:
+        return None
+    ranked = list(ranking.ranked)
+    k = next((i for i, s in enumerate(ranked) if s.label == label), None)
+    if k is not None:
+        ranked.insert(0, ranked.pop(k))
+    return _Prior(label, ranking.ranked[0].label, k is not None, replace(ranking, ranked=ranked))
 
 
 def _selection_risk(ev: RiskEvaluator, campaign: str) -> Callable:

@@ -161,6 +161,8 @@ class PlanResult:
     dropped: list[tuple[str, str]] = field(default_factory=list)
     #: separation from live traffic (None when planned without a traffic picture)
     traffic: TrafficVerdict | None = None
+    #: the site prior's report when one was given: site, reachable, live_best, agreed, chosen
+    prior: dict | None = None
 
     @property
     def valid(self) -> bool:
