@@ -6,7 +6,9 @@ per condition, in its report). A run counts as:
 - ``complete``: the hand-off reached DONE (upload accepted or verified, item made current);
 - ``clean_failure``: it failed and said so, with what the vehicle holds;
 - ``erased_complete``: MAVSDK had received the whole mission, and a MISSION_CLEAR_ALL went
-  through the proxy afterwards (the defect of issue 12; must be 0).
+  through the proxy afterwards (the defect of issue 12; must be 0);
+- ``vehicle_received_all``: MAVSDK reported an incoming mission equal, item by item, to the
+  one sent (:func:`~aclm_planner.mavlink.download.mission_differences`), not merely as long.
 """
 from __future__ import annotations
 
@@ -20,8 +22,10 @@ from lossy_udp_proxy import LossyUdpProxy
 from test_mavlink_mission import HEADING_DEG, THRESHOLD, _offset
 
 from aclm_msgs_json import make
+from aclm_planner.mavlink.download import mission_differences
 from aclm_planner.mavlink.handoff import HandoffConfig
 from aclm_planner.mavlink.link import handoff_plan, open_link
+from aclm_planner.mavlink.mission import MissionItem, plan_to_mission
 
 CONDITIONS = {
     "loss20": dict(drop=0.2),
@@ -83,13 +87,14 @@ def one_run(condition: str, run: int, plan: dict, *, seed: int) -> RunResult:
     sdk = mavsdk.Mavsdk(mavsdk.Configuration.create_with_component_type(mavsdk.ComponentType.AUTOPILOT))
     assert sdk.add_any_connection(f"udpin://127.0.0.1:{port}") == mavsdk.ConnectionResult.SUCCESS
     server = MissionRawServer(sdk.server_component())
-    from aclm_planner.mavlink.mission import plan_to_mission
-
-    n_items = len(plan_to_mission(plan))
+    sent = plan_to_mission(plan)
     state = {"complete_at": None, "lock": threading.Lock()}
+    fields = ("seq", "command", "frame", "current", "autocontinue", "param1", "param2", "param3", "param4",
+              "x", "y", "z", "mission_type")
 
     def on_mission(result, mission_plan, _):
-        if result == MissionRawServerResult.SUCCESS and len(mission_plan.mission_items) == n_items:
+        held = [MissionItem(**{f: getattr(it, f) for f in fields}) for it in mission_plan.mission_items]
+        if result == MissionRawServerResult.SUCCESS and not mission_differences(sent, held, skip_home=False):
             with state["lock"]:
                 state["complete_at"] = state["complete_at"] or time.monotonic()
 

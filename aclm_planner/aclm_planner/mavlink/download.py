@@ -10,29 +10,42 @@ landing plan. Protocol (https://mavlink.io/en/services/mission.html#download_mis
          ◀── MISSION_ITEM_INT(seq)
     GCS  MISSION_ACK(ACCEPTED) ─────────▶
 
-Each wait has a deadline of ``step_timeout_s``; on timeout the pending request is re-sent, at
-most ``retries`` times in a row (progress resets the count). When the items stop coming the
-vehicle may have abandoned its side of the transfer (MAVSDK gives up after its own retries and
-then ignores item requests), so the download starts again from ``MISSION_REQUEST_LIST``, at
-most ``restarts`` times. An item of the wrong ``seq`` (a duplicate or a late copy) is ignored,
-except that a second copy of the last item received means the vehicle timed out waiting for
-our next request (it was lost): that request is sent again at once, which costs the vehicle
-no extra retry.
+Timing, chosen against how a vehicle serves a download. MAVSDK's MissionRawServer (4.1) waits
+0.5 s for each request and counts every such timeout *and* every repeated request of an item
+against one budget of 5; when it is spent it abandons the transfer and ignores further
+requests until a new ``MISSION_REQUEST_LIST``. A GCS that re-requests every 1 s spends two or
+three of those five on each lost round trip, and 52 items through a 20 %-loss link then
+almost never come back whole. So:
+
+- a missing item is re-requested every ``request_interval_s`` (:data:`REQUEST_INTERVAL_S`,
+  shorter than the vehicle's own 0.5 s), so a lost round trip costs the vehicle one retry,
+  not three; ``MISSION_REQUEST_LIST`` likewise until the count arrives (a vehicle already
+  serving the download ignores the repeat);
+- after ``retries`` re-requests in a row without progress the vehicle has given up: the GCS
+  stays quiet for ``restart_wait_s`` (so the vehicle's abandoned transfer has surely ended)
+  and starts again from ``MISSION_REQUEST_LIST``;
+- a ``MISSION_COUNT`` that arrives while the download is stalled is a fresh transfer by the
+  vehicle: it starts again from item 0;
+- the whole read-back has one deadline, ``deadline_s``; it fails only when that has passed.
+
+An item of the wrong ``seq`` (a duplicate or a late copy) is ignored.
 ``ok`` once every item has arrived; ``items`` is the mission as the vehicle holds it.
 """
 from __future__ import annotations
 
 from aclm_planner.mavlink.mission import MissionItem
-from aclm_planner.mavlink.protocol import MAVLINK, Exchange, Message
+from aclm_planner.mavlink.protocol import MAVLINK, Message, RetryingExchange
 
 __all__ = ["MissionDownload", "mission_differences"]
 
-#: Seconds between re-sent requests when nothing arrives. A vehicle counts every repeated
-#: request of an item against a small retry budget (MAVSDK: about 5, its own timeouts
-#: included) and abandons the download when it is spent, so the GCS must not ask too often.
-REQUEST_TIMEOUT_S = 1.0
-#: Re-sent requests in a row before a restart from MISSION_REQUEST_LIST.
-REQUEST_RETRIES = 4
+#: Seconds between re-sent requests when nothing arrives (below MAVSDK's 0.5 s item timeout).
+REQUEST_INTERVAL_S = 0.25
+#: Re-sent requests in a row without progress before the vehicle is taken to have given up.
+REQUEST_RETRIES = 6
+#: Quiet seconds after the last unanswered request before a restart from MISSION_REQUEST_LIST.
+RESTART_WAIT_S = 1.5
+#: Seconds the whole read-back may take, restarts included.
+READ_BACK_DEADLINE_S = 40.0
 #: Tolerance on float fields compared after a round trip through float32 (params, z in metres).
 FLOAT_TOL = 1e-3
 
@@ -41,19 +54,20 @@ def _for_mission(msg: Message) -> bool:
     return int(getattr(msg, "mission_type", 0)) == MAVLINK.MAV_MISSION_TYPE_MISSION
 
 
-class MissionDownload(Exchange):
-    """Read the vehicle's mission (``mission_type`` MISSION) item by item."""
+class MissionDownload(RetryingExchange):
+    """Read the vehicle's mission (``mission_type`` MISSION) item by item; see the module docstring."""
 
-    def __init__(self, target_system: int, target_component: int, *, step_timeout_s: float = REQUEST_TIMEOUT_S,
-                 retries: int = REQUEST_RETRIES, restarts: int = 5):
-        super().__init__()
+    def __init__(self, target_system: int, target_component: int, *,
+                 request_interval_s: float = REQUEST_INTERVAL_S, retries: int = REQUEST_RETRIES,
+                 restart_wait_s: float = RESTART_WAIT_S, deadline_s: float = READ_BACK_DEADLINE_S):
+        super().__init__(timeout_s=request_interval_s, retries=retries)
         self.target_system, self.target_component = target_system, target_component
-        self.step_timeout_s, self.retries = step_timeout_s, retries
-        self.restarts, self.restarts_used = restarts, 0
+        self.restart_wait_s, self.deadline_s = restart_wait_s, deadline_s
+        self.restarts_used = 0
         self.count: int | None = None
         self.items: list[MissionItem] = []
-        self.retries_used = 0
-        self._deadline = 0.0
+        self._waiting_to_restart = False
+        self._give_up_at = float("inf")
 
     def _request(self) -> Message:
         if self.count is None:
@@ -67,46 +81,48 @@ class MissionDownload(Exchange):
                                                    MAVLINK.MAV_MISSION_ACCEPTED, MAVLINK.MAV_MISSION_TYPE_MISSION)
 
     def start(self, now_s: float) -> list[Message]:
-        self._deadline = now_s + self.step_timeout_s
+        self._give_up_at = now_s + self.deadline_s
+        self._arm(now_s)
         return [self._request()]
 
     def on_message(self, msg: Message, now_s: float) -> list[Message]:
         if self.finished or not _for_mission(msg):
             return []
         kind = msg.get_type()
-        if kind == "MISSION_COUNT" and self.count is None:
-            self.count = int(msg.count)
-        elif kind == "MISSION_ITEM_INT" and self.count is not None and int(msg.seq) == len(self.items):
+        if kind == "MISSION_COUNT" and (self.count is None or self.retries_used > 0 or self._waiting_to_restart):
+            # the first count, or a fresh transfer by the vehicle while ours was stalled
+            self.count, self.items, self._waiting_to_restart = int(msg.count), [], False
+        elif kind == "MISSION_ITEM_INT" and self.count is not None and int(msg.seq) == len(self.items) \
+                and not self._waiting_to_restart:
             self.items.append(MissionItem.from_message(msg))
-        elif kind == "MISSION_ITEM_INT" and self.items and int(msg.seq) == len(self.items) - 1 \
-                and len(self.items) < (self.count or 0):
-            return [self._request()]  # the vehicle re-sent the last item: our request was lost
-        elif kind == "MISSION_COUNT" and self.count is not None and not self.items:
-            return [self._request()]  # our first item request was lost and the vehicle re-sent the count
         else:
             return []
-        self.retries_used = 0
-        self._deadline = now_s + self.step_timeout_s
+        self._progress(now_s)
         if len(self.items) == self.count:
-            self._finish(True, "MAV_MISSION_ACCEPTED", f"read back {self.count} items")
+            self._finish(True, "MAV_MISSION_ACCEPTED", f"read back {self.count} items"
+                         + (f" ({self.restarts_used} restarts)" if self.restarts_used else ""))
             return [self._ack()]
         return [self._request()]
 
     def on_tick(self, now_s: float) -> list[Message]:
-        if self.finished or now_s < self._deadline:
-            return []
-        if self.retries_used >= self.retries:
-            if self.count is not None and self.restarts_used < self.restarts:
-                self.restarts_used += 1  # start over: the vehicle may have dropped the transfer
-                self.count, self.items, self.retries_used = None, [], 0
-                self._deadline = now_s + self.step_timeout_s
-                return [self._request()]
+        if not self.finished and now_s >= self._give_up_at:
             got = "no MISSION_COUNT" if self.count is None else f"{len(self.items)} of {self.count} items"
-            self._finish(False, "TIMEOUT", f"mission read-back timed out after {self.retries + 1} tries and "
+            self._finish(False, "TIMEOUT", f"mission read-back timed out after {self.deadline_s:.0f} s and "
                          f"{self.restarts_used} restarts ({got})")
             return []
-        self.retries_used += 1
-        self._deadline = now_s + self.step_timeout_s
+        return super().on_tick(now_s)
+
+    def _resend(self, now_s: float) -> list[Message]:
+        return [self._request()]
+
+    def _give_up(self, now_s: float) -> list[Message]:
+        if not self._waiting_to_restart:  # the vehicle has given up: let its transfer end first
+            self._waiting_to_restart = True
+            self._arm(now_s, self.restart_wait_s)
+            return []
+        self.restarts_used += 1
+        self.count, self.items, self._waiting_to_restart = None, [], False
+        self._progress(now_s)
         return [self._request()]
 
 

@@ -33,7 +33,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from aclm_msgs_json.error_codes import HandoffStep
-from aclm_planner.mavlink.download import REQUEST_TIMEOUT_S, MissionDownload, mission_differences
+from aclm_planner.mavlink.download import READ_BACK_DEADLINE_S, MissionDownload, mission_differences
 from aclm_planner.mavlink.heartbeat import WaitHeartbeat
 from aclm_planner.mavlink.mission import FIRST_FLOWN_SEQ, MissionItem
 from aclm_planner.mavlink.mode import ARDUPLANE_MODE_AUTO, SetMissionCurrent, SetModeAuto
@@ -65,6 +65,8 @@ class HandoffConfig:
     wait_heartbeat: bool = True
     clear_on_failure: bool = True
     verify_on_lost_ack: bool = True
+    #: Seconds the read-back after a lost final MISSION_ACK may take (restarts included).
+    verify_deadline_s: float = READ_BACK_DEADLINE_S
     #: Whole uploads (from MISSION_COUNT) tried when the vehicle stops requesting items.
     upload_attempts: int = 3
     set_current: bool = True
@@ -189,8 +191,7 @@ class Handoff(Exchange):
             if ex.failed_step == "ack" and ex.result == "TIMEOUT" and c.verify_on_lost_ack:
                 self.vehicle_mission = "possibly_partial"
                 return out + self._enter(HandoffStep.VERIFYING, MissionDownload(
-                    c.target_system, c.target_component, step_timeout_s=min(c.step_timeout_s, REQUEST_TIMEOUT_S),
-                    retries=c.retries),
+                    c.target_system, c.target_component, deadline_s=c.verify_deadline_s),
                     now_s, "no MISSION_ACK after the last item: reading the mission back")
             if ex.transfer_started or self._stored_before:
                 self.vehicle_mission = "possibly_partial"

@@ -5,8 +5,8 @@ from aclm_planner.mavlink.protocol import (
     MAVLINK,
     STEP_RETRIES,
     STEP_TIMEOUT_S,
-    Exchange,
     Message,
+    RetryingExchange,
     enum_name,
 )
 
@@ -33,21 +33,19 @@ def vehicle_heartbeat(custom_mode: int, *, armed: bool = True,
                                              MAVLINK.MAV_STATE_ACTIVE, 3)
 
 
-class WaitHeartbeat(Exchange):
+class WaitHeartbeat(RetryingExchange):
     """Send GCS heartbeats every ``timeout_s`` until a vehicle (non-GCS) heartbeat arrives.
 
     ``custom_mode`` and ``autopilot`` of the vehicle are kept once it answers.
     """
 
     def __init__(self, *, timeout_s: float = STEP_TIMEOUT_S, retries: int = STEP_RETRIES):
-        super().__init__()
-        self.timeout_s, self.retries, self.tries = timeout_s, retries, 0
+        super().__init__(timeout_s=timeout_s, retries=retries)
         self.custom_mode: int | None = None
         self.autopilot: int | None = None
-        self._deadline = 0.0
 
     def start(self, now_s: float) -> list[Message]:
-        self._deadline = now_s + self.timeout_s
+        self._arm(now_s)
         return [gcs_heartbeat()]
 
     def on_message(self, msg: Message, now_s: float) -> list[Message]:
@@ -58,13 +56,10 @@ class WaitHeartbeat(Exchange):
                      f"{enum_name('MAV_AUTOPILOT', self.autopilot)}, custom_mode {self.custom_mode})")
         return []
 
-    def on_tick(self, now_s: float) -> list[Message]:
-        if self.finished or now_s < self._deadline:
-            return []
-        if self.tries >= self.retries:
-            self._finish(False, "TIMEOUT", f"no vehicle heartbeat after {self.retries + 1} tries "
-                         f"({(self.retries + 1) * self.timeout_s:.1f} s)")
-            return []
-        self.tries += 1
-        self._deadline = now_s + self.timeout_s
+    def _resend(self, now_s: float) -> list[Message]:
         return [gcs_heartbeat()]
+
+    def _give_up(self, now_s: float) -> list[Message]:
+        self._finish(False, "TIMEOUT", f"no vehicle heartbeat after {self.retries + 1} tries "
+                     f"({(self.retries + 1) * self.timeout_s:.1f} s)")
+        return []

@@ -21,6 +21,7 @@ from aclm_planner.mavlink.protocol import (
     MAVLINK,
     Exchange,
     Message,
+    RetryingExchange,
     command_result_name,
     enum_name,
 )
@@ -31,26 +32,28 @@ ARDUPLANE_MODE_AUTO = 10
 __all__ = ["ARDUPLANE_MODE_AUTO", "CommandLong", "SetMissionCurrent", "SetModeAuto"]
 
 
-class CommandLong(Exchange):
-    """Send ``COMMAND_LONG(command, params)`` until a matching ``COMMAND_ACK`` arrives."""
+class CommandLong(RetryingExchange):
+    """Send ``COMMAND_LONG(command, params)`` until a matching ``COMMAND_ACK`` arrives.
+
+    Each re-send carries ``confirmation`` = the number of re-sends so far (MAVLink command
+    protocol), i.e. :attr:`retries_used`.
+    """
 
     def __init__(self, target_system: int, target_component: int, command: int,
                  params: tuple[float, ...], *, timeout_s: float = COMMAND_TIMEOUT_S,
                  retries: int = COMMAND_RETRIES):
-        super().__init__()
+        super().__init__(timeout_s=timeout_s, retries=retries)
         self.target_system, self.target_component = target_system, target_component
         self.command = command
         self.params = tuple(float(p) for p in params) + (0.0,) * (7 - len(params))
-        self.timeout_s, self.retries = timeout_s, retries
-        self.confirmation = 0
-        self._deadline = 0.0
 
     def _msg(self) -> Message:
         return MAVLINK.MAVLink_command_long_message(
-            self.target_system, self.target_component, self.command, self.confirmation, *self.params)
+            self.target_system, self.target_component, self.command, min(self.retries_used, 255),
+            *self.params)
 
     def start(self, now_s: float) -> list[Message]:
-        self._deadline = now_s + self.timeout_s
+        self._arm(now_s)
         return [self._msg()]
 
     def on_message(self, msg: Message, now_s: float) -> list[Message]:
@@ -58,36 +61,31 @@ class CommandLong(Exchange):
             return []
         name = command_result_name(msg.result)
         if int(msg.result) == MAVLINK.MAV_RESULT_IN_PROGRESS:
-            self._deadline = now_s + self.timeout_s
+            self._arm(now_s)  # the vehicle is working on it: wait again, without a re-send
             return []
         self._finish(int(msg.result) == MAVLINK.MAV_RESULT_ACCEPTED, name,
                      f"{enum_name('MAV_CMD', self.command)}: {name}")
         return []
 
-    def on_tick(self, now_s: float) -> list[Message]:
-        if self.finished or now_s < self._deadline:
-            return []
-        if self.confirmation >= self.retries:
-            self._finish(False, "TIMEOUT", f"no COMMAND_ACK for {enum_name('MAV_CMD', self.command)}"
-                         f" after {self.retries + 1} tries")
-            return []
-        self.confirmation += 1
-        self._deadline = now_s + self.timeout_s
+    def _resend(self, now_s: float) -> list[Message]:
         return [self._msg()]
 
+    def _give_up(self, now_s: float) -> list[Message]:
+        self._finish(False, "TIMEOUT", f"no COMMAND_ACK for {enum_name('MAV_CMD', self.command)}"
+                     f" after {self.retries + 1} tries")
+        return []
 
-class _SendUntil(Exchange):
+
+class _SendUntil(RetryingExchange):
     """Send ``build()`` every ``timeout_s`` until ``confirmed(msg)`` is true for a received message."""
 
     def __init__(self, label: str, build: Callable[[], Message], confirmed: Callable[[Message], bool],
                  *, timeout_s: float, retries: int):
-        super().__init__()
+        super().__init__(timeout_s=timeout_s, retries=retries)
         self.label, self.build, self.confirmed = label, build, confirmed
-        self.timeout_s, self.retries, self.tries = timeout_s, retries, 0
-        self._deadline = 0.0
 
     def start(self, now_s: float) -> list[Message]:
-        self._deadline = now_s + self.timeout_s
+        self._arm(now_s)
         return [self.build()]
 
     def on_message(self, msg: Message, now_s: float) -> list[Message]:
@@ -95,15 +93,12 @@ class _SendUntil(Exchange):
             self._finish(True, "CONFIRMED", f"{self.label} confirmed")
         return []
 
-    def on_tick(self, now_s: float) -> list[Message]:
-        if self.finished or now_s < self._deadline:
-            return []
-        if self.tries >= self.retries:
-            self._finish(False, "TIMEOUT", f"{self.label} not confirmed after {self.retries + 1} tries")
-            return []
-        self.tries += 1
-        self._deadline = now_s + self.timeout_s
+    def _resend(self, now_s: float) -> list[Message]:
         return [self.build()]
+
+    def _give_up(self, now_s: float) -> list[Message]:
+        self._finish(False, "TIMEOUT", f"{self.label} not confirmed after {self.retries + 1} tries")
+        return []
 
 
 class _WithFallback(Exchange):

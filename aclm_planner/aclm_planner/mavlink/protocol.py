@@ -67,3 +67,51 @@ class Exchange:
 
     def _finish(self, ok: bool, result: str, detail: str) -> None:
         self.finished, self.ok, self.result, self.detail = True, ok, result, detail
+
+
+class RetryingExchange(Exchange):
+    """The one timeout/retry loop of every exchange here (MAVROS keeps a single timeout handler too).
+
+    A subclass sends its first message in ``start``, calls :meth:`_arm` whenever it starts
+    waiting and :meth:`_progress` whenever the peer moved the exchange forward. When
+    ``timeout_s`` passes without either, :meth:`_resend` says what to send again, at most
+    :meth:`_retry_limit` times in a row; after that :meth:`_give_up` ends the exchange (or
+    restarts it and returns what to send).
+
+    Counters: ``retries_used`` re-sends since the last progress, ``resends`` re-sends in all.
+    """
+
+    def __init__(self, *, timeout_s: float, retries: int) -> None:
+        super().__init__()
+        self.timeout_s, self.retries = timeout_s, retries
+        self.retries_used = 0
+        self.resends = 0
+        self._deadline = float("inf")  # nothing to wait for before start()
+
+    def _arm(self, now_s: float, timeout_s: float | None = None) -> None:
+        """Wait ``timeout_s`` (default :attr:`timeout_s`) from ``now_s`` for the next answer."""
+        self._deadline = now_s + (self.timeout_s if timeout_s is None else timeout_s)
+
+    def _progress(self, now_s: float) -> None:
+        """The peer answered: the retry count starts again and the wait is re-armed."""
+        self.retries_used = 0
+        self._arm(now_s)
+
+    def _retry_limit(self) -> int:
+        return self.retries
+
+    def _resend(self, now_s: float) -> list[Message]:
+        raise NotImplementedError
+
+    def _give_up(self, now_s: float) -> list[Message]:
+        raise NotImplementedError
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        if self.finished or now_s < self._deadline:
+            return []
+        if self.retries_used >= self._retry_limit():
+            return self._give_up(now_s)
+        self.retries_used += 1
+        self.resends += 1
+        self._arm(now_s)
+        return self._resend(now_s)

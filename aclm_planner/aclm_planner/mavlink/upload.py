@@ -33,8 +33,8 @@ from aclm_planner.mavlink.protocol import (
     MAVLINK,
     STEP_RETRIES,
     STEP_TIMEOUT_S,
-    Exchange,
     Message,
+    RetryingExchange,
     mission_result_name,
 )
 
@@ -63,7 +63,7 @@ def _for_mission(msg: Message) -> bool:
     return int(getattr(msg, "mission_type", 0)) == MAVLINK.MAV_MISSION_TYPE_MISSION
 
 
-class MissionUpload(Exchange):
+class MissionUpload(RetryingExchange):
     """Upload ``items`` (``seq`` 0..n-1) to ``target_system``/``target_component``.
 
     Parameters
@@ -79,7 +79,7 @@ class MissionUpload(Exchange):
 
     def __init__(self, items: list[MissionItem], target_system: int, target_component: int, *,
                  step_timeout_s: float = STEP_TIMEOUT_S, retries: int = STEP_RETRIES):
-        super().__init__()
+        super().__init__(timeout_s=step_timeout_s, retries=retries)
         if not items:
             raise ValueError("an upload needs at least one item (count 0 would clear)")
         if [it.seq for it in items] != list(range(len(items))):
@@ -88,19 +88,15 @@ class MissionUpload(Exchange):
         self.target_system = target_system
         self.target_component = target_component
         self.step_timeout_s = step_timeout_s
-        self.retries = retries
         self.state = UploadState.IDLE
         self.sent: set[int] = set()
         self.last_sent = -1
         self.highest_requested = -1
-        self.retries_used = 0
-        self.resends = 0
         self.seq_errors = 0
         self.warnings: list[str] = []
         self.failed_step = ""
         self.failed_seq = -1
         self.transfer_started = False
-        self._deadline = 0.0
 
     # -- public progress -------------------------------------------------------------------
     @property
@@ -115,7 +111,7 @@ class MissionUpload(Exchange):
     # -- exchange --------------------------------------------------------------------------
     def start(self, now_s: float) -> list[Message]:
         self.state = UploadState.SEND_COUNT
-        self._deadline = now_s + self.step_timeout_s
+        self._arm(now_s)
         return [self._count_msg()]
 
     def on_message(self, msg: Message, now_s: float) -> list[Message]:
@@ -128,19 +124,17 @@ class MissionUpload(Exchange):
             self._on_ack(int(msg.type), now_s)
         return []
 
-    def on_tick(self, now_s: float) -> list[Message]:
-        if self.finished or self.state == UploadState.IDLE or now_s < self._deadline:
-            return []
-        limit = min(self.retries, ACK_RETRIES) if self.state == UploadState.WAIT_ACK else self.retries
-        if self.retries_used >= limit:
-            self._timeout_failure()
-            return []
-        self.retries_used += 1
-        self.resends += 1
-        self._deadline = now_s + self.step_timeout_s
+    def _retry_limit(self) -> int:
+        return min(self.retries, ACK_RETRIES) if self.state == UploadState.WAIT_ACK else self.retries
+
+    def _resend(self, now_s: float) -> list[Message]:
         if self.state == UploadState.SEND_COUNT:
             return [self._count_msg()]
         return [self._item_msg(self.last_sent)]
+
+    def _give_up(self, now_s: float) -> list[Message]:
+        self._timeout_failure()
+        return []
 
     def cancel(self, reason: str) -> list[Message]:
         """Abort (e.g. a newer plan). Tells the vehicle with ``MAV_MISSION_OPERATION_CANCELLED``."""
@@ -176,9 +170,8 @@ class MissionUpload(Exchange):
         self.sent.add(seq)
         self.last_sent = seq
         self.highest_requested = max(self.highest_requested, seq)
-        self.retries_used = 0
         self.state = UploadState.WAIT_ACK if seq == n - 1 else UploadState.SEND_ITEMS
-        self._deadline = now_s + self.step_timeout_s
+        self._progress(now_s)
         return [self._item_msg(seq)]
 
     def _on_ack(self, result: int, now_s: float) -> None:
@@ -200,7 +193,7 @@ class MissionUpload(Exchange):
             self.seq_errors += 1
             if self.seq_errors <= self.retries:
                 self.warnings.append(f"{name} after item {self.last_sent}; waiting for a re-request")
-                self._deadline = now_s + self.step_timeout_s
+                self._arm(now_s)
                 return
         if self.last_sent < 0:
             self._fail_at("count", name, f"vehicle rejected MISSION_COUNT({n}) with {name}")
@@ -229,25 +222,21 @@ class MissionUpload(Exchange):
         self._finish(False, result, detail)
 
 
-class MissionClear(Exchange):
+class MissionClear(RetryingExchange):
     """``MISSION_CLEAR_ALL`` until ``MISSION_ACK``; ``ok`` only for ``MAV_MISSION_ACCEPTED``."""
 
     def __init__(self, target_system: int, target_component: int, *,
                  step_timeout_s: float = STEP_TIMEOUT_S, retries: int = 2):
-        super().__init__()
+        super().__init__(timeout_s=step_timeout_s, retries=retries)
         self.target_system = target_system
         self.target_component = target_component
-        self.step_timeout_s = step_timeout_s
-        self.retries = retries
-        self.retries_used = 0
-        self._deadline = 0.0
 
     def _msg(self) -> Message:
         return MAVLINK.MAVLink_mission_clear_all_message(
             self.target_system, self.target_component, MAVLINK.MAV_MISSION_TYPE_MISSION)
 
     def start(self, now_s: float) -> list[Message]:
-        self._deadline = now_s + self.step_timeout_s
+        self._arm(now_s)
         return [self._msg()]
 
     def on_message(self, msg: Message, now_s: float) -> list[Message]:
@@ -257,13 +246,9 @@ class MissionClear(Exchange):
             self._finish(ok, name, "mission cleared" if ok else f"clear refused: {name}")
         return []
 
-    def on_tick(self, now_s: float) -> list[Message]:
-        if self.finished or now_s < self._deadline:
-            return []
-        if self.retries_used >= self.retries:
-            self._finish(False, "TIMEOUT", f"no MISSION_ACK to MISSION_CLEAR_ALL after "
-                         f"{self.retries + 1} tries")
-            return []
-        self.retries_used += 1
-        self._deadline = now_s + self.step_timeout_s
+    def _resend(self, now_s: float) -> list[Message]:
         return [self._msg()]
+
+    def _give_up(self, now_s: float) -> list[Message]:
+        self._finish(False, "TIMEOUT", f"no MISSION_ACK to MISSION_CLEAR_ALL after {self.retries + 1} tries")
+        return []
