@@ -24,8 +24,13 @@ almost never come back whole. So:
 - after ``retries`` re-requests in a row without progress the vehicle has given up: the GCS
   stays quiet for ``restart_wait_s`` (so the vehicle's abandoned transfer has surely ended)
   and starts again from ``MISSION_REQUEST_LIST``;
-- a ``MISSION_COUNT`` that arrives while the download is stalled is a fresh transfer by the
-  vehicle: it starts again from item 0;
+- a late copy of an old request makes MAVSDK step back and send that old item again; it then
+  ignores requests for anything but the item after it. So the GCS follows the vehicle: a
+  re-request asks for the item after the last one the vehicle sent (an item already held
+  comes back and is answered at once with the next request) until it reaches the first
+  missing item;
+- once the count is known, a ``MISSION_COUNT`` is a late copy, except while waiting to
+  restart, when it is the vehicle starting a fresh transfer;
 - the whole read-back has one deadline, ``deadline_s``; it fails only when that has passed.
 
 An item of the wrong ``seq`` (a duplicate or a late copy) is ignored.
@@ -68,13 +73,16 @@ class MissionDownload(RetryingExchange):
         self.items: list[MissionItem] = []
         self._waiting_to_restart = False
         self._give_up_at = float("inf")
+        self._vehicle_next = 0  # the item after the last one the vehicle sent: all it will serve next
+        self._asked = -1  # seq of the last MISSION_REQUEST_INT sent
 
-    def _request(self) -> Message:
+    def _request(self, seq: int | None = None) -> Message:
         if self.count is None:
             return MAVLINK.MAVLink_mission_request_list_message(
                 self.target_system, self.target_component, MAVLINK.MAV_MISSION_TYPE_MISSION)
+        self._asked = len(self.items) if seq is None else seq
         return MAVLINK.MAVLink_mission_request_int_message(
-            self.target_system, self.target_component, len(self.items), MAVLINK.MAV_MISSION_TYPE_MISSION)
+            self.target_system, self.target_component, self._asked, MAVLINK.MAV_MISSION_TYPE_MISSION)
 
     def _ack(self) -> Message:
         return MAVLINK.MAVLink_mission_ack_message(self.target_system, self.target_component,
@@ -89,11 +97,19 @@ class MissionDownload(RetryingExchange):
         if self.finished or not _for_mission(msg):
             return []
         kind = msg.get_type()
-        if kind == "MISSION_COUNT" and (self.count is None or self.retries_used > 0 or self._waiting_to_restart):
-            # the first count, or a fresh transfer by the vehicle while ours was stalled
-            self.count, self.items, self._waiting_to_restart = int(msg.count), [], False
-        elif kind == "MISSION_ITEM_INT" and self.count is not None and int(msg.seq) == len(self.items) \
-                and not self._waiting_to_restart:
+        if kind == "MISSION_COUNT" and (self.count is None or self._waiting_to_restart):
+            # the first count, or the vehicle's fresh transfer after ours stalled
+            self.count, self.items, self._waiting_to_restart, self._vehicle_next = int(msg.count), [], False, 0
+        elif kind == "MISSION_ITEM_INT" and self.count is not None and not self._waiting_to_restart:
+            seq = int(msg.seq)
+            if not 0 <= seq <= len(self.items):
+                return []
+            self._vehicle_next = seq + 1
+            if seq < len(self.items):  # an item already held
+                if seq != self._asked:
+                    return []  # a late copy; followed at the next re-request if the download stalls
+                self._progress(now_s)  # the vehicle stepped forward on our request: keep walking
+                return [self._request(min(seq + 1, len(self.items)))]
             self.items.append(MissionItem.from_message(msg))
         else:
             return []
@@ -113,7 +129,9 @@ class MissionDownload(RetryingExchange):
         return super().on_tick(now_s)
 
     def _resend(self, now_s: float) -> list[Message]:
-        return [self._request()]
+        if self.count is None:
+            return [self._request()]
+        return [self._request(min(self._vehicle_next, len(self.items)))]
 
     def _give_up(self, now_s: float) -> list[Message]:
         if not self._waiting_to_restart:  # the vehicle has given up: let its transfer end first

@@ -68,7 +68,7 @@ class HandoffConfig:
     #: Seconds the read-back after a lost final MISSION_ACK may take (restarts included).
     verify_deadline_s: float = READ_BACK_DEADLINE_S
     #: Whole uploads (from MISSION_COUNT) tried when the vehicle stops requesting items.
-    upload_attempts: int = 3
+    upload_attempts: int = 5
     set_current: bool = True
     set_mode: bool = True
 

@@ -47,6 +47,11 @@ _REQUEST_TYPES = ("MISSION_REQUEST_INT", "MISSION_REQUEST")
 #: everything does not answer a repeated last item (MAVSDK), so long waits here only delay the
 #: read-back that settles it (:class:`~aclm_planner.mavlink.handoff.Handoff`).
 ACK_RETRIES = 2
+#: Re-sends of the last item while the vehicle has stopped requesting. The receiver drives the
+#: transfer (it re-requests on its own timer: MAVSDK every 0.5 s, 5 times), so a vehicle that
+#: stays silent through two re-sends has abandoned it, and only a restart from MISSION_COUNT
+#: (:class:`~aclm_planner.mavlink.handoff.Handoff`) helps; waiting out every retry only delays it.
+ITEM_RETRIES = 2
 
 
 class UploadState(str, Enum):
@@ -125,7 +130,11 @@ class MissionUpload(RetryingExchange):
         return []
 
     def _retry_limit(self) -> int:
-        return min(self.retries, ACK_RETRIES) if self.state == UploadState.WAIT_ACK else self.retries
+        if self.state == UploadState.WAIT_ACK:
+            return min(self.retries, ACK_RETRIES)
+        if self.state == UploadState.SEND_ITEMS:
+            return min(self.retries, ITEM_RETRIES)
+        return self.retries
 
     def _resend(self, now_s: float) -> list[Message]:
         if self.state == UploadState.SEND_COUNT:
@@ -191,7 +200,7 @@ class MissionUpload(RetryingExchange):
             return
         if result == _INVALID_SEQUENCE and self.state != UploadState.SEND_COUNT:
             self.seq_errors += 1
-            if self.seq_errors <= self.retries:
+            if self.seq_errors <= self._retry_limit():
                 self.warnings.append(f"{name} after item {self.last_sent}; waiting for a re-request")
                 self._arm(now_s)
                 return
@@ -209,7 +218,8 @@ class MissionUpload(RetryingExchange):
                           f"{tries} times: vehicle silent", 0)
         elif self.state == UploadState.SEND_ITEMS:
             nxt = self.highest_requested + 1
-            self._fail_at("item", "TIMEOUT", f"item {self.last_sent} sent {tries} times, no request "
+            sends = min(self.retries, ITEM_RETRIES) + 1
+            self._fail_at("item", "TIMEOUT", f"item {self.last_sent} sent {sends} times, no request "
                           f"for item {nxt} ({len(self.sent)} of {n} items sent): link lost", nxt)
         else:
             self._fail_at("ack", "TIMEOUT", f"all {n} items sent, no MISSION_ACK after "
