@@ -14,9 +14,6 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("aclm_msgs_json", "aclm_airspace", "aclm_planner")
-#: codec.py is being edited on branch ``reliability`` (issue 12); its example passes a literal
-#: ``{...}`` as the state and does not run. Remove the entry once that branch is merged.
-PENDING = {"aclm_msgs_json.codec"}
 
 
 def _modules_with_examples() -> list[str]:
@@ -36,7 +33,7 @@ def test_examples_are_found():
     assert "aclm_planner.glide.model" in MODULES and len(MODULES) >= 8
 
 
-@pytest.mark.parametrize("name", [m for m in MODULES if m not in PENDING])
+@pytest.mark.parametrize("name", MODULES)
 def test_module_examples_run(name):
     module = importlib.import_module(name)
     finder = doctest.DocTestFinder(exclude_empty=True)

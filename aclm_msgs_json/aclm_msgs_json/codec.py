@@ -1,10 +1,22 @@
 """Build, encode and decode ACLM JSON messages, validating against the shipped schemas.
 
->>> msg = make("emergency", stamp_s=1.0, emergency_id="e1", kind="engine_out", state={...})
->>> payload = decode(encode(msg), expect="emergency")
+>>> state = {"stamp_s": 1.0, "lat_deg": 38.85, "lon_deg": -77.04, "alt_msl_m": 1500.0,
+...          "course_deg": 90.0, "airspeed_mps": 45.0}
+>>> msg = make("emergency", stamp_s=1.0, emergency_id="e1", kind="engine_out", state=state)
+>>> decode_dict(encode_dict(msg), expect="emergency")["state"]["alt_msl_m"]
+1500.0
+>>> decode_dict('{"schema": "aclm/emergency/v1", "stamp_s": 1.0}', expect="emergency")
+Traceback (most recent call last):
+    ...
+aclm_msgs_json.codec.MessageError: $.emergency_id: 'emergency_id' is a required property [required]
+>>> decode_dict("[" * 40 + "]" * 40).field
+Traceback (most recent call last):
+    ...
+aclm_msgs_json.codec.MessageError: $: nesting 40 levels deep exceeds 32 [depth]
 
-:func:`decode` accepts a ``std_msgs/String`` (anything with a ``data`` attribute) or a
-``str``/``bytes``; it raises :class:`MessageError` naming the field (as a JSON path) and the
+``encode_dict`` / ``decode_dict`` work on JSON text, without ROS; :func:`encode` wraps the text
+in a ``std_msgs/String`` and :func:`decode` accepts one (anything with a ``data`` attribute) or a
+``str``/``bytes``. Decoding raises :class:`MessageError` naming the field (as a JSON path) and the
 rule broken, and never anything else. Validators are compiled once, at import.
 
 Decoding is bounded before the JSON parser runs, so no input can exhaust the interpreter:
