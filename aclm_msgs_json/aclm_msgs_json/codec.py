@@ -9,7 +9,7 @@
 Traceback (most recent call last):
     ...
 aclm_msgs_json.codec.MessageError: $.emergency_id: 'emergency_id' is a required property [required]
->>> decode_dict("[" * 40 + "]" * 40).field
+>>> decode_dict("[" * 40 + "]" * 40)
 Traceback (most recent call last):
     ...
 aclm_msgs_json.codec.MessageError: $: nesting 40 levels deep exceeds 32 [depth]
