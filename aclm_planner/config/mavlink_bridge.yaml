@@ -18,6 +18,8 @@
     # Seconds to wait for a COMMAND_ACK, and re-sends before the message fallback.
     command_timeout_s: 1.5
     command_retries: 3
+    # Seconds the mission read-back after a lost final MISSION_ACK may take, restarts included.
+    verify_deadline_s: 40.0
     # Item made current after upload (item 0 is ArduPilot's home placeholder).
     current_seq: 1
     # Custom mode of AUTO: ArduPlane PLANE_MODE_AUTO = 10.

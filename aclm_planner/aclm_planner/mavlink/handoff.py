@@ -17,7 +17,9 @@ fails it is left alone (it may be complete) and the result says so.
 
 When the vehicle stops requesting items mid-transfer (its own retries ran out and it
 abandoned the transfer: re-sending our last item then goes unanswered for ever), the upload
-starts again from ``MISSION_COUNT``, up to ``upload_attempts`` times in all.
+starts again from ``MISSION_COUNT``, up to ``upload_attempts`` times in all. The read-back has
+its own deadline, ``verify_deadline_s``; nothing is ever uploaded over a mission that is being
+verified or was verified.
 
 ``on_progress`` is called with a :class:`HandoffProgress` at every step and every newly
 sent item. The final :class:`HandoffResult` says which step failed (``failed_at``), the

@@ -43,7 +43,8 @@ class MavlinkBridgeNode(Node):
             step_timeout_s=p["step_timeout_s"], retries=p["retries"],
             command_timeout_s=p["command_timeout_s"], command_retries=p["command_retries"],
             current_seq=p["current_seq"], custom_mode=p["auto_custom_mode"],
-            wait_heartbeat=p["wait_heartbeat"], set_mode=p["switch_to_auto"])
+            wait_heartbeat=p["wait_heartbeat"], set_mode=p["switch_to_auto"],
+            verify_deadline_s=p["verify_deadline_s"])
         self.params = p
         self.status_pub = self.create_publisher(String, "handoff/status", RELIABLE_QOS)
         self.create_subscription(String, "plan", self._on_plan, LATCHED_QOS)
@@ -77,6 +78,8 @@ class MavlinkBridgeNode(Node):
         dec("retries", 5, "re-sends of one mission-protocol step before failing", 0, 50)
         dec("command_timeout_s", 1.5, "seconds to wait for a COMMAND_ACK", 0.05, 30.0)
         dec("command_retries", 3, "re-sends of a COMMAND_LONG before its fallback", 0, 50)
+        dec("verify_deadline_s", 40.0, "seconds the mission read-back after a lost final MISSION_ACK may take, "
+            "restarts included", 1.0, 600.0)
         dec("current_seq", 1, "mission item made current after upload (0 = ArduPilot home)", 0, 10000)
         dec("auto_custom_mode", 10, "custom mode of AUTO (ArduPlane PLANE_MODE_AUTO = 10)", 0, 255)
         dec("wait_heartbeat", True, "wait for a vehicle heartbeat before uploading")
