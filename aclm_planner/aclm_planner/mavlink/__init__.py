@@ -1,7 +1,8 @@
 """MAVLink hand-off of a landing plan: mission conversion, upload, vehicle side, QGC WPL.
 
 Modules (one concern each, pure state machines apart from ``link``):
-``protocol`` (dialect, exchange interface, the one retry loop ``RetryingExchange``, names), ``mission`` (plan -> MISSION_ITEM_INT),
+``protocol`` (dialect, exchange interface, the one retry loop ``RetryingExchange``, names),
+``mission`` (plan -> MISSION_ITEM_INT),
 ``upload`` (GCS upload/clear), ``download`` (GCS read-back of the vehicle's mission and its
 comparison), ``mode`` (set current, AUTO), ``heartbeat``, ``handoff`` (the whole sequence),
 ``vehicle`` (vehicle side, for the simulator and test vehicles), ``faults`` (fault injection),
