@@ -308,15 +308,17 @@ def suite_phase(cfg: dict, rng: random.Random) -> dict:
 
 
 def lossy_phase(cfg: dict) -> dict:
-    from mavsdk_handoff_campaign import campaign
+    from dataclasses import asdict
+
+    from mavsdk_handoff_campaign import CONFIG, campaign
 
     t0 = time.monotonic()
     out = campaign(cfg["lossy_runs"])
     for summary in out.values():
         summary["results"] = [{k: r[k] for k in ("ok", "step", "result", "vehicle_mission", "duration_s",
                                                   "vehicle_received_all", "clears_sent", "erased_complete")}
-                              for r in summary["results"]]
-    return {"conditions": out, "duration_s": round(time.monotonic() - t0, 1)}
+                              | ({} if r["ok"] else {"detail": r["detail"][:300]}) for r in summary["results"]]
+    return {"conditions": out, "duration_s": round(time.monotonic() - t0, 1), "handoff_config": asdict(CONFIG)}
 
 
 def demo_phase(cfg: dict) -> dict:
@@ -370,12 +372,15 @@ def write_report(report: dict, directory: Path) -> None:
     directory.mkdir(parents=True, exist_ok=True)
     (directory / "summary.json").write_text(json.dumps(report, indent=1))
     s, lossy, demo = report.get("suite", {}), report.get("lossy", {}), report.get("demo", {})
+    phases = ", ".join(report.get("phases", ["suite", "lossy", "demo"]))
     lines = [f"# Chaos harness report ({report['profile']} profile)", "",
-             f"Run {report['started_utc']} on {os.cpu_count()} cores, {report['duration_s']:.0f} s in all. "
+             f"Run {report['started_utc']} at commit {report.get('commit', 'unknown')} on {os.cpu_count()} cores "
+             f"(phases: {phases}), {report['duration_s']:.0f} s in all. "
              "Produced by `scripts/chaos.sh` (`tests/chaos_harness.py`); every number below is counted by the "
              "harness, none is typed in. Violations: " + ("none" if not report["violations"] else
-                                                          "; ".join(report["violations"])), "",
-             "## Suite under CPU load (2 busy processes)", "", "| count | value |", "|---|---|"]
+                                                          "; ".join(report["violations"])), ""]
+    if s:
+        lines += ["## Suite under CPU load (2 busy processes)", "", "| count | value |", "|---|---|"]
     for key in ("suite_ready_s", "late_joiner_states_seen", "first_handoff_done", "burst_emergencies",
                 "states_streamed", "burst_publish_s", "burst_plans_received", "plans_for_superseded_after_newer",
                 "latched_plan_is_newest", "newest_final_plan", "planner_rss_kb_before", "planner_rss_kb_after",
@@ -386,9 +391,14 @@ def write_report(report: dict, directory: Path) -> None:
         if key in s:
             lines.append(f"| {key} | {s[key]} |")
     if lossy:
+        hc = lossy.get("handoff_config", {})
+        settings = ", ".join(f"{k} {hc[k]}" for k in ("step_timeout_s", "retries", "command_timeout_s",
+                                                      "command_retries", "upload_attempts", "verify_deadline_s")
+                             if k in hc)
         lines += ["", "## MAVLink hand-offs to MAVSDK MissionRawServer through the lossy proxy", "",
-                  "52-item mission; bridge retry settings (1.5 s x 5); MAVSDK has no AUTO, so DONE = accepted "
-                  "(or verified by read-back) and item 1 current.", "",
+                  f"52-item mission; hand-off settings: {settings or 'not recorded'}. MAVSDK has no AUTO, so "
+                  "DONE = accepted (or verified by read-back) and item 1 current. A vehicle 'holds the mission' "
+                  "when MAVSDK reported an incoming mission equal to the one sent, item by item.", "",
                   "| condition | runs | complete | clean failures | complete missions erased | duration min / "
                   "median / max (s, complete runs) |", "|---|---|---|---|---|---|"]
         for name, c in lossy["conditions"].items():
@@ -401,7 +411,11 @@ def write_report(report: dict, directory: Path) -> None:
             for r in c["results"]:
                 if not r["ok"]:
                     held[r["vehicle_mission"]] = held.get(r["vehicle_mission"], 0) + 1
-            lines.append(f"- {name}: {held or 'no failures'}")
+            exact = sum(1 for r in c["results"] if r["vehicle_received_all"])
+            lines.append(f"- {name}: {held or 'no failures'}; the vehicle held the mission in {exact} of "
+                         f"{c['runs']} runs")
+            lines += [f"  - run {i}: {r['vehicle_mission']}: {r['detail']}" for i, r in enumerate(c["results"])
+                      if not r["ok"] and r.get("detail")]
     if demo:
         lines += ["", "## Demo landings under CPU load", "", f"{demo['landed']} of {demo['runs']} demo runs reached "
                   f"the runway threshold ({demo['duration_s']:.0f} s)."]
@@ -426,6 +440,9 @@ def main(argv: list[str] | None = None) -> int:
     report: dict = {"profile": args.profile, "config": {k: v for k, v in cfg.items() if k != "hostile_classes"},
                     "started_utc": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())}
     phases = args.phases.split(",")
+    report["phases"] = phases
+    report["commit"] = subprocess.run(["git", "-C", str(REPO), "rev-parse", "--short", "HEAD"], capture_output=True,
+                                      text=True).stdout.strip() or "unknown"
     lossy_result: dict = {}
     lossy_thread = None
     if "lossy" in phases:  # mostly waiting on timeouts: runs beside the suite phase

@@ -27,6 +27,10 @@ from aclm_planner.mavlink.handoff import HandoffConfig
 from aclm_planner.mavlink.link import handoff_plan, open_link
 from aclm_planner.mavlink.mission import MissionItem, plan_to_mission
 
+#: The bridge's hand-off settings (its parameter defaults, ``config/mavlink_bridge.yaml``), except
+#: the switch to AUTO: MAVSDK's MissionRawServer has no flight modes.
+CONFIG = HandoffConfig(set_mode=False)
+
 CONDITIONS = {
     "loss20": dict(drop=0.2),
     "loss20_dup10_delay10": dict(drop=0.2, duplicate=0.1, delay=0.1, delay_s=0.3),
@@ -104,8 +108,7 @@ def one_run(condition: str, run: int, plan: dict, *, seed: int) -> RunResult:
     clears_before_complete = 0
     t0 = time.monotonic()
     try:
-        config = HandoffConfig(set_mode=False, command_timeout_s=0.5, command_retries=2)  # MAVSDK has no AUTO
-        res = handoff_plan(conn, plan, config)
+        res = handoff_plan(conn, plan, CONFIG)
     finally:
         duration = time.monotonic() - t0
         time.sleep(0.3)  # let a last clear reach the vehicle's side of the proxy
