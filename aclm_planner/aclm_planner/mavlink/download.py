@@ -18,9 +18,9 @@ three of those five on each lost round trip, and 52 items through a 20 %-loss li
 almost never come back whole. So:
 
 - a missing item is re-requested every ``request_interval_s`` (:data:`REQUEST_INTERVAL_S`,
-  shorter than the vehicle's own 0.5 s), so a lost round trip costs the vehicle one retry,
-  not three; ``MISSION_REQUEST_LIST`` likewise until the count arrives (a vehicle already
-  serving the download ignores the repeat);
+  0.4 s: shorter than the vehicle's own 0.5 s, longer than a slow round trip), so a lost round
+  trip costs the vehicle one retry, not three; ``MISSION_REQUEST_LIST`` likewise until the
+  count arrives (a vehicle already serving the download ignores the repeat);
 - after ``retries`` re-requests in a row without progress the vehicle has given up: the GCS
   stays quiet for ``restart_wait_s`` (so the vehicle's abandoned transfer has surely ended)
   and starts again from ``MISSION_REQUEST_LIST``;
@@ -43,8 +43,10 @@ from aclm_planner.mavlink.protocol import MAVLINK, Message, RetryingExchange
 
 __all__ = ["MissionDownload", "mission_differences"]
 
-#: Seconds between re-sent requests when nothing arrives (below MAVSDK's 0.5 s item timeout).
-REQUEST_INTERVAL_S = 0.25
+#: Seconds between re-sent requests when nothing arrives: below MAVSDK's 0.5 s item timeout (so a
+#: lost round trip costs it one retry, not two), above a slow round trip (an answer 0.3 s late
+#: must not draw a repeat, which costs a retry as well).
+REQUEST_INTERVAL_S = 0.4
 #: Re-sent requests in a row without progress before the vehicle is taken to have given up.
 REQUEST_RETRIES = 6
 #: Quiet seconds after the last unanswered request before a restart from MISSION_REQUEST_LIST.
