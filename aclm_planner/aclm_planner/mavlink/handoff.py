@@ -17,7 +17,9 @@ fails it is left alone (it may be complete) and the result says so.
 
 When the vehicle stops requesting items mid-transfer (its own retries ran out and it
 abandoned the transfer: re-sending our last item then goes unanswered for ever), the upload
-starts again from ``MISSION_COUNT``, up to ``upload_attempts`` times in all.
+starts again from ``MISSION_COUNT``, up to ``upload_attempts`` times in all. The read-back has
+its own deadline, ``verify_deadline_s``; nothing is ever uploaded over a mission that is being
+verified or was verified.
 
 ``on_progress`` is called with a :class:`HandoffProgress` at every step and every newly
 sent item. The final :class:`HandoffResult` says which step failed (``failed_at``), the
@@ -33,7 +35,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from aclm_msgs_json.error_codes import HandoffStep
-from aclm_planner.mavlink.download import REQUEST_TIMEOUT_S, MissionDownload, mission_differences
+from aclm_planner.mavlink.download import READ_BACK_DEADLINE_S, MissionDownload, mission_differences
 from aclm_planner.mavlink.heartbeat import WaitHeartbeat
 from aclm_planner.mavlink.mission import FIRST_FLOWN_SEQ, MissionItem
 from aclm_planner.mavlink.mode import ARDUPLANE_MODE_AUTO, SetMissionCurrent, SetModeAuto
@@ -65,8 +67,10 @@ class HandoffConfig:
     wait_heartbeat: bool = True
     clear_on_failure: bool = True
     verify_on_lost_ack: bool = True
+    #: Seconds the read-back after a lost final MISSION_ACK may take (restarts included).
+    verify_deadline_s: float = READ_BACK_DEADLINE_S
     #: Whole uploads (from MISSION_COUNT) tried when the vehicle stops requesting items.
-    upload_attempts: int = 3
+    upload_attempts: int = 5
     set_current: bool = True
     set_mode: bool = True
 
@@ -189,8 +193,7 @@ class Handoff(Exchange):
             if ex.failed_step == "ack" and ex.result == "TIMEOUT" and c.verify_on_lost_ack:
                 self.vehicle_mission = "possibly_partial"
                 return out + self._enter(HandoffStep.VERIFYING, MissionDownload(
-                    c.target_system, c.target_component, step_timeout_s=min(c.step_timeout_s, REQUEST_TIMEOUT_S),
-                    retries=c.retries),
+                    c.target_system, c.target_component, deadline_s=c.verify_deadline_s),
                     now_s, "no MISSION_ACK after the last item: reading the mission back")
             if ex.transfer_started or self._stored_before:
                 self.vehicle_mission = "possibly_partial"
