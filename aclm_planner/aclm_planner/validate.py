@@ -276,11 +276,11 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
             checks.append(Check("traffic_separation", False, "no ground-speed function: the path's clock is unknown"))
         else:
             separation = path_separation(segs, traffic, ground_speed_kt)
-            m = traffic.minima
+            mins = traffic.minima
             checks.append(Check("traffic_separation", separation.hard_kept,
-                                separation.describe() + f" (minima {m.horizontal_nm:g} NM / {m.vertical_ft:g} ft, "
-                                f"hard {m.hard_horizontal_nm:g} NM / {m.hard_vertical_ft:g} ft from "
-                                f"{m.hard_after_s:g} s on)"))
+                                separation.describe() + f" (minima {mins.horizontal_nm:g} NM / "
+                                f"{mins.vertical_ft:g} ft, hard {mins.hard_horizontal_nm:g} NM / "
+                                f"{mins.hard_vertical_ft:g} ft from {mins.hard_after_s:g} s on)"))
     return ValidationReport(all(c.passed for c in checks), tuple(checks), separation)
 
 

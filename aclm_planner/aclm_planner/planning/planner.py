@@ -53,7 +53,7 @@ from aclm_planner.risk.traffic import TrafficCost
 from aclm_planner.search.completion import completion_nodes
 from aclm_planner.search.driver import GradientSearch, SearchOptions, SearchStatus
 from aclm_planner.sites.runways import RunwayEnd
-from aclm_planner.sites.selection import SelectionOptions, SiteSelectionError, rank_sites
+from aclm_planner.sites.selection import SelectionOptions, SiteRanking, SiteSelectionError, rank_sites
 from aclm_planner.state import AircraftState
 from aclm_planner.validate import path_separation, validate_plan
 
@@ -617,7 +617,7 @@ class _Prior:
     label: str
     live_best: str  # the live ranking's best site, before the prior
     reachable: bool  # the prior's site is among the live reachable sites
-    ranking: object  # the ranking with the prior's site moved first
+    ranking: SiteRanking  # the ranking with the prior's site moved first
 
     def report(self, res: PlanResult) -> dict:
         chosen = res.site.label if res.valid and res.site is not None else ""

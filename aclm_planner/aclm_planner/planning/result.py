@@ -105,13 +105,16 @@ class TrafficVerdict:
     def as_message(self) -> dict:
         """``landing_plan/v1#/properties/traffic`` payload (SI; null where no conflict was predicted)."""
         sep = self.separation
-        finite = sep is not None and sep.icao24 is not None
-        return {"n_tracks": int(sep.n_tracks) if sep is not None else 0, "minima_kept": bool(self.minima_kept),
-                "hard_minimum_kept": bool(sep.hard_kept) if sep is not None else True,
-                "min_horizontal_m": sep.horizontal_ft * FT_TO_M if finite else None,
-                "min_vertical_m": sep.vertical_ft * FT_TO_M if finite else None,
-                "at_time_s": max(0.0, sep.t_s) if finite else None, "icao24": sep.icao24 if finite else None,
-                "intrusion_s": float(sep.intrusion_s) if sep is not None else 0.0, "reason": self.reason[:2000]}
+        out = {"n_tracks": 0, "minima_kept": bool(self.minima_kept), "hard_minimum_kept": True,
+               "min_horizontal_m": None, "min_vertical_m": None, "at_time_s": None, "icao24": None,
+               "intrusion_s": 0.0, "reason": self.reason[:2000]}
+        if sep is not None:
+            out.update(n_tracks=int(sep.n_tracks), hard_minimum_kept=bool(sep.hard_kept),
+                       intrusion_s=float(sep.intrusion_s))
+            if sep.icao24 is not None:  # a closest approach was predicted
+                out.update(min_horizontal_m=sep.horizontal_ft * FT_TO_M, min_vertical_m=sep.vertical_ft * FT_TO_M,
+                           at_time_s=max(0.0, sep.t_s), icao24=sep.icao24)
+        return out
 
 
 def traffic_verdict(res: PlanResult, picture) -> TrafficVerdict:
@@ -126,8 +129,9 @@ def traffic_verdict(res: PlanResult, picture) -> TrafficVerdict:
     if res.valid:
         return TrafficVerdict(sep, False, "separation not achievable: the lowest-cost valid plan comes within the "
                                           "minima; " + sep.describe())
+    method = cand.method if cand is not None else "none"
     return TrafficVerdict(sep, False, "separation not achievable: no plan keeps the hard minimum; best refused "
-                                      f"candidate ({cand.method}): " + sep.describe())
+                                      f"candidate ({method}): " + sep.describe())
 
 
 @dataclass

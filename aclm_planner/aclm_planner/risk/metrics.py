@@ -209,7 +209,7 @@ class RiskEvaluator:
         """The traffic cost (s) along ``segments``; 0 without traffic; :data:`TRAFFIC_HARD_COST_S` added
         if the hard minimum is violated (finite, unlike a prohibited area's inf: such a path is then
         refused by the validator's ``traffic_separation`` check, and reported as that)."""
-        if not self._has_traffic:
+        if not self._has_traffic or self.traffic is None:
             return 0.0
         cost, hard = self.traffic.cost(*self.profile(segments))
         return cost + TRAFFIC_HARD_COST_S if hard else cost
