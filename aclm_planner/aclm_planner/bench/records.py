@@ -39,7 +39,7 @@ class CaseRecord(InitialState):
     sigma_t: float = NAN
     search_ok: bool = False  #: the search found a path at the site and the validator passed it
     search_invalid: bool = False  #: the search found a path that the validator rejected
-    search_completed: bool = False  #: the search plan is a tree completion (no tree reached a goal at the site)
+    search_completed: bool = False  #: the search plan is a tree completion (tree path + Dubins tail)
     search_sigma_a: float = NAN
     search_sigma_g: float = NAN
     search_sigma_t: float = NAN

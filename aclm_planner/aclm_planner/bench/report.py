@@ -88,7 +88,7 @@ def _header(s: dict) -> list[str]:
 def _outcomes(s: dict, p: dict) -> list[str]:
     rows = [[name, fmt(p.get(key)), fmt(s.get(key))] for key, name in (
         ("cases", "cases"), ("search_failures", "search failures"),
-        ("search_completions", "of the search plans: tree completions (no tree reached a goal)"),
+        ("search_completions", "of the search plans: tree completions (tree path + Dubins tail)"),
         ("dubins_failures", "Dubins failures"),
         ("converged", "converged (both methods)"), ("unsolved", "no plan at all"),
         ("best_site_converged", "converged at the best site"))]

@@ -4,9 +4,9 @@ Definitions (docs/ALGORITHM.md 8, 9):
 
 * ``search_failures`` / ``dubins_failures``: cases where that method produced no path at the
   returned site; ``converged``: both did; ``unsolved``: neither (no plan at all).
-  ``search_completions``: search plans that are tree completions (no search tree reached a
-  goal at the site; the path to a tree node continued by the minimum-risk Dubins path), so
-  ``search_failures + search_completions`` is the count of cases where no tree reached a goal.
+  ``search_completions``: search plans that are tree completions (the search's path to a tree
+  node continued by the minimum-risk Dubins path): the last resort where no tree reached a goal,
+  and, by default, also where a completion beat the trees' own goals.
 * epsilon rule on converged cases: ``eps = |s_search - s_dubins| / max(...)``; comparable if
   ``eps <= 0.02`` (0/0 comparable), otherwise the lower risk is better. The headline
   comparison uses the campaign's objective (sigma_a for "airspace", sigma_t for "joint");

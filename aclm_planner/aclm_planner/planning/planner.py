@@ -94,11 +94,11 @@ class AnytimeOptions:
         segment end replaced by the minimum-risk Dubins path from there); 0 = none.
     shortcut_keep : fraction of the plan's manoeuvre segments a tail shortcut keeps at least
         (0.5: the first half stays the search's own).
-    completion_nodes : where no tree reached a goal at any ranked site, this many nodes of the
-        trees at the fallback's site are completed by the minimum-risk Dubins path from the node
-        (tree completion, the last resort before the Dubins fallback); 0 = none.
-    completion_when : "no_goal" (only then) or "always" (also as an improvement of a site's
-        search plans, before the tail shortcuts).
+    completion_nodes : tree completion: this many nodes of a site's search trees are continued
+        by the minimum-risk Dubins path from the node; 0 = none. Where no tree reached a goal at
+        any ranked site it is the last resort before the Dubins fallback, at the fallback's site.
+    completion_when : "always" (also as an improvement of the site's search plans, before the
+        tail shortcuts; docs/benchmarks/plan_quality.md section 6) or "no_goal" (the last resort only).
     """
 
     budget_pops: int = 40000
@@ -109,7 +109,7 @@ class AnytimeOptions:
     tail_shortcuts: int = 8
     shortcut_keep: float = 0.5
     completion_nodes: int = 24
-    completion_when: str = "no_goal"
+    completion_when: str = "always"
     rescue: tuple[tuple[tuple[str, Any], ...], ...] = ((("altitude_weight", "linear"),),)
 
     def __post_init__(self) -> None:
