@@ -16,7 +16,7 @@ def test_load_airframe__c182_paper_reproduces_paper_numbers():
     assert af.gamma_turn_nominal_deg == 4.55
     assert af.max_lift_to_drag == pytest.approx(13.96, abs=0.01)
     assert math.degrees(math.atan(1 / af.max_lift_to_drag)) == pytest.approx(4.10, abs=0.005)
-    assert af.max_wind_kt == pytest.approx(8.0 / 0.514444, abs=1e-3)
+    assert af.max_wind_kt is None  # the 8 m/s of the paper's tables is not an airframe limit
 
 
 def test_gamma_air_deg__turn_costs_more_and_speed_trend():

@@ -73,10 +73,34 @@ def test_gamma_turn_deg__zero_length_and_full_circle(glide):
     assert calm.gamma_turn_deg(0.0, 90.0) == pytest.approx(4.378, abs=0.005)  # table zero-wind +-15 value
 
 
-@pytest.mark.parametrize("wind", [Wind(16.0, 0.0), Wind(40.0, 270.0)])
-def test_glide__wind_beyond_validity_raises(wind):
-    with pytest.raises(WindOutOfRange, match="exceeds"):
-        GlideModel("c182_paper", wind)
+@pytest.mark.parametrize("airframe, wind_kt", [("c182_paper", 40.0), ("c182_paper", 70.0), ("c182_jsbsim", 40.0)])
+def test_glide__polar_plans_beyond_the_tables_15_55_kt(airframe, wind_kt):
+    glide = GlideModel(airframe, Wind(wind_kt, 270.0))
+    into, downwind = glide.ground_speed_kt(270.0, glide.v_bg_kt), glide.ground_speed_kt(90.0, glide.v_bg_kt)
+    assert 0.0 < into < downwind and glide.gamma_bg_deg(270.0) > glide.gamma_bg_deg(90.0) > 0.0
+
+
+@pytest.mark.parametrize("airframe, binding", [("c182_paper", "ground speed"), ("c182_jsbsim", "bank limit")])
+def test_glide__wind_at_the_polar_limit_raises_and_names_it(airframe, binding):
+    from aclm_planner.glide.aircraft import load_airframe
+    from aclm_planner.glide.model import polar_wind_limit_kt
+
+    limit, why = polar_wind_limit_kt(load_airframe(airframe))
+    assert binding in why and 40.0 < limit < 80.0
+    GlideModel(airframe, Wind(limit - 0.5, 0.0))
+    with pytest.raises(WindOutOfRange, match="polar model's limit"):
+        GlideModel(airframe, Wind(limit, 0.0))
+
+
+def test_glide__airframe_stated_wind_limit_is_a_hard_stop():
+    from dataclasses import replace
+
+    from aclm_planner.glide.aircraft import load_airframe
+
+    af = replace(load_airframe("c182_paper"), max_wind_kt=20.0)
+    GlideModel(af, Wind(20.0, 0.0))
+    with pytest.raises(WindOutOfRange, match="stated limit"):
+        GlideModel(af, Wind(20.5, 0.0))
 
 
 @pytest.mark.parametrize("speed, direction", [(-1.0, 0.0), (float("nan"), 0.0), (5.0, float("inf"))])

@@ -45,7 +45,7 @@ def test_plan_returns_valid_plan_with_report_and_message(planner):
     ((38.945, -77.10, 3000.0, 0.0), Wind(7.0, 290.0), 3.0, PlanErrorCode.START_IN_PROHIBITED,
      PlanOutcome.NEAR_PROHIBITED),
     ((38.6, -77.35, 900.0, 0.0), Wind(7.0, 290.0), 3.0, PlanErrorCode.NO_REACHABLE_SITE, PlanOutcome.UNREACHABLE),
-    (SHIPPED, Wind(30.0, 290.0), 3.0, PlanErrorCode.WIND_OUT_OF_RANGE, None),
+    (SHIPPED, Wind(85.0, 290.0), 3.0, PlanErrorCode.WIND_OUT_OF_RANGE, None),
     (SHIPPED, Wind(7.0, 290.0), 0.0, PlanErrorCode.TIMEOUT, None),
     ("garbage", Wind(7.0, 290.0), 3.0, PlanErrorCode.INVALID_MESSAGE, None),
 ])
@@ -105,3 +105,10 @@ def test_planner__a_raising_on_provisional_does_not_cost_the_plan():
     res = planner.plan((38.84782705, -76.98221300, 7403.84, 1.5), Wind(7.0, 290.0), on_provisional=broken)
     assert calls and res.valid, res.message
     assert "on_provisional call(s) raised" in res.message and "publisher gone" in res.message
+
+
+def test_polar_planner_plans_in_winds_beyond_the_tables_limit(planner):
+    res = planner.plan(SHIPPED, Wind(25.0, 290.0), deadline_s=3.0)
+    assert res.valid and res.chosen.validity.valid, res.message
+    strong = planner.plan(SHIPPED, Wind(40.0, 290.0), deadline_s=3.0)  # planned; the outcome is the case's own
+    assert strong.error_code != PlanErrorCode.WIND_OUT_OF_RANGE, strong.message

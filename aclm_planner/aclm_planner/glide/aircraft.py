@@ -22,8 +22,10 @@ key                               required  meaning
 ``bank_limit_deg``                yes       maximum bank angle phi_max, deg
 ``gamma_turn_nominal_deg``        yes       nominal turn glide angle gamma_T, deg (positive down)
 ``density_altitude_ft``           no        ISA density altitude of the polar, ft; default 0
-``max_wind_kt``                   no        highest steady wind the model is valid for, kt;
-                                            default 15.5508 (8 m/s, end of the reference tables)
+``max_wind_kt``                   no        the airframe's stated strongest steady wind, kt
+                                            (a hard stop, ``WindOutOfRange`` above); default:
+                                            none stated, the polar model's own limits apply
+                                            (:class:`~aclm_planner.glide.model.GlideModel`)
 ``planning_sink_margin``          no        fraction added to every modelled sink rate for
                                             planning (default 0): plans then assume a glide
                                             that much steeper than the model, so a guidance
@@ -85,7 +87,7 @@ class Airframe:
     gamma_turn_nominal_deg: float
     v_ref_kt: float = float("nan")
     density_altitude_ft: float = 0.0
-    max_wind_kt: float = 8.0 / KT_TO_MS
+    max_wind_kt: float | None = None
     planning_sink_margin: float = 0.0
     glide_points: tuple[tuple[float, float], ...] = field(default=())
     source: str = ""
@@ -107,7 +109,7 @@ class Airframe:
                                 "not in [0, 0.3)")
         if not 0 < self.bank_limit_deg < 80:
             raise AirframeError(f"airframe {self.name!r}: bank_limit_deg {self.bank_limit_deg} not in (0, 80)")
-        if not 0 <= self.max_wind_kt < self.v_bg_kt:
+        if self.max_wind_kt is not None and not 0 <= self.max_wind_kt < self.v_bg_kt:
             raise AirframeError(f"airframe {self.name!r}: max_wind_kt {self.max_wind_kt} not in [0, v_bg)")
         isa_density_kg_m3(self.density_altitude_ft)  # validates the range
         points = tuple(sorted((float(v), float(g)) for v, g in self.glide_points))

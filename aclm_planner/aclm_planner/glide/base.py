@@ -106,10 +106,12 @@ class GlideBase:
     wind: Wind
 
     def _check_wind(self) -> None:
-        if self.wind.speed_kt > self.airframe.max_wind_kt + 1e-6:
+        """The airframe's stated wind limit (its YAML ``max_wind_kt``), if it states one."""
+        limit = self.airframe.max_wind_kt
+        if limit is not None and self.wind.speed_kt > limit + 1e-6:
             raise WindOutOfRange(
-                f"wind {self.wind.speed_kt:.1f} kt ({self.wind.speed_ms:.2f} m/s) exceeds the glide model's "
-                f"validity of {self.airframe.max_wind_kt:.2f} kt for airframe {self.airframe.name!r}")
+                f"wind {self.wind.speed_kt:.1f} kt ({self.wind.speed_ms:.2f} m/s) exceeds the stated limit "
+                f"of {limit:.2f} kt of airframe {self.airframe.name!r}")
 
     @property
     def v_bg_kt(self) -> float:

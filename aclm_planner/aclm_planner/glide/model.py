@@ -26,6 +26,13 @@ constant-radius ground circle every degree of course is the same ground distance
 is the exact altitude loss divided by the arc length). Everything is tabulated once per
 wind on a 1-deg course grid; look-ups are linear interpolation (error < 1e-4 deg).
 
+Wind range: the model holds for any wind below the smaller of (a) the horizontal airspeed at
+v_bg (stronger, and the ground speed into the wind reaches zero on some course) and (b) the
+wind at which the turn circle of radius R flown at v* downwind needs more than the bank
+limit (tan(bank) = V_g^2 / (g R) with V_g = V_h + W); :func:`polar_wind_limit_kt` gives both.
+An airframe may state a lower limit (``max_wind_kt`` in its YAML). The 8 m/s (15.55 kt) limit
+of the paper's tables belongs to ``ReferenceGlideTables`` alone.
+
 ``ReferenceGlideTables`` (in :mod:`aclm_planner.glide.reference`) has the same interface and
 reproduces the reference code's table look-ups. The wind, the wind triangle and
 the errors live in :mod:`aclm_planner.glide.base`, which both modules import.
@@ -53,7 +60,7 @@ from aclm_planner.glide.base import (
 )
 from aclm_planner.units import FT_TO_M, G0_MS2, KT_TO_MS, wrap360
 
-__all__ = ["Wind", "GlideModel", "GlideModelError", "WindOutOfRange", "wind_triangle"]
+__all__ = ["Wind", "GlideModel", "GlideModelError", "WindOutOfRange", "wind_triangle", "polar_wind_limit_kt"]
 
 _COURSE_STEP_DEG = 1.0
 
@@ -66,13 +73,18 @@ class GlideModel(GlideBase):
     airframe : Airframe or str
         An Airframe or a name/path for :func:`~aclm_planner.glide.aircraft.load_airframe`.
     wind : Wind
-        Steady wind; above ``airframe.max_wind_kt`` raises :class:`WindOutOfRange`.
+        Steady wind; at or above :func:`polar_wind_limit_kt`, or above the airframe's stated
+        ``max_wind_kt``, raises :class:`WindOutOfRange`.
     """
 
     def __init__(self, airframe: Airframe | str, wind: Wind) -> None:
         self.airframe = airframe if isinstance(airframe, Airframe) else load_airframe(airframe)
         self.wind = wind
         self._check_wind()
+        limit_kt, why = polar_wind_limit_kt(self.airframe)
+        if wind.speed_kt >= limit_kt:
+            raise WindOutOfRange(f"wind {wind.speed_kt:.1f} kt is at or beyond the polar model's limit of "
+                                 f"{limit_kt:.1f} kt for airframe {self.airframe.name!r}: {why}")
         af = self.airframe
         self.gamma_air_bg_deg = af.gamma_air_deg(af.v_bg_kt)  #: air-referenced gamma_a at v_bg, deg
         self.gamma_air_fe_deg = af.gamma_air_deg(af.v_fe_kt)  #: air-referenced gamma_a at v_FE, deg
@@ -156,3 +168,22 @@ class GlideModel(GlideBase):
         mean_tan = np.where(tiny, np.interp(start, self._courses, self._turn_tan), mean_tan)
         out = np.degrees(np.arctan(mean_tan))
         return float(out) if both_scalar(course_start_deg, dchi_deg) else out
+
+
+def polar_wind_limit_kt(airframe: Airframe) -> tuple[float, str]:
+    """Strongest wind (kt, exclusive) for which the polar model holds, and which limit binds.
+
+    (a) ground speed: the wind triangle at v_bg has a positive ground speed on every course
+    only while W < V_h(v_bg) = v_bg cos(gamma_a(v_bg)); (b) turns: the radius-R ground circle
+    flown at v* downwind (V_g = V_h(v*) + W) needs tan(bank) = V_g^2 / (g R) within the bank
+    limit, so W < sqrt(g R tan(bank_limit)) - V_h(v*). Returns the smaller, with a reason.
+    """
+    v_h_bg = airframe.v_bg_kt * math.cos(math.radians(airframe.gamma_air_deg(airframe.v_bg_kt)))
+    v_h_ref = airframe.v_ref_kt * math.cos(math.radians(airframe.gamma_air_deg(airframe.v_ref_kt)))
+    v_g_max_kt = math.sqrt(G0_MS2 * airframe.turn_radius_ft * FT_TO_M
+                           * math.tan(math.radians(airframe.bank_limit_deg))) / KT_TO_MS
+    turn_kt = v_g_max_kt - v_h_ref
+    if turn_kt < v_h_bg:
+        return turn_kt, (f"downwind, the {airframe.turn_radius_ft:.0f} ft turn circle at {airframe.v_ref_kt:.1f} kt "
+                         f"needs more than the {airframe.bank_limit_deg:.0f} deg bank limit")
+    return v_h_bg, f"the ground speed into the wind at best glide ({airframe.v_bg_kt:.1f} kt) reaches zero"

@@ -19,4 +19,3 @@ turn_radius_ft: 3000.0        # ground turn radius R of every planned turn
 bank_limit_deg: 45.0          # c182.dat Phi_Max
 gamma_turn_nominal_deg: 4.55  # gamma_T: nominal turn glide angle of the planner heuristics
 density_altitude_ft: 0.0      # ISA density altitude at which the polar is evaluated
-max_wind_kt: 15.5508          # 8 m/s: the reference tables stop there
