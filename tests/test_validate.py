@@ -19,16 +19,17 @@ def glide():
     return GlideModel("c182_paper", Wind(7.0, 290.0))
 
 
-def _good(glide, h0=None):
-    """Start 4 NM south-west, turn right onto north, glide to a runway at the origin heading 0."""
+def _good(glide, h0=None, final_kt=82.0, energy_true=True):
+    """Start 4 NM south-west, turn right onto north, glide to a runway at the origin heading 0;
+    the final at ``final_kt`` (energy-true: its speed change at the fix costs or gives back height)."""
     g_fe = float(glide.gamma_ref_deg(0.0))
-    b = PathBuilder(3000.0, -30000.0, 270.0, 0.0)
+    b = PathBuilder(3000.0, -30000.0, 270.0, 0.0, speed_change=glide.speed_change_height_ft if energy_true else None)
     b.arc(3000.0, 90.0, 4.4, 90.0)
     straight = 30000.0 - 3000.0 - D_F
     b.straight(straight, g_fe, 90.0)
     b.mark_approach()
     g_fin = float(glide.gamma_bg_deg(0.0)) + 0.1
-    b.straight(D_F, g_fin, 82.0, "final")
+    b.straight(D_F, g_fin, final_kt, "final")
     # set the start altitude so that the threshold is at 10 ft
     loss = sum(s.length_ft * math.tan(math.radians(s.gamma_deg)) for s in b.segments)
     segs = tuple(dataclasses.replace(s, h0_ft=s.h0_ft + 10.0 + loss) for s in b.segments)
@@ -67,6 +68,29 @@ def test_each_defect_is_reported(glide, change, failing):
     rep = _run(glide, _replace(_good(glide), i, **change))
     assert not rep.valid
     assert failing in rep.failed()
+
+
+@pytest.mark.parametrize("final_kt, sign", [(100.0, "-"), (80.0, "+")])
+def test_energy_naive_speed_change_at_the_fix_fails_energy_closure(glide, final_kt, sign):
+    """Accelerating to 100 kt at the fix without paying for it arrives ~80 ft low (deficit);
+    slowing to 80 kt without claiming it arrives ~75 ft high (surplus beyond 50 ft)."""
+    assert _run(glide, _good(glide, final_kt=final_kt)).valid
+    rep = _run(glide, _good(glide, final_kt=final_kt, energy_true=False))
+    assert rep.failed() == ["energy_closure"]
+    detail = next(c.detail for c in rep.checks if c.name == "energy_closure")
+    assert f"threshold: {sign}" in detail
+
+
+def test_energy_true_builder_charges_kinetic_energy_and_never_climbs(glide):
+    from aclm_planner.glide.energy import kinetic_height_ft
+
+    b = PathBuilder(0.0, 0.0, 0.0, 5000.0, speed_change=glide.speed_change_height_ft)
+    b.straight(10000.0, 4.0, 90.0).straight(10000.0, 4.5, 100.0).straight(300.0, 4.0, 80.0)
+    fast, slow = b.segments[1], b.segments[2]
+    kinetic = float(kinetic_height_ft(100.0) - kinetic_height_ft(90.0))
+    assert 0.8 * kinetic < fast.energy_ft < kinetic  # polar-corrected, less than v^2/2g
+    assert fast.h0_ft - fast.h1_ft == pytest.approx(10000.0 * math.tan(math.radians(4.5)) + fast.energy_ft)
+    assert slow.gamma_deg == pytest.approx(0.0, abs=1e-9) and slow.energy_ft < 0  # gives back only what it can
 
 
 def test_end_off_the_runway_fails(glide):

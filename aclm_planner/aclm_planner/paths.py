@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -42,7 +42,10 @@ class Segment:
     Attributes: ``kind`` ("straight" | "arc"); start pose ``x0_ft, y0_ft, course0_deg``;
     ``length_ft`` horizontal ground-track length; ``turn_deg`` signed course change (0 for
     a straight); ``h0_ft`` start altitude MSL; ``gamma_deg`` (+ down); ``airspeed_kt``
-    commanded true airspeed; ``role`` a label ("leg", "turn", "final_turn", "final", ...).
+    commanded true airspeed; ``role`` a label ("leg", "turn", "final_turn", "final", ...);
+    ``energy_ft`` the height (ft) of the speed change at the segment's start that its descent
+    includes (kinetic energy, :mod:`aclm_planner.glide.energy`; negative = given back): the
+    steady glide of the segment descends ``length tan(gamma) - energy_ft``.
     """
 
     kind: str
@@ -55,6 +58,7 @@ class Segment:
     gamma_deg: float
     airspeed_kt: float
     role: str = "leg"
+    energy_ft: float = 0.0
 
     @property
     def radius_ft(self) -> float:
@@ -221,20 +225,45 @@ def sample_uniform_time(segments, dt_s: float, ground_speed_kt: GroundSpeedFn,
 class PathBuilder:
     """Chain segments from a start pose; each call appends one segment and returns ``self``.
 
+    With ``speed_change`` (``(v1_kt, v2_kt) -> ft``, e.g. ``GlideModel.speed_change_height_ft``)
+    the builder is energy-true: a segment whose airspeed differs from the one before (or from
+    ``airspeed_kt``, the speed at the start) descends that much more (less, slowing down), and
+    records it in ``Segment.energy_ft``. A slow-down never makes a segment climb: height it
+    cannot give back on a short segment is carried to the next segments (the aircraft holds
+    its height while it slows), and what is left at the end is unclaimed (``carry_ft``).
+
     >>> p = PathBuilder(0.0, 0.0, 90.0, 3000.0).straight(500.0, 0.0, 90.0).build("search")
     >>> p.end_pose()[:2]
     (500.0, 3.061616997868383e-14)
     """
 
-    def __init__(self, x_ft: float, y_ft: float, course_deg: float, h_ft: float):
+    def __init__(self, x_ft: float, y_ft: float, course_deg: float, h_ft: float,
+                 speed_change: Callable[[float, float], float] | None = None, airspeed_kt: float | None = None):
         self.x, self.y, self.c, self.h = float(x_ft), float(y_ft), float(course_deg) % 360.0, float(h_ft)
         self.segments: list[Segment] = []
         self.approach_index: int | None = None
+        self.speed_change = speed_change
+        self.v = airspeed_kt  #: airspeed (kt) at the current point, None = not known yet
+        self.carry_ft = 0.0  #: height (ft, <= 0) a slow-down gave back that no segment absorbed yet
+
+    def change_height_ft(self, airspeed_kt: float) -> float:
+        """Height (ft) the next segment spends on its speed change at ``airspeed_kt`` (0 if none)."""
+        if self.speed_change is None or self.v is None or abs(airspeed_kt - self.v) < 1e-9:
+            return 0.0
+        return float(self.speed_change(self.v, airspeed_kt))
 
     def _append(self, seg: Segment) -> PathBuilder:
         if seg.length_ft > 1e-9:
+            energy = self.change_height_ft(seg.airspeed_kt) + self.carry_ft
+            if energy != 0.0:
+                drop = seg.length_ft * math.tan(math.radians(seg.gamma_deg))
+                applied = max(energy, -drop)  # never climbs: the rest of a give-back is carried on
+                self.carry_ft = energy - applied
+                seg = replace(seg, gamma_deg=math.degrees(math.atan((drop + applied) / seg.length_ft)),
+                              energy_ft=applied)
             self.segments.append(seg)
             self.x, self.y, self.c, self.h = seg.end()
+            self.v = seg.airspeed_kt
         return self
 
     def straight(self, length_ft: float, gamma_deg: float, airspeed_kt: float, role: str = "leg") -> PathBuilder:

@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass
 
 from aclm_planner.glide.tables import tables_for
+from aclm_planner.paths import PathBuilder
 
 __all__ = ["SiteProblem", "turn_gamma_deg", "airspeed_for_gamma_kt"]
 
@@ -55,6 +56,8 @@ class SiteProblem:
     gamma_opt_site_deg, gamma_bg_site_deg : per-site angles (docs/ALGORITHM.md 2.5).
     limited : limited reachability (straights at gamma_bg, docs/ALGORITHM.md 3.1).
     turn_radius_ft : R.
+    airspeed0_kt : airspeed at s_0 (kt) for the energy of the first speed change; None = the
+        first segment's (no change charged at the start).
     """
 
     x0_ft: float
@@ -73,11 +76,17 @@ class SiteProblem:
     gamma_bg_site_deg: float
     limited: bool
     turn_radius_ft: float
+    airspeed0_kt: float | None = None
 
     def straight_gamma_deg(self, course_deg: float) -> float:
         """Angle of a straight leg on ``course_deg``: gamma_opt, or gamma_bg if limited."""
         t = tables_for(self.glide)
         return t.bg(course_deg) if self.limited else t.ref(course_deg)
+
+    def path_builder(self) -> PathBuilder:
+        """An energy-true :class:`PathBuilder` at s_0 (speed changes cost height, glide.energy)."""
+        return PathBuilder(self.x0_ft, self.y0_ft, self.chi0_deg, self.h0_ft,
+                           speed_change=self.glide.speed_change_height_ft, airspeed_kt=self.airspeed0_kt)
 
     def final_distance_ft(self, x_ft: float, y_ft: float) -> float:
         """Along-runway distance (ft) from (x, y) to the threshold."""

@@ -18,13 +18,19 @@ Checks (each a :class:`Check` with a human detail; the plan is valid iff all pas
 ``approach_fix``    the final-approach start E lies on the runway centreline (cross-track
                     <= ``XTRACK_TOL_FT``), ``FIX_MIN_FT`` .. d_f + 2R + ``FIX_EXTRA_FT`` before
                     the threshold, course within ``COURSE_TOL_DEG`` of the runway heading,
-                    and its glide angle to the threshold in [gamma_bg, gamma_FE](chi_t) +-
-                    ``GAMMA_TOL_DEG``
+                    and its steady glide angle to the threshold (less the height of the speed
+                    change at E) in [gamma_bg, gamma_FE](chi_t) +- ``GAMMA_TOL_DEG``
 ``ends_at_runway``  the last point is the threshold (``END_TOL_FT``) on the runway heading,
                     crossing it between the elevation and ``TCH_MAX_FT`` above it
                     (+- ``ALT_END_TOL_FT``); the approach-fix glide angle above is measured
                     to that crossing point
-``glide_feasible``  every straight has gamma in [gamma_bg, gamma_FE] of its course +- tol
+``glide_feasible``  every straight's steady glide (gamma without the height of its speed change,
+                    ``Segment.energy_ft``) in [gamma_bg, gamma_FE] of its course +- tol
+``energy_closure``  kinetic energy closes: at every segment end, the height the plan charges
+                    for its speed changes (sum of ``energy_ft``) is at most
+                    ``ENERGY_DEFICIT_FT`` less than (v^2 - v_0^2) / 2g recomputed here from the
+                    airspeeds (v_0 the start airspeed), and at the threshold at most
+                    ``ENERGY_SURPLUS_FT`` more (an unclaimed slow-down: arrives high)
 ``airspeed``        every segment's airspeed within [v_bg, v_FE] of the airframe
 ``outside_nofly``   no point (every ``NOFLY_STEP_FT``) inside a prohibited polyhedron,
                     exact membership ``scenario.nofly.contains(lat, lon, alt_ft)``
@@ -39,7 +45,8 @@ import numpy as np
 
 from aclm_planner.paths import FlightPath, Segment
 
-__all__ = ["Check", "ValidationReport", "RunwayGeometry", "validate_plan", "POS_TOL_FT", "COURSE_TOL_DEG"]
+__all__ = ["Check", "ValidationReport", "RunwayGeometry", "validate_plan", "POS_TOL_FT", "COURSE_TOL_DEG",
+           "ENERGY_DEFICIT_FT", "ENERGY_SURPLUS_FT"]
 
 POS_TOL_FT = 1.0
 COURSE_TOL_DEG = 0.5
@@ -54,6 +61,15 @@ ALT_END_TOL_FT = 20.0
 #: Highest threshold-crossing height (ft above the elevation) a plan may aim at (search: 50 ft).
 TCH_MAX_FT = 50.0
 NOFLY_STEP_FT = 50.0
+#: Largest energy deficit (ft) a plan may carry: height its profile owes the kinetic energy of
+#: its speed changes but does not charge. 25 ft: the planner charges v^2/2g less its polar
+#: correction (aclm_planner.glide.energy), which for an acceleration across the whole
+#: [v_bg, v_FE] band of c182_jsbsim (80 -> 100 kt) is 22 ft; anything beyond is a plan error.
+ENERGY_DEFICIT_FT = 25.0
+#: Largest energy surplus (ft) at the threshold (the guidance bleeds it by flying faster).
+ENERGY_SURPLUS_FT = 50.0
+_G_FT_S2 = 9.80665 / 0.3048
+_KT_TO_FT_S = 1852.0 / 3600.0 / 0.3048
 D_FINAL_FT = 1852.0 / 0.3048
 
 
@@ -121,9 +137,37 @@ def _end(seg: Segment) -> tuple[float, float, float, float]:
     return float(x[0]), float(y[0]), float(c[0]), float(h[0])
 
 
+def _steady_gamma_deg(seg: Segment) -> float:
+    """The segment's steady glide angle (deg): its descent less the height of its speed change."""
+    drop = seg.length_ft * math.tan(math.radians(seg.gamma_deg)) - seg.energy_ft
+    return math.degrees(math.atan2(drop, seg.length_ft))
+
+
+def _energy_closure(segs: tuple[Segment, ...], start_airspeed_kt: float | None) -> Check:
+    """``energy_closure``: the heights the plan charges for speed changes against v^2/2g.
+
+    Required at the end of segment i: (v_i^2 - v_0^2) / 2g (the kinetic energy is a state, so
+    only the end speeds count); charged: the sum of ``energy_ft`` up to i. Deficit = required -
+    charged (> 0: the plan assumes energy the aircraft does not have and arrives low).
+    """
+    v0 = segs[0].airspeed_kt if start_airspeed_kt is None else float(start_airspeed_kt)
+    if not (math.isfinite(v0) and v0 > 0):
+        return Check("energy_closure", False, f"start airspeed {v0!r} kt is not a positive number")
+    v = np.array([s.airspeed_kt for s in segs]) * _KT_TO_FT_S
+    required = (v * v - (v0 * _KT_TO_FT_S) ** 2) / (2.0 * _G_FT_S2)
+    deficit = required - np.cumsum([s.energy_ft for s in segs])
+    worst = int(np.argmax(deficit))
+    end = float(deficit[-1])
+    ok = float(deficit[worst]) <= ENERGY_DEFICIT_FT and -end <= ENERGY_SURPLUS_FT
+    return Check("energy_closure", ok, f"kinetic energy at the threshold: {-end:+.1f} ft against the plan "
+                 f"(allowed -{ENERGY_DEFICIT_FT:g}..+{ENERGY_SURPLUS_FT:g}); largest deficit {deficit[worst]:.1f} ft "
+                 f"after segment {worst}; {int(np.count_nonzero(np.diff(v) != 0))} speed changes")
+
+
 def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float], runway: RunwayGeometry,
                   turn_radius_ft: float, v_bg_kt: float, v_fe_kt: float, gamma_bg_deg, gamma_fe_deg,
-                  scenario=None, d_final_ft: float = D_FINAL_FT) -> ValidationReport:
+                  scenario=None, d_final_ft: float = D_FINAL_FT,
+                  start_airspeed_kt: float | None = None) -> ValidationReport:
     """Validate ``path`` against the aircraft, the runway and the prohibited airspace.
 
     Parameters
@@ -135,6 +179,8 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     gamma_bg_deg, gamma_fe_deg : callables course_deg -> deg (GlideModel methods).
     scenario : provides ``frame.to_geodetic`` and ``nofly.contains``; None skips the no-fly check
         (the check is then reported as failed, never silently passed).
+    start_airspeed_kt : true airspeed at the start (kt) for the energy closure; None = the
+        first segment's.
     """
     checks: list[Check] = []
     segs = path.segments
@@ -192,7 +238,9 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     xtrack = abs(-rx * uy + ry * ux)
     lx, ly, lc, lh = _end(segs[-1])
     # glide from E to the path's own threshold-crossing point (z .. z + TCH_MAX_FT)
-    gam = math.degrees(math.atan2(eh - max(lh, runway.elevation_ft), max(along, 1e-6)))
+    # steady glide: the height the final's speed change at E spends (or gives back) is not glide
+    final_energy = sum(s.energy_ft for s in segs[path.approach_index:])
+    gam = math.degrees(math.atan2(eh - max(lh, runway.elevation_ft) - final_energy, max(along, 1e-6)))
     g_lo, g_hi = float(gamma_bg_deg(hdg)), float(gamma_fe_deg(hdg))
     ok = (xtrack <= XTRACK_TOL_FT and FIX_MIN_FT <= along <= d_final_ft + 2 * turn_radius_ft + FIX_EXTRA_FT
           and _angle_diff(ec, hdg) <= COURSE_TOL_DEG + 0.5
@@ -217,10 +265,12 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
         lo_all = np.atleast_1d(np.asarray(gamma_bg_deg(courses), dtype=float))
         hi_all = np.atleast_1d(np.asarray(gamma_fe_deg(courses), dtype=float))
         for i, lo, hi in zip(idx, lo_all, hi_all):
-            if not lo - GAMMA_TOL_DEG <= segs[i].gamma_deg <= hi + GAMMA_TOL_DEG:
+            steady = _steady_gamma_deg(segs[i])
+            if not lo - GAMMA_TOL_DEG <= steady <= hi + GAMMA_TOL_DEG:
                 ok = False
-                worst_g = worst_g or f"segment {i}: gamma {segs[i].gamma_deg:.3f} not in [{lo:.3f}, {hi:.3f}]"
+                worst_g = worst_g or f"segment {i}: steady gamma {steady:.3f} not in [{lo:.3f}, {hi:.3f}]"
     checks.append(Check("glide_feasible", ok, worst_g or "every straight within [gamma_bg, gamma_FE]"))
+    checks.append(_energy_closure(segs, start_airspeed_kt))
     vs = [s.airspeed_kt for s in segs]
     ok = min(vs) >= v_bg_kt - 1e-6 and max(vs) <= v_fe_kt + 1e-6
     checks.append(Check("airspeed", ok, f"airspeed {min(vs):.2f}..{max(vs):.2f} kt within [{v_bg_kt}, {v_fe_kt}] kt"))

@@ -81,13 +81,41 @@ def csc_segments(p: SiteProblem, b: PathBuilder, d1: float, ls: float, d2: float
 
 def append_final_approach(p: SiteProblem, b: PathBuilder, crossing_height_ft: float = 0.0) -> PathBuilder:
     """Mark E (current point) and append the straight final approach to the threshold, descending
-    to ``crossing_height_ft`` above its elevation (the baseline: 0; the search: 50 ft)."""
+    to ``crossing_height_ft`` above its elevation (the baseline: 0; the search: 50 ft).
+
+    Energy-true (``b.speed_change`` set): the final's airspeed v(gamma) and its speed change at E
+    are solved together, so that the steady glide at gamma plus the height of the change at E
+    ends at the crossing height (:func:`final_glide_deg`)."""
     b.mark_approach()
     d = p.final_distance_ft(b.x, b.y)
     if d > 1.0:
-        gamma = math.degrees(math.atan2(b.h - (p.zt_ft + crossing_height_ft), d))
+        gamma = final_glide_deg(p, b, d, b.h - (p.zt_ft + crossing_height_ft))
         b.straight(d, gamma, airspeed_for_gamma_kt(p.glide, b.c, gamma), "final")
     return b
+
+
+def final_glide_deg(p: SiteProblem, b: PathBuilder, d_ft: float, drop_ft: float) -> float:
+    """Steady glide angle (deg) of a final of ``d_ft`` that loses ``drop_ft`` in all, the height of
+    the speed change at its start included: the root of d tan(g) + change(v(g)) = drop, which
+    increases with g (v(g) and its change grow with g). Without a
+    root in [gamma_bg, gamma_FE] of the course the nearer edge, so the final ends off the crossing
+    height and the validator says so (without energy accounting: the geometric atan(drop / d))."""
+    if b.speed_change is None or b.v is None:
+        return math.degrees(math.atan2(drop_ft, d_ft))
+    t = tables_for(p.glide)
+    lo, hi = t.bg(b.c), t.fe(b.c)
+
+    def excess(g: float) -> float:  # height left over (ft) at the threshold flying the final at g
+        return drop_ft - d_ft * _tan(g) - b.change_height_ft(airspeed_for_gamma_kt(p.glide, b.c, g)) - b.carry_ft
+
+    if excess(lo) < 0.0:
+        return lo
+    if excess(hi) > 0.0:
+        return hi
+    for _ in range(40):  # bisection to 1e-12 deg of the window
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if excess(mid) > 0.0 else (lo, mid)
+    return 0.5 * (lo + hi)
 
 
 def _loss(segs: list[Segment]) -> float:
@@ -160,8 +188,7 @@ class _Builder:
         self.target_loss = p.h0_ft - eh
 
     def start(self) -> PathBuilder:
-        p = self.p
-        return PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
+        return self.p.path_builder()
 
     def word(self, w: int, **kw) -> list[Segment] | None:
         p, (ex, ey, ec, _) = self.p, self.end
@@ -197,7 +224,8 @@ def _restraighten(p: SiteProblem, segs: list[Segment], err_ft: float, orbits: in
     if i < 0 or segs[i].length_ft < 1.0:
         return None
     s = segs[i]
-    g_new = math.degrees(math.atan((s.length_ft * _tan(s.gamma_deg) - err_ft) / s.length_ft))
+    # steady part of its descent: the height of its speed change (energy_ft) is charged again on rebuild
+    g_new = math.degrees(math.atan((s.length_ft * _tan(s.gamma_deg) - s.energy_ft - err_ft) / s.length_ft))
     tab = tables_for(p.glide)
     lo, hi = tab.bg(s.course0_deg), tab.fe(s.course0_deg)
     if not lo - 1e-9 <= g_new <= hi + 1e-9:
@@ -325,10 +353,11 @@ def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], flo
         return DubinsResult(None, "every Dubins candidate crosses prohibited airspace",
                             [(lab, r) for lab, r, _ in cands])
     lab, risk, segs = min(finite, key=lambda c: c[1])
-    b = PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
-    for s in segs:
+    b = p.path_builder()
+    for s in segs:  # already energy-true (built by _Builder.start)
         b.segments.append(s)
     b.x, b.y, b.c, b.h = segs[-1].end()
+    b.v = segs[-1].airspeed_kt
     append_final_approach(p, b)
     path = b.build("dubins", {"candidate": lab, "goal_extension_ft": bld.moved_ft})
     return DubinsResult(path, f"{lab} (lowest risk of {len(cands)} candidates)", [(la, r) for la, r, _ in cands])

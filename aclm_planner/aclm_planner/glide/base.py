@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike
 
 from aclm_msgs_json.error_codes import PlanErrorCode
 from aclm_planner.glide.aircraft import Airframe
+from aclm_planner.glide.energy import speed_change_height_ft
 from aclm_planner.units import KT_TO_MS, wrap360
 
 __all__ = ["Wind", "GlideBase", "GlideModelError", "WindOutOfRange", "wind_triangle", "as_output",
@@ -137,6 +138,16 @@ class GlideBase:
     def gamma_turn_nominal_deg(self) -> float:
         """Nominal turn glide angle gamma_T (heuristics, first-pass Dubins), deg."""
         return self.airframe.gamma_turn_nominal_deg
+
+    def speed_change_height_ft(self, v1_kt: float, v2_kt: float) -> float:
+        """Height (ft) spent changing true airspeed v1 -> v2 in the glide, negative = given back
+        (kinetic energy, polar-corrected: :func:`aclm_planner.glide.energy.speed_change_height_ft`).
+
+        Speeds are clipped to [v_bg, v_FE] first: a segment outside the band (an extrapolated
+        speed of an infeasible angle) is refused by the validator's ``airspeed`` check anyway,
+        and the polar is not defined far outside it."""
+        lo, hi = self.airframe.v_bg_kt, self.airframe.v_fe_kt
+        return speed_change_height_ft(self.airframe, min(max(v1_kt, lo), hi), min(max(v2_kt, lo), hi))
 
     def ground_speed_kt(self, course_deg: ArrayLike, airspeed_kt: ArrayLike) -> np.ndarray | float:
         """Ground speed (kt) along a ground course at a horizontal true airspeed (wind triangle, crab)."""

@@ -455,7 +455,7 @@ class _Improver:
             if time.perf_counter() >= budget_end:
                 return
             x, y, c, h = segs[i - 1].end()
-            sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h)
+            sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h, airspeed0_kt=segs[i - 1].airspeed_kt)
             tail = min_risk_dubins(sub, _selection_risk(self.ev, obj)).path
             if tail is None:
                 continue

@@ -351,7 +351,7 @@ class SearchRun:
         r = p.turn_radius_ft
         chain = self.node_chain(goal)
         o = self.goals[goal][1]
-        b = PathBuilder(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft)
+        b = p.path_builder()
         prev_len, prev_dc, prev_course = 0.0, 0.0, p.chi0_deg
         for idx in chain[1:]:
             dchi = -30.0 + 15.0 * int(self.ni[idx, 2])
@@ -390,7 +390,7 @@ class SearchRun:
         """
         p = self.problem
         d1, ls, d2, psi, g_k = float(o[3]), float(o[4]), float(o[5]), float(o[6]), float(o[14])
-        saved = (len(b.segments), b.x, b.y, b.c, b.h)
+        saved = (len(b.segments), b.x, b.y, b.c, b.h, b.v)
         csc_segments(p, b, d1, ls, d2, psi, straight_gamma=g_k)
         if ls <= 1.0 or self.opts.final_reangle != "middle":
             return g_k
@@ -401,7 +401,7 @@ class SearchRun:
         tan_new = math.tan(math.radians(g_k)) + (b.h - h_target) / ls
         g_new = min(max(math.degrees(math.atan(tan_new)), t.bg(psi)), t.fe(psi))
         del b.segments[saved[0]:]
-        b.x, b.y, b.c, b.h = saved[1:]
+        b.x, b.y, b.c, b.h, b.v = saved[1:]
         csc_segments(p, b, d1, ls, d2, psi, straight_gamma=g_new)
         return g_new
 
