@@ -11,6 +11,7 @@ Subpackages, by concept (``docs/ARCHITECTURE.md`` has the diagram):
 * ``planning`` - per-site problems, the anytime multi-site planner, its result type;
 * ``output`` - GeoJSON/KML export, PNG plots, planned-versus-flown reports;
 * ``mavlink`` - the MAVLink hand-off as pure state machines and their drivers;
+* ``inflight`` - the wind estimator and the plan monitor (when and why to replan);
 * ``sim`` - the JSBSim C182 engine-out simulator (ROS-free);
 * ``nodes`` - every ROS node of this package and its input/parameter helpers;
 * ``cli`` - the ``aclm-plan``, ``aclm-sites`` and ``aclm-fly`` commands;

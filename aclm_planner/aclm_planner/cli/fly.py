@@ -1,6 +1,7 @@
 """``aclm-fly``: the dynamic-feasibility study ([P] Sec. V-D): plan N cases, fly them in JSBSim.
 
     aclm-fly --cases 200 --wind 7@290 [--seed 0] [--scenario dc] [--workers 2] [--json]
+             [--actual-wind 15@250] [--wind-shift 120:10@200] [--turbulence moderate] [--replan on]
 
 Cases: the benchmark's Halton sampler (``aclm_planner.bench``, docs/ALGORITHM.md 9.1 [REC]: the
 reference box clipped to the scenario region, 1000-10,000 ft, any course; at least one turn
@@ -13,7 +14,12 @@ JSBSim C182 (:mod:`aclm_planner.sim.fly_case`), as fast as the CPU allows.
 Reported: the paper's airspeed table (KCAS over every settled engine-out sample of every
 flight: min, max, mean, std in kt), the fraction of that time inside [v_bg, v_FE] (0.5 kt
 margin), cross-track and altitude error at the approach fix (closest logged point),
-and how many flights reached the runway threshold. ``--json`` prints one JSON object.
+and how many flights reached the runway threshold (crossed it in the air, on the centreline:
+a touchdown short never counts), the threshold-crossing heights of those that did, and the
+in-flight replans. ``--wind`` is the wind the planner is told; ``--actual-wind`` the one flown
+(default: the same), ``--wind-shift T:KT@DEG`` changes the true wind at flight time T s,
+``--turbulence`` switches on JSBSim's MIL-F-8785C turbulence, ``--replan on`` lets the plan
+monitor replan (:mod:`aclm_planner.sim.fly_case`). ``--json`` prints one JSON object.
 Progress goes to stderr. Exit status 0 when at least one case was flown, 1 otherwise.
 """
 from __future__ import annotations
@@ -101,6 +107,7 @@ def summarise(flights: list[CaseFlight], config: FlyConfig, v_bg_kt: float, v_fe
         "alt_error_at_fix_ft_max_abs": _stat([abs(x) for x in dh if x is not None], np.max),
         "max_path_error_m_max": _stat([f.metrics.get("max_path_error_m") for f in flown], np.max),
         "methods": {m: sum(f.method == m for f in flights) for m in sorted({f.method for f in flights if f.method})},
+        **_inflight_figures(flown),
         "wind_kt": config.wind_kt, "wind_from_deg": config.wind_from_deg, "scenario": config.scenario,
         "airframe": AIRFRAME, "v_bg_kt": v_bg_kt, "v_fe_kt": v_fe_kt, "settle_s": config.settle_s,
         "deadline_s": config.deadline_s, "airspeed": "KCAS",
@@ -108,6 +115,31 @@ def summarise(flights: list[CaseFlight], config: FlyConfig, v_bg_kt: float, v_fe
     paper = PAPER_AIRSPEED.get(round(config.wind_kt, 1)) if abs(config.wind_from_deg - 290.0) < 1e-6 else None
     if paper is not None:
         out["paper"] = dict(zip(("airspeed_min_kt", "airspeed_max_kt", "airspeed_mean_kt", "airspeed_std_kt"), paper))
+    return out
+
+
+def _inflight_figures(flown: list[CaseFlight]) -> dict[str, Any]:
+    """Replans, threshold-crossing heights of the flights that reached it, and the monitor's
+    largest deviations per flight (percentiles: what the replan thresholds are set from)."""
+    reached = [f for f in flown if f.metrics.get("reached_threshold")]
+    tch = np.array([f.metrics["height_over_threshold_ft"] for f in reached], dtype=float)
+    pct = (0, 5, 25, 50, 75, 95, 100)
+    out: dict[str, Any] = {
+        "replans": sum(len(f.replans) for f in flown),
+        "replanned_flights": sum(bool(f.replans) for f in flown),
+        "replans_failed": sum(not r["ok"] for f in flown for r in f.replans),
+        "replan_reasons": {r: sum(e["reason"] == r for f in flown for e in f.replans)
+                           for r in sorted({e["reason"] for f in flown for e in f.replans})},
+        "threshold_crossing_ft": ({f"p{q}": float(np.percentile(tch, q)) for q in pct} if tch.size else None),
+        "threshold_crossing_0_100_ft_fraction": float(np.mean((tch >= 0) & (tch <= 100))) if tch.size else None,
+    }
+    worst = {}
+    for key in ("cross_track", "altitude", "energy", "wind"):
+        vals = np.array([f.monitor_worst.get(key, np.nan) for f in flown], dtype=float)
+        vals = vals[np.isfinite(vals)]
+        if vals.size:
+            worst[key] = {f"p{q}": float(np.percentile(vals, q)) for q in (50, 90, 99, 100)}
+    out["monitor_worst_per_flight"] = worst
     return out
 
 
@@ -119,6 +151,8 @@ def render(s: dict[str, Any], flights: list[CaseFlight]) -> str:
     """The human-readable report."""
     lines = [f"aclm-fly: {s['cases']} cases ({s['sampler']} sampler, seed {s['seed']}), wind {s['wind_kt']:g} kt "
              f"from {s['wind_from_deg']:g} deg, scenario {s['scenario']}, airframe {s['airframe']}",
+             f"truth: {s['truth']}; replan {'on' if s['replan'] else 'off'}: {s['replans']} replans in "
+             f"{s['replanned_flights']} flights ({s['replans_failed']} failed) {s['replan_reasons']}",
              f"planned {s['planned']}/{s['cases']} {s['methods']}, flown {s['flown']}, "
              f"reached the runway threshold {s['reached']}/{s['flown']}",
              "",
@@ -136,6 +170,11 @@ def render(s: dict[str, Any], flights: list[CaseFlight]) -> str:
               f"(max {_fmt(s['cross_track_at_fix_m_max'])} m), altitude error mean "
               f"{_fmt(s['alt_error_at_fix_ft_mean'])} ft (|max| {_fmt(s['alt_error_at_fix_ft_max_abs'])} ft); "
               f"largest distance to the planned path {_fmt(s['max_path_error_m_max'])} m"]
+    tch = s["threshold_crossing_ft"]
+    if tch is not None:
+        lines.append(f"threshold crossing height (reached): min {tch['p0']:.0f}, median {tch['p50']:.0f}, "
+                     f"max {tch['p100']:.0f} ft; in 0..100 ft: "
+                     f"{100.0 * s['threshold_crossing_0_100_ft_fraction']:.1f} %")
     for f in flights:
         if f.error:
             lines.append(f"  case {f.index}: {f.error[:200]}")
@@ -156,6 +195,18 @@ def _parse_wind(text: str) -> tuple[float, float]:
     return float(w.speed_kt), float(w.from_deg) % 360.0
 
 
+def _parse_shift(text: str) -> tuple[float, float, float]:
+    try:
+        t, wind = text.split(":", 1)
+        t_s = float(t)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"wind shift must be written T:KT@DEG (e.g. 120:10@200), "
+                                         f"got {text!r}") from None
+    if not (t_s >= 0 and t_s < 1e6):
+        raise argparse.ArgumentTypeError(f"wind shift time must be >= 0 s, got {t!r}")
+    return (t_s, *_parse_wind(wind))
+
+
 def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
     """Sample, plan and fly; returns (summary, flights in case order)."""
     from tqdm import tqdm
@@ -165,7 +216,8 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
     from aclm_planner.planning.planner import Planner
 
     config = FlyConfig(scenario=args.scenario, wind_kt=args.wind[0], wind_from_deg=args.wind[1],
-                       deadline_s=args.deadline_s, max_time_s=args.max_time_s)
+                       deadline_s=args.deadline_s, max_time_s=args.max_time_s, actual_wind=args.actual_wind,
+                       wind_shift=args.wind_shift, turbulence=args.turbulence, replan=args.replan == "on")
     scenario = load_scenario(config.scenario)
     inline = args.workers <= 1
     planner = Planner(scenario, airframe=AIRFRAME, campaign=config.campaign, warm=inline)
@@ -185,7 +237,15 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
     bar.close()
     af = load_airframe(AIRFRAME)
     summary = summarise(flights, config, af.v_bg_kt, af.v_fe_kt)
-    summary.update(sampler=sampler, seed=args.seed, flights=[f.summary() for f in flights])
+    truth = "wind as planned" if config.actual_wind is None else \
+        f"true wind {config.actual_wind[0]:g} kt from {config.actual_wind[1]:g} deg"
+    if config.wind_shift is not None:
+        t_s, kt, deg = config.wind_shift
+        truth += f", shift to {kt:g} kt from {deg:g} deg at {t_s:g} s"
+    truth += f", turbulence {config.turbulence}"
+    summary.update(sampler=sampler, seed=args.seed, truth=truth, replan=config.replan,
+                   actual_wind=config.actual_wind, wind_shift=config.wind_shift, turbulence=config.turbulence,
+                   flights=[f.summary() for f in flights])
     return summary, flights
 
 
@@ -198,6 +258,14 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--workers", type=int, default=2, help="processes planning and flying cases (default 2)")
     p.add_argument("--deadline-s", type=float, default=3.0, help="planning deadline per case, s (default 3)")
     p.add_argument("--max-time-s", type=float, default=1800.0, help="longest flight, simulated s (default 1800)")
+    p.add_argument("--actual-wind", type=_parse_wind, default=None,
+                   help="true wind KT@DEG the aircraft flies in (default: --wind, the planned one)")
+    p.add_argument("--wind-shift", type=_parse_shift, default=None,
+                   help="T:KT@DEG: the true wind becomes KT@DEG at flight time T s (e.g. 120:10@200)")
+    p.add_argument("--turbulence", choices=("none", "light", "moderate"), default="none",
+                   help="JSBSim MIL-F-8785C turbulence (default none)")
+    p.add_argument("--replan", choices=("on", "off"), default="off",
+                   help="replan in flight when the plan monitor sees a deviation (default off)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)

@@ -28,7 +28,10 @@ from dataclasses import dataclass
 
 import jsbsim
 
-__all__ = ["C182Fdm", "FdmState", "wind_ned_fps", "KT_TO_FPS", "FT_TO_M"]
+__all__ = ["C182Fdm", "FdmState", "wind_ned_fps", "KT_TO_FPS", "FT_TO_M", "TURBULENCE_LEVELS"]
+
+#: Turbulence settings of :meth:`C182Fdm.set_turbulence`.
+TURBULENCE_LEVELS = ("none", "light", "moderate")
 
 KT_TO_FPS = 1852.0 / 0.3048 / 3600.0
 FT_TO_M = 0.3048
@@ -133,6 +136,24 @@ class C182Fdm:
         self.fdm["atmosphere/wind-north-fps"] = n
         self.fdm["atmosphere/wind-east-fps"] = e
         self.fdm["atmosphere/wind-down-fps"] = 0.0
+
+    def set_turbulence(self, level: str, seed: int = 0) -> None:
+        """JSBSim's MIL-F-8785C (Dryden) turbulence: ``"none"``, ``"light"`` or ``"moderate"``.
+
+        The standard's low-altitude intensities: the wind at 20 ft is 15 kt (light) or 30 kt
+        (moderate); above 2000 ft the probability-of-exceedance tables: 10^-2 (light, JSBSim
+        severity 3) or 10^-3 (moderate, severity 4). ``seed`` fixes JSBSim's random stream.
+        """
+        if level not in TURBULENCE_LEVELS:
+            raise ValueError(f"turbulence must be one of {TURBULENCE_LEVELS}, got {level!r}")
+        if level == "none":
+            self.fdm["atmosphere/turb-type"] = 0
+            return
+        w20_kt, severity = {"light": (15.0, 3), "moderate": (30.0, 4)}[level]
+        self.fdm["simulation/randomseed"] = int(seed)
+        self.fdm["atmosphere/turb-type"] = 3  # ttMilspec (Dryden spectra)
+        self.fdm["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = w20_kt * KT_TO_FPS
+        self.fdm["atmosphere/turbulence/milspec/severity"] = severity
 
     def fail_engine(self) -> None:
         """Engine failure: mixture cut, magnetos off, throttle closed."""

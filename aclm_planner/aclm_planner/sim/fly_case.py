@@ -10,6 +10,16 @@ terrain is flat at the threshold elevation and AUTO is engaged at once (no plann
 latency: that is the closed loop of ``c182_sim_node``). The flight ends at the threshold,
 on the ground or after ``max_time_s``. Airspeed figures leave out the first ``settle_s`` after
 the failure and the last :data:`TOUCHDOWN_HEIGHT_FT` above the threshold elevation.
+
+The truth can differ from the plan (:class:`FlyConfig`): a true wind other than the planned
+one, a wind shift at a time, JSBSim's turbulence. Every second of flight feeds a
+:class:`~aclm_planner.inflight.wind_estimator.WindEstimator` (ground velocity, true airspeed,
+heading) and a :class:`~aclm_planner.inflight.plan_monitor.PlanMonitor` (guidance cross-track,
+altitude against the planned profile, energy height, estimated against planned wind). With
+``replan`` a deviation past its threshold replans from the current state with the converged
+estimate (the planned wind until then); the flight goes on with the old mission for the
+planning time it took (wall clock, so loaded machines make it longer), then the new one is
+loaded, as an in-flight mission replacement would.
 """
 from __future__ import annotations
 
@@ -18,6 +28,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from aclm_planner.glide.aircraft import load_airframe
+from aclm_planner.inflight.plan_monitor import MonitorThresholds, PlanMonitor
+from aclm_planner.inflight.wind_estimator import WindEstimator
 from aclm_planner.sim.flight_log import TOUCHDOWN_HEIGHT_FT
 from aclm_planner.sim.mission_adapter import FlownRoute, plan_to_route
 from aclm_planner.sim.simulator import InitState, Simulator, SimWind
@@ -30,7 +42,10 @@ AIRFRAME = "c182_jsbsim"
 
 @dataclass(frozen=True)
 class FlyConfig:
-    """Scenario, wind (kt, deg FROM), planning deadline (s), flight time limit (s), settle time (s)."""
+    """Scenario, planned wind (kt, deg FROM), planning deadline (s), flight time limit (s), settle
+    time (s); the truth: ``actual_wind`` (kt, deg; None = the planned wind), ``wind_shift``
+    (t_s, kt, deg: the true wind from that flight time on), ``turbulence`` (none | light |
+    moderate), ``replan`` and the monitor's ``thresholds``."""
 
     scenario: str = "dc"
     wind_kt: float = 7.0
@@ -39,6 +54,17 @@ class FlyConfig:
     campaign: str = "airspace"
     max_time_s: float = 1800.0
     settle_s: float = 20.0
+    actual_wind: tuple[float, float] | None = None
+    wind_shift: tuple[float, float, float] | None = None
+    turbulence: str = "none"
+    replan: bool = False
+    thresholds: MonitorThresholds = field(default_factory=MonitorThresholds)
+
+    @property
+    def true_wind(self) -> SimWind:
+        """The wind the simulator flies in at t = 0."""
+        kt, deg = self.actual_wind if self.actual_wind is not None else (self.wind_kt, self.wind_from_deg)
+        return SimWind(kt, deg)
 
 
 @dataclass
@@ -61,6 +87,9 @@ class CaseFlight:
     waypoints: int = 0
     metrics: dict[str, Any] = field(default_factory=dict)
     airspeed_kt: list[float] = field(default_factory=list)
+    replans: list[dict[str, Any]] = field(default_factory=list)
+    monitor_worst: dict[str, float] = field(default_factory=dict)
+    wind_estimate: dict[str, Any] = field(default_factory=dict)
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready record without the airspeed samples."""
@@ -71,21 +100,81 @@ class CaseFlight:
 
 
 def fly_route(route: FlownRoute, start: tuple[float, float, float, float], wind: SimWind,
-              max_time_s: float = 1800.0, settle_s: float = 20.0) -> tuple[dict[str, Any], list[float]]:
+              max_time_s: float = 1800.0, settle_s: float = 20.0, config: FlyConfig | None = None,
+              planner: Any = None, case_index: int = 0) -> tuple[dict[str, Any], list[float], dict[str, Any]]:
     """Fly ``route`` from ``start`` = (lat_deg, lon_deg, alt_ft, course_deg), engine out at t = 0.
 
-    Returns (metrics dict, settled KCAS samples); the approach fix is the route's.
+    ``wind`` is the true wind at t = 0. With ``config`` the flight gets its wind shift,
+    turbulence (seeded with ``case_index``) and, with ``config.replan`` and a ``planner``, its
+    replans (see the module docstring). Returns (metrics dict, settled KCAS samples, in-flight
+    record: ``replans`` [{t_s, reason, detail, ok, ...}], ``monitor_worst``, ``wind_estimate``).
     """
     af = load_airframe(AIRFRAME)
+    config = config or FlyConfig(wind_kt=wind.speed_kt, wind_from_deg=wind.from_deg)
     first_speed = next((w.airspeed_kt for w in route.waypoints if w.airspeed_kt is not None), af.v_ref_kt)
     lat, lon, alt, crs = start
     sim = Simulator(wind, InitState(lat, lon, alt, crs % 360.0, first_speed), engine_fail_at_s=0.0,
                     terrain_ft=route.threshold.alt_ft, turn_radius_ft=af.turn_radius_ft,
                     bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt)
-    log = sim.fly_mission(route.waypoints, until="threshold", max_time_s=max_time_s)
+    sim.fdm.set_turbulence(config.turbulence, seed=case_index + 1)
+    sim.load_mission(route.waypoints)
+    record = _fly_monitored(sim, route, config, planner, max_time_s)
+    log = sim.finish_log()
+    route = record.pop("route")
     m = log.metrics(af.v_bg_kt, af.v_fe_kt, settle_s=settle_s, fix_index=route.approach_fix_index,
                     min_height_ft=TOUCHDOWN_HEIGHT_FT)
-    return m.to_dict(), [float(v) for v in log.airspeed_samples_kt(settle_s, TOUCHDOWN_HEIGHT_FT)]
+    return m.to_dict(), [float(v) for v in log.airspeed_samples_kt(settle_s, TOUCHDOWN_HEIGHT_FT)], record
+
+
+def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner: Any,
+                   max_time_s: float) -> dict[str, Any]:
+    """The flight loop: 1 s steps, wind shift, wind estimate, monitor, replans."""
+    import time
+
+    from aclm_planner.glide.model import Wind
+
+    estimator, monitor = WindEstimator(), PlanMonitor(config.thresholds)
+    planned = Wind(config.wind_kt, config.wind_from_deg)
+    monitor.plan_started(0.0, planned)
+    threshold_ft = route.threshold.alt_ft
+    shifted = config.wind_shift is None
+    replans: list[dict[str, Any]] = []
+    estimate = estimator.estimate()
+    while sim.t_s < max_time_s and not sim.passed_threshold and not sim.on_ground:
+        sim.step(1.0)
+        if not shifted and sim.t_s >= config.wind_shift[0]:
+            sim.fdm.set_wind(config.wind_shift[1], config.wind_shift[2])
+            shifted = True
+        st, cmd = sim.state(), sim._last_cmd
+        estimate = estimator.update(st.t_s, st.ground_speed_kt, st.course_deg, st.tas_kt, st.heading_deg)
+        if cmd is None:
+            continue
+        leg_speed = sim.guidance.speeds[min(cmd.leg + 1, len(sim.guidance.speeds) - 1)]
+        dev = monitor.check(st.t_s, cross_track_m=cmd.cross_track_m, alt_ft=st.alt_ft,
+                            alt_planned_ft=cmd.alt_planned_ft, airspeed_kt=st.cas_kt, airspeed_planned_kt=leg_speed,
+                            height_above_threshold_ft=st.alt_ft - threshold_ft, wind=estimate)
+        if dev is None or not config.replan or planner is None:
+            continue
+        wind = estimate.wind() if estimate.converged else planned
+        t0 = time.perf_counter()
+        res = planner.plan((st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg), wind, deadline_s=config.deadline_s)
+        took = time.perf_counter() - t0
+        entry = {"t_s": round(st.t_s, 1), "reason": dev.reason, "detail": dev.detail, "planning_time_s": took,
+                 "wind": f"{wind.speed_kt:.1f}@{wind.from_deg:.0f}", "wind_source":
+                 "estimate" if estimate.converged else "planned", "ok": bool(res.valid)}
+        monitor.plan_started(st.t_s, wind, replan=True)  # counted even if it failed: no replan storm
+        if res.valid:
+            new_route = plan_to_route(res.to_message(f"replan-{len(replans)}"))
+            sim.step(took)  # the old mission is flown while the planner works
+            sim.load_mission(new_route.waypoints)
+            route = new_route
+            entry.update(site=f"{res.site.label}", method=res.chosen.method)
+        else:
+            entry["error"] = f"{res.error_code.name}: {res.message[:200]}"
+        replans.append(entry)
+    return {"route": route, "replans": replans, "monitor_worst": dict(monitor.worst),
+            "wind_estimate": {"speed_kt": estimate.speed_kt, "from_deg": estimate.from_deg,
+                              "std_kt": estimate.std_kt, "converged": estimate.converged}}
 
 
 # --- per-process planner (a worker builds it once) -------------------------------------------
@@ -124,9 +213,11 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
         out.method = plan["method"]
         route = plan_to_route(plan)
         out.waypoints = len(route.waypoints)
-        out.metrics, out.airspeed_kt = fly_route(route, (lat, lon, alt, crs),
-                                                 SimWind(config.wind_kt, config.wind_from_deg),
-                                                 config.max_time_s, config.settle_s)
+        out.metrics, out.airspeed_kt, record = fly_route(route, (lat, lon, alt, crs), config.true_wind,
+                                                         config.max_time_s, config.settle_s, config,
+                                                         _PLANNER["planner"], index)
+        out.replans, out.monitor_worst, out.wind_estimate = (record["replans"], record["monitor_worst"],
+                                                             record["wind_estimate"])
     except Exception as exc:  # noqa: BLE001 - one bad case must not end a campaign; it is reported
         out.error = f"{type(exc).__name__}: {exc}"
     return out

@@ -1,0 +1,8 @@
+"""In flight: what the aircraft learns while it glides, and when a plan no longer fits.
+
+Modules: ``wind_estimator`` (``WindEstimator``: the steady wind from ground velocity minus air
+velocity, a Kalman filter with its 1-sigma uncertainty), ``plan_monitor`` (``PlanMonitor``:
+cross-track, altitude and energy height against the planned profile, estimated against planned
+wind; says when and why to replan). Plain libraries, no ROS: the fly study
+(:mod:`aclm_planner.sim.fly_case`) and the nodes use them alike.
+"""
