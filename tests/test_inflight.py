@@ -1,0 +1,101 @@
+"""In-flight libraries: the wind estimator converges on the true wind; the monitor asks for a replan
+only for a lasting deviation, and never too soon, too low or too often."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from aclm_planner.glide.base import Wind
+from aclm_planner.inflight.plan_monitor import MonitorThresholds, PlanMonitor
+from aclm_planner.inflight.wind_estimator import WindEstimator, WindSampleError, wind_difference_kt
+
+
+def _sample(wind: Wind, heading_deg: float, tas_kt: float, gust_e: float = 0.0, gust_n: float = 0.0):
+    """Ground speed and course of an aircraft at ``tas_kt`` on ``heading_deg`` in ``wind`` + gust (kt)."""
+    to = math.radians(wind.from_deg + 180.0)
+    ve = tas_kt * math.sin(math.radians(heading_deg)) + wind.speed_kt * math.sin(to) + gust_e
+    vn = tas_kt * math.cos(math.radians(heading_deg)) + wind.speed_kt * math.cos(to) + gust_n
+    return math.hypot(ve, vn), math.degrees(math.atan2(ve, vn)) % 360.0
+
+
+def test_wind_estimator_converges_on_the_true_wind_through_gusts_and_turns():
+    rng = np.random.default_rng(0)
+    true = Wind(15.0, 250.0)
+    est = WindEstimator()
+    history = []
+    for k in range(90):
+        heading = (3.0 * k) % 360.0  # a slow turn: heading changes must not bias it
+        gs, crs = _sample(true, heading, 90.0, *rng.normal(0.0, 4.0, 2))
+        history.append(est.update(float(k), gs, crs, 90.0, heading))
+    assert not history[5].converged
+    last = history[-1]
+    assert last.converged and last.std_kt < 1.5
+    assert wind_difference_kt(last.wind(), true) < 3.0 * last.std_kt
+
+
+def test_wind_estimator_follows_a_wind_shift():
+    est = WindEstimator()
+    for k in range(60):
+        est.update(float(k), *_sample(Wind(7.0, 290.0), 0.0, 90.0), 90.0, 0.0)
+    for k in range(60, 180):
+        e = est.update(float(k), *_sample(Wind(10.0, 200.0), 0.0, 90.0), 90.0, 0.0)
+    assert wind_difference_kt(e.wind(), Wind(10.0, 200.0)) < 1.0
+
+
+@pytest.mark.parametrize("sample", [(0.0, float("nan"), 0.0, 90.0, 0.0), (0.0, -1.0, 0.0, 90.0, 0.0)])
+def test_wind_estimator_refuses_bad_samples_and_stays_unchanged(sample):
+    est = WindEstimator()
+    est.update(1.0, 90.0, 0.0, 90.0, 0.0)
+    before = est.estimate()
+    with pytest.raises(WindSampleError):
+        est.update(*sample)
+    with pytest.raises(WindSampleError, match="older"):
+        est.update(0.5, 90.0, 0.0, 90.0, 0.0)
+    assert est.estimate() == before
+
+
+def _check(mon, t, **kw):
+    args = dict(cross_track_m=0.0, alt_ft=5000.0, alt_planned_ft=5000.0, airspeed_kt=90.0, airspeed_planned_kt=90.0,
+                height_above_threshold_ft=5000.0, wind=None)
+    args.update(kw)
+    return mon.check(t, **args)
+
+
+def test_monitor_replans_only_for_a_lasting_deviation_after_the_interval():
+    th = MonitorThresholds(altitude_ft=200.0, energy_ft=10000.0, min_interval_s=30.0, persist_s=5.0)
+    mon = PlanMonitor(th)
+    mon.plan_started(0.0, Wind(7.0, 290.0))
+    assert _check(mon, 10.0, alt_ft=4700.0) is None  # too soon after the plan began
+    assert _check(mon, 31.0, alt_ft=5000.0) is None
+    assert _check(mon, 32.0, alt_ft=4700.0) is None  # beyond, but not for persist_s yet
+    dev = _check(mon, 37.0, alt_ft=4700.0)
+    assert dev is not None and dev.reason == "altitude" and "-300 ft" in dev.detail
+    assert mon.worst["altitude"] == pytest.approx(300.0)
+
+
+def test_monitor_energy_height_counts_speed_and_the_final_is_not_replanned():
+    mon = PlanMonitor(MonitorThresholds(altitude_ft=10000.0, energy_ft=100.0, persist_s=1.0, min_interval_s=1.0))
+    mon.plan_started(0.0, Wind(7.0, 290.0))
+    low_but_fast = dict(alt_ft=4920.0, airspeed_kt=100.0)  # -80 ft, but +84 ft of kinetic energy
+    assert _check(mon, 5.0, **low_but_fast) is None and _check(mon, 10.0, **low_but_fast) is None
+    low_and_slow = dict(alt_ft=4920.0, airspeed_kt=82.0)  # -80 ft and -63 ft
+    assert _check(mon, 11.0, **low_and_slow) is None
+    assert _check(mon, 12.0, **low_and_slow).reason == "energy"
+    assert _check(mon, 13.0, height_above_threshold_ft=900.0, **low_and_slow) is None
+
+
+def test_monitor_wind_deviation_uses_only_a_converged_estimate_and_caps_replans():
+    from aclm_planner.inflight.wind_estimator import WindEstimate
+
+    mon = PlanMonitor(MonitorThresholds(wind_kt=5.0, persist_s=1.0, min_interval_s=1.0, max_replans=1))
+    mon.plan_started(0.0, Wind(7.0, 290.0))
+    raw = WindEstimate(5.0, 15.0, 250.0, 5.0, 3, converged=False)
+    assert _check(mon, 5.0, wind=raw) is None and _check(mon, 7.0, wind=raw) is None
+    good = WindEstimate(8.0, 15.0, 250.0, 1.0, 30, converged=True)
+    _check(mon, 8.0, wind=good)
+    assert _check(mon, 9.0, wind=good).reason == "wind"
+    mon.plan_started(9.0, good.wind(), replan=True)
+    far = WindEstimate(20.0, 30.0, 250.0, 1.0, 40, converged=True)
+    assert _check(mon, 20.0, wind=far) is None and _check(mon, 30.0, wind=far) is None  # max_replans reached
