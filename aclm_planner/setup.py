@@ -31,6 +31,7 @@ setup(
             'site_selection_node = aclm_planner.nodes.site_selection_node:main',
             'mavlink_bridge_node = aclm_planner.nodes.mavlink_bridge_node:main',
             'c182_sim_node = aclm_planner.nodes.sim_node:main',
+            'wind_estimator_node = aclm_planner.nodes.wind_estimator_node:main',
             'aclm-sites = aclm_planner.cli.sites:main',
             'aclm-plan = aclm_planner.cli.plan:main',
             'aclm-bench = aclm_planner.bench.cli:main',

@@ -67,3 +67,6 @@ def sample(name: str) -> dict:
 SAMPLES["node_state"] = {"schema": "aclm/node_state/v1", "stamp_s": 1765650000.0, "node": "/aclm/planner",
                          "lifecycle": "active", "ready": True, "error_code": 0, "error_name": "NONE",
                          "detail": "ready for emergencies", "pid": 4242, "info": {"plans_published": 2}}
+SAMPLES["wind_estimate"] = {"schema": "aclm/wind_estimate/v1", "source": "wind_estimator", "stamp_s": 1765650000.0,
+                            "wind": {"speed_mps": 7.7, "from_deg": 250.0}, "std_mps": 0.6, "samples": 42,
+                            "converged": True}

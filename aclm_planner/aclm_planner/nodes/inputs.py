@@ -57,3 +57,31 @@ def planning_inputs(state: dict, scenario: Any, default_wind_kt: float, default_
         wind_obj = Wind(default_wind_kt, default_wind_from_deg % 360.0)
     aircraft = StateFt(lat_deg=lat, lon_deg=lon, alt_ft=alt_ft, course_deg=float(state["course_deg"]) % 360.0)
     return PlanningInputs(aircraft, wind_obj, float(state["stamp_s"]))
+
+
+def choose_wind(inputs: PlanningInputs, state: dict, estimate: dict | None, now_s: float,
+                max_age_s: float) -> tuple[PlanningInputs, str]:
+    """The wind to plan with and a sentence saying which one it is.
+
+    Order: a converged ``wind_estimate`` payload stamped at most ``max_age_s`` before ``now_s``
+    (UNIX s); else the state's own wind (the autopilot's); else the configured default, which
+    ``inputs`` already holds when the state has none. Returns (inputs with that wind, sentence).
+    """
+    from dataclasses import replace
+
+    from aclm_planner.glide.model import Wind
+
+    if estimate is not None:
+        age_s = now_s - float(estimate["stamp_s"])
+        w = estimate["wind"]
+        if estimate["converged"] and age_s <= max_age_s:
+            wind = Wind(mps_to_kt(float(w["speed_mps"])), float(w["from_deg"]) % 360.0)
+            return replace(inputs, wind=wind), (
+                f"wind {wind.speed_kt:.1f} kt from {wind.from_deg:.0f} deg: estimate (+- "
+                f"{mps_to_kt(float(estimate['std_mps'])):.1f} kt, {estimate['samples']} samples)")
+        why = "not converged" if not estimate["converged"] else f"{age_s:.0f} s old"
+    else:
+        why = "none received"
+    source = "the state's" if state.get("wind") is not None else "configured"
+    return inputs, (f"wind {inputs.wind.speed_kt:.1f} kt from {inputs.wind.from_deg:.0f} deg: {source} "
+                    f"(wind estimate {why})")

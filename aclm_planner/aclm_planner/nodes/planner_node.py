@@ -38,7 +38,7 @@ from std_msgs.msg import String
 from aclm_msgs_json import MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
-from aclm_planner.nodes.inputs import StateInputError, planning_inputs
+from aclm_planner.nodes.inputs import StateInputError, choose_wind, planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 
 #: Emergency ids remembered to plan each one once (a latched emergency is re-delivered to a
@@ -58,6 +58,7 @@ class _Job:
     def __init__(self, emergency_id: str) -> None:
         self.emergency_id = emergency_id
         self.cancel = threading.Event()
+        self.wind_note = ""  # which wind the job plans with, and why (choose_wind)
         self.provisional_count = 0  # provisional plans published: the Dubins baseline, then each better one
 
 
@@ -82,6 +83,10 @@ class PlannerNode(LifecycleNode):
                                            "An emergency declared longer ago than this (seconds) is not planned "
                                            "(e.g. a latched one re-delivered long after)", min_value=1.0,
                                            max_value=86400.0)
+        self.wind_estimate_max_age_s = declare(
+            self, "wind_estimate_max_age_s", 10.0,
+            "A converged wind/estimate is planned with if at most this old (seconds); otherwise the state's "
+            "wind, else the configured default", min_value=0.1, max_value=3600.0)
         if self.campaign not in ("airspace", "joint"):
             raise ValueError(f"parameter campaign must be 'airspace' or 'joint', got {self.campaign!r}")
 
@@ -109,6 +114,8 @@ class PlannerNode(LifecycleNode):
         self.create_subscription(String, "aircraft/state", self._on_state, STATE_QOS,
                                  event_callbacks=SubscriptionEventCallbacks(deadline=self._on_state_deadline))
         self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
+        self._wind_estimate: dict | None = None  # newest wind/estimate payload
+        self.create_subscription(String, "wind/estimate", self._on_wind_estimate, LATCHED_QOS)
         self._publish_status("unconfigured", PlanErrorCode.NOT_READY, "node created, not configured")
         self._worker = threading.Thread(target=self._work, daemon=True, name="planner-worker")
         self._worker.start()
@@ -208,6 +215,16 @@ class PlannerNode(LifecycleNode):
         self.diag.clear_values("missed_deadlines")
         self.diag.set(*self._diag_base)
 
+    def _on_wind_estimate(self, msg: String) -> None:
+        """Keep the newest wind estimate (planned with when converged and fresh: ``choose_wind``)."""
+        try:
+            payload = decode(msg, expect="wind_estimate")
+        except MessageError as exc:
+            self._warn_once("bad_wind", f"ignoring malformed wind/estimate: {exc}")
+            return
+        if self._wind_estimate is None or payload["stamp_s"] >= self._wind_estimate["stamp_s"]:
+            self._wind_estimate = payload
+
     def _on_emergency(self, msg: String) -> None:
         try:
             payload = decode(msg, expect="emergency")
@@ -254,10 +271,12 @@ class PlannerNode(LifecycleNode):
         except StateInputError as exc:
             self._publish_status("failed", exc.code, str(exc), emergency_id)
             return
+        inputs, wind_note = choose_wind(inputs, state, self._wind_estimate, time.time(), self.wind_estimate_max_age_s)
         self._seen[emergency_id] = None
         while len(self._seen) > SEEN_EMERGENCIES:
             self._seen.popitem(last=False)
         job = _Job(emergency_id)
+        job.wind_note = wind_note
         with self._wake:
             old, self._job = self._job, job
             if old is not None:
@@ -308,8 +327,8 @@ class PlannerNode(LifecycleNode):
     def _plan_job(self, job: _Job, inputs: Any) -> None:
         t0 = time.monotonic()
         emergency_id = job.emergency_id
-        self._publish_status("planning", PlanErrorCode.NONE, "ranking sites, Dubins baseline first", emergency_id,
-                             progress=0.0)
+        self._publish_status("planning", PlanErrorCode.NONE, f"ranking sites, Dubins baseline first; {job.wind_note}",
+                             emergency_id, progress=0.0)
 
         def on_provisional(result: Any) -> None:
             # the anytime planner hands over the Dubins baseline first, then every better validated plan
@@ -339,10 +358,10 @@ class PlannerNode(LifecycleNode):
                 self._set_diag("warn", f"last emergency failed: {result.message}")
             return
         if self._publish_plan_if_current(job, result, provisional=False, finish=True):
-            self._publish_status("final", PlanErrorCode.NONE, result.message, emergency_id, progress=1.0,
-                                 plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
+            self._publish_status("final", PlanErrorCode.NONE, f"{result.message}; {job.wind_note}", emergency_id,
+                                 progress=1.0, plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
             self._set_diag("ok", "last emergency planned", last_plan=f"{emergency_id}.final",
-                           planning_time_s=f"{result.planning_time_s:.3f}")
+                           planning_time_s=f"{result.planning_time_s:.3f}", wind=job.wind_note)
 
     def _finish_job(self, job: _Job) -> bool:
         """End ``job`` if it is still the current one; False if it was superseded or cancelled."""

@@ -6,8 +6,9 @@ of the MAVLink mission protocol):
 - cruises from the initial state in a steady wind; the engine fails at ``engine_fail_at_s``
   (simulation time) -> one ``emergency`` (``engine_out``, with the state at onset, reliable)
   and a ``sim/event``;
-- ``aircraft/state`` (best effort, ``STATE_QOS``) at ``state_rate_hz`` wall-clock, with the wind
-  (the simulator's true steady wind is the estimate), true airspeed, until the flight ends;
+- ``aircraft/state`` (best effort, ``STATE_QOS``) at ``state_rate_hz`` wall-clock: position,
+  course, heading, true airspeed and ground speed (what ``wind_estimator_node`` needs), and, with
+  ``report_true_wind`` (default), the simulator's true steady wind, until the flight ends;
 - MAVLink autopilot on ``mavlink_url`` (loopback only): heartbeat 1 Hz, ``GLOBAL_POSITION_INT``
   and ``VFR_HUD`` at ``telemetry_rate_hz``, mission upload/download, set current, mode changes
   (ArduPlane custom modes; AUTO = 10); AUTO flies the accepted mission (see ``sim_vehicle``);
@@ -136,6 +137,10 @@ class C182SimNode(Node):
                                        "many wall seconds (0 = at once)", min_value=0.0, max_value=600.0),
             "max_sim_time_s": d(self, "max_sim_time_s", 1800.0, "The flight ends at this simulation time, s",
                                 min_value=1.0, max_value=36000.0),
+            "report_true_wind": d(self, "report_true_wind", True,
+                                  "Put the simulator's true wind in aircraft/state (perfect knowledge); false "
+                                  "leaves the wind to wind_estimator_node (heading, airspeed and ground velocity "
+                                  "are always published)"),
         }
 
     # ------------------------------------------------------------------ loop
@@ -172,10 +177,14 @@ class C182SimNode(Node):
         """The current state as ``aircraft_state`` fields (SI, WGS84, course true in [0, 360))."""
         st = self.sim.state()
         course = st.course_deg % 360.0
-        return dict(stamp_s=time.time(), lat_deg=st.lat_deg, lon_deg=st.lon_deg, alt_msl_m=ft_to_m(st.alt_ft),
-                    course_deg=course if course < 360.0 else 0.0, airspeed_mps=kt_to_mps(st.tas_kt),
-                    ground_speed_mps=kt_to_mps(st.ground_speed_kt), vertical_speed_mps=ft_to_m(st.vs_fpm) / 60.0,
-                    wind={"speed_mps": kt_to_mps(self.wind.speed_kt), "from_deg": self.wind.from_deg})
+        heading = st.heading_deg % 360.0
+        out = dict(stamp_s=time.time(), lat_deg=st.lat_deg, lon_deg=st.lon_deg, alt_msl_m=ft_to_m(st.alt_ft),
+                   course_deg=course if course < 360.0 else 0.0, heading_deg=heading if heading < 360.0 else 0.0,
+                   airspeed_mps=kt_to_mps(st.tas_kt), ground_speed_mps=kt_to_mps(st.ground_speed_kt),
+                   vertical_speed_mps=ft_to_m(st.vs_fpm) / 60.0)
+        if self.params["report_true_wind"]:
+            out["wind"] = {"speed_mps": kt_to_mps(self.wind.speed_kt), "from_deg": self.wind.from_deg}
+        return out
 
     def _publish_event(self, ev: SimEvent) -> None:
         if ev.event == "engine_out":

@@ -1,0 +1,13 @@
+# Parameters of wind_estimator_node (aclm_planner). Load with --ros-args --params-file.
+/**:
+  ros__parameters:
+    # Publish wind/estimate at most this often, seconds.
+    publish_period_s: 1.0
+    # Noise of one wind sample (ground minus air velocity), kt 1-sigma: gusts of moderate turbulence.
+    sample_std_kt: 8.0
+    # Random-walk drift of the true wind, kt per sqrt(s): lets the filter follow a wind shift.
+    drift_kt_per_sqrt_s: 0.2
+    # Converged (the planner uses it) once the 1-sigma uncertainty per component is at most this, kt ...
+    converged_std_kt: 1.5
+    # ... and at least this many samples are in.
+    min_samples: 20
