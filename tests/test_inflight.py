@@ -31,7 +31,7 @@ def test_wind_estimator_converges_on_the_true_wind_through_gusts_and_turns():
         history.append(est.update(float(k), gs, crs, 90.0, heading))
     assert not history[5].converged
     last = history[-1]
-    assert last.converged and last.std_kt < 1.5
+    assert last.converged and last.std_kt <= 2.5
     assert wind_difference_kt(last.wind(), true) < 3.0 * last.std_kt
 
 
@@ -39,7 +39,7 @@ def test_wind_estimator_follows_a_wind_shift():
     est = WindEstimator()
     for k in range(60):
         est.update(float(k), *_sample(Wind(7.0, 290.0), 0.0, 90.0), 90.0, 0.0)
-    for k in range(60, 180):
+    for k in range(60, 300):
         e = est.update(float(k), *_sample(Wind(10.0, 200.0), 0.0, 90.0), 90.0, 0.0)
     assert wind_difference_kt(e.wind(), Wind(10.0, 200.0)) < 1.0
 
@@ -64,7 +64,8 @@ def _check(mon, t, **kw):
 
 
 def test_monitor_replans_only_for_a_lasting_deviation_after_the_interval():
-    th = MonitorThresholds(altitude_ft=200.0, energy_ft=10000.0, min_interval_s=30.0, persist_s=5.0)
+    th = MonitorThresholds(altitude_ft=200.0, energy_ft=10000.0, min_interval_s=30.0, persist_s=5.0,
+                           wait_for_wind_s=1.0)
     mon = PlanMonitor(th)
     mon.plan_started(0.0, Wind(7.0, 290.0))
     assert _check(mon, 10.0, alt_ft=4700.0) is None  # too soon after the plan began
@@ -76,7 +77,8 @@ def test_monitor_replans_only_for_a_lasting_deviation_after_the_interval():
 
 
 def test_monitor_energy_height_counts_speed_and_the_final_is_not_replanned():
-    mon = PlanMonitor(MonitorThresholds(altitude_ft=10000.0, energy_ft=100.0, persist_s=1.0, min_interval_s=1.0))
+    mon = PlanMonitor(MonitorThresholds(altitude_ft=10000.0, energy_ft=100.0, persist_s=1.0, min_interval_s=1.0,
+                                        wait_for_wind_s=1.0))
     mon.plan_started(0.0, Wind(7.0, 290.0))
     low_but_fast = dict(alt_ft=4920.0, airspeed_kt=100.0)  # -80 ft, but +84 ft of kinetic energy
     assert _check(mon, 5.0, **low_but_fast) is None and _check(mon, 10.0, **low_but_fast) is None
@@ -84,6 +86,18 @@ def test_monitor_energy_height_counts_speed_and_the_final_is_not_replanned():
     assert _check(mon, 11.0, **low_and_slow) is None
     assert _check(mon, 12.0, **low_and_slow).reason == "energy"
     assert _check(mon, 13.0, height_above_threshold_ft=900.0, **low_and_slow) is None
+
+
+def test_monitor_altitude_replan_waits_for_a_converged_wind_estimate():
+    from aclm_planner.inflight.wind_estimator import WindEstimate
+
+    mon = PlanMonitor(MonitorThresholds(altitude_ft=100.0, persist_s=1.0, min_interval_s=1.0, wait_for_wind_s=60.0))
+    mon.plan_started(0.0, Wind(7.0, 290.0))
+    raw = WindEstimate(5.0, 7.0, 290.0, 5.0, 3, converged=False)
+    assert _check(mon, 10.0, alt_ft=4800.0, wind=raw) is None and _check(mon, 20.0, alt_ft=4800.0, wind=raw) is None
+    good = WindEstimate(21.0, 7.5, 290.0, 1.0, 30, converged=True)
+    assert _check(mon, 21.0, alt_ft=4800.0, wind=good).reason == "altitude"
+    assert _check(mon, 61.0, alt_ft=4800.0, wind=raw) is not None  # waited long enough: replan without it
 
 
 def test_monitor_wind_deviation_uses_only_a_converged_estimate_and_caps_replans():

@@ -12,7 +12,9 @@ Four deviations, each against a threshold of :class:`MonitorThresholds`:
 A replan is asked for when one stays past its threshold for ``persist_s`` (a gust is not a
 deviation), no sooner than ``min_interval_s`` after
 the plan began, and not below ``min_height_ft`` above the threshold (the final is flown, not
-replanned), at most ``max_replans`` times. Defaults: docs/benchmarks/flyable/README.md gives
+replanned), at most ``max_replans`` times. An altitude or energy deviation waits up to
+``wait_for_wind_s`` after the plan began for a converged wind estimate: replanning with the
+wind that made the plan wrong would make the same plan again. Defaults: docs/benchmarks/flyable/README.md gives
 the deviations measured in nominal flights (true wind = planned) that they sit above.
 """
 from __future__ import annotations
@@ -36,16 +38,17 @@ class MonitorThresholds:
 
     cross_track_m: float = 300.0
     altitude_ft: float = 200.0
-    energy_ft: float = 150.0
+    energy_ft: float = 250.0
     wind_kt: float = 5.0
     min_interval_s: float = 30.0
     persist_s: float = 5.0
+    wait_for_wind_s: float = 90.0
     min_height_ft: float = 1000.0
     max_replans: int = 3
 
     def __post_init__(self) -> None:
         for name in ("cross_track_m", "altitude_ft", "energy_ft", "wind_kt", "min_interval_s", "persist_s",
-                     "min_height_ft"):
+                     "wait_for_wind_s", "min_height_ft"):
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"MonitorThresholds.{name} must be a positive number, got {value!r}")
@@ -107,7 +110,10 @@ class PlanMonitor:
                 or height_above_threshold_ft < th.min_height_ft):
             return None
         units = {"cross_track": "m", "altitude": "ft", "energy": "ft", "wind": "kt"}
+        wind_known = wind is not None and wind.converged
         for reason in REASONS:
+            if reason in ("altitude", "energy") and not wind_known and t_s - self.started_s < th.wait_for_wind_s:
+                continue
             if reason in self._beyond_since and t_s - self._beyond_since[reason] >= th.persist_s:
                 signed = {"altitude": alt_ft - alt_planned_ft, "energy": energy}.get(reason, values[reason])
                 return Deviation(reason, values[reason], limits[reason],

@@ -7,13 +7,15 @@ same variance for both) treats the wind as a random walk of ``drift_kt_per_sqrt_
 sample as noisy with ``sample_std_kt`` (gusts, sensor noise); its variance gives the
 uncertainty. The estimate is *converged* once ``min_samples`` samples are in and the 1-sigma
 per-component uncertainty is at most ``converged_std_kt``. Defaults are for 1 Hz samples in
-moderate turbulence: gusts of several kt correlated over ~10 s make one sample worth little
-(8 kt), so convergence takes ~30 s; the random walk keeps the filter able to follow a shift.
+moderate turbulence: gusts of ~5 kt correlated over ~10 s or more make one sample worth little
+(15 kt stands for that: a 1 Hz filter that took the gusts as independent 5 kt noise claimed
+1.5 kt after 40 s while its estimates were 3-6 kt off in the JSBSim study), so convergence
+takes ~60 s; the random walk keeps the filter able to follow a shift.
 
 Units: kt, deg true, s; wind direction FROM (meteorological) as everywhere in ACLM.
 
 >>> est = WindEstimator()
->>> for k in range(40):  # 90 kt TAS heading 000, ground 91.2 kt on 004.5 deg: wind from ~263
+>>> for k in range(70):  # 90 kt TAS heading 000, ground 91.2 kt on 004.5 deg: wind from ~263
 ...     e = est.update(float(k), ground_speed_kt=91.2, course_deg=4.5, airspeed_kt=90.0, heading_deg=0.0)
 >>> e.converged, round(e.speed_kt, 1), round(e.from_deg)
 (True, 7.2, 263)
@@ -64,8 +66,8 @@ def wind_difference_kt(a: Wind, b: Wind) -> float:
 class WindEstimator:
     """Kalman filter of the steady wind (see the module docstring); one :meth:`update` per sample."""
 
-    def __init__(self, sample_std_kt: float = 8.0, drift_kt_per_sqrt_s: float = 0.2,
-                 converged_std_kt: float = 1.5, min_samples: int = 20, initial_std_kt: float = 30.0) -> None:
+    def __init__(self, sample_std_kt: float = 15.0, drift_kt_per_sqrt_s: float = 0.3,
+                 converged_std_kt: float = 2.5, min_samples: int = 30, initial_std_kt: float = 30.0) -> None:
         for name, value in (("sample_std_kt", sample_std_kt), ("drift_kt_per_sqrt_s", drift_kt_per_sqrt_s),
                             ("converged_std_kt", converged_std_kt), ("initial_std_kt", initial_std_kt)):
             if not (math.isfinite(value) and value > 0):

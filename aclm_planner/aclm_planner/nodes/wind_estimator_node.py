@@ -32,15 +32,15 @@ class WindEstimatorNode(Node):
         self.period_s = d(self, "publish_period_s", 1.0, "Publish wind/estimate at most this often, seconds",
                           min_value=0.05, max_value=60.0)
         self.estimator = WindEstimator(
-            sample_std_kt=d(self, "sample_std_kt", 8.0, "Noise of one wind sample (gusts, sensors), kt, 1-sigma",
+            sample_std_kt=d(self, "sample_std_kt", 15.0, "Noise of one wind sample (gusts, sensors), kt, 1-sigma",
                             min_value=0.1, max_value=50.0),
-            drift_kt_per_sqrt_s=d(self, "drift_kt_per_sqrt_s", 0.2,
+            drift_kt_per_sqrt_s=d(self, "drift_kt_per_sqrt_s", 0.3,
                                   "Random-walk drift of the true wind, kt per sqrt(s)", min_value=0.001,
                                   max_value=10.0),
-            converged_std_kt=d(self, "converged_std_kt", 1.5,
+            converged_std_kt=d(self, "converged_std_kt", 2.5,
                                "Converged once the 1-sigma uncertainty per component is at most this, kt",
                                min_value=0.1, max_value=20.0),
-            min_samples=d(self, "min_samples", 20, "Converged only after this many samples", min_value=1,
+            min_samples=d(self, "min_samples", 30, "Converged only after this many samples", min_value=1,
                           max_value=100000))
         self.max_future_stamp_s = declare_stream_parameters(self).max_future_stamp_s
         self._warn_once = WarnOnce(self)

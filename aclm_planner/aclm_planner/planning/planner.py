@@ -169,18 +169,22 @@ class Planner:
 
     # -- planning ------------------------------------------------------------------------------
     def plan(self, state, wind: Wind, deadline_s: float = 3.0, should_cancel: Callable[[], bool] | None = None,
-             on_provisional: Callable[[PlanResult], None] | None = None) -> PlanResult:
-        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises."""
+             on_provisional: Callable[[PlanResult], None] | None = None, prefer_site: str | None = None) -> PlanResult:
+        """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises.
+
+        ``prefer_site`` (a site label, e.g. ``"KDCA 22"``): an in-flight replan keeps its site if it
+        is still reachable: it is tried first, ahead of the utility order (the rest follow).
+        """
         t0 = time.perf_counter()
         try:
-            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0)
+            res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, prefer_site)
         except Exception as exc:  # the last line of defence: a status, never an exception
             res = PlanResult(None, PlanErrorCode.UNKNOWN, f"internal planner error: {type(exc).__name__}: {exc}")
         res.planning_time_s = time.perf_counter() - t0
         res.wind = wind if isinstance(wind, Wind) else None
         return res
 
-    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0) -> PlanResult:
+    def _plan(self, state, wind, deadline_s, should_cancel, on_provisional, t0, prefer_site=None) -> PlanResult:
         try:
             lat, lon, alt, crs = _state_tuple(state)
         except (TypeError, ValueError) as exc:
@@ -213,6 +217,7 @@ class Planner:
             ranking = rank_sites(lat, lon, alt, glide, self.runways, course_deg=crs, region=reg, **kwargs)
         except SiteSelectionError as exc:
             return PlanResult(None, exc.error_code, str(exc))
+        ranking = _preferring(ranking, prefer_site)
         dropped = [(s.label, s.reason) for s in ranking.unreachable]
         if not ranking.ranked:
             return PlanResult(PlanOutcome.UNREACHABLE, PlanErrorCode.NO_REACHABLE_SITE,
@@ -487,6 +492,14 @@ class _Improver:
                                                alternative=self.baseline, baseline=self.baseline, search=cand,
                                                site=site, method_reason=why,
                                                planning_time_s=time.perf_counter() - self.t0, wind=self.glide.wind))
+
+
+def _preferring(ranking, label: str | None):
+    """``ranking`` with the reachable site ``label`` moved to the front (unchanged if it is not reachable)."""
+    first = [s for s in ranking.ranked if s.label == label]
+    if not first:
+        return ranking
+    return replace(ranking, ranked=first + [s for s in ranking.ranked if s.label != label])
 
 
 def _selection_risk(ev: RiskEvaluator, campaign: str) -> Callable:

@@ -101,7 +101,8 @@ class CaseFlight:
 
 def fly_route(route: FlownRoute, start: tuple[float, float, float, float], wind: SimWind,
               max_time_s: float = 1800.0, settle_s: float = 20.0, config: FlyConfig | None = None,
-              planner: Any = None, case_index: int = 0) -> tuple[dict[str, Any], list[float], dict[str, Any]]:
+              planner: Any = None, case_index: int = 0,
+              site: str | None = None) -> tuple[dict[str, Any], list[float], dict[str, Any]]:
     """Fly ``route`` from ``start`` = (lat_deg, lon_deg, alt_ft, course_deg), engine out at t = 0.
 
     ``wind`` is the true wind at t = 0. With ``config`` the flight gets its wind shift,
@@ -118,7 +119,7 @@ def fly_route(route: FlownRoute, start: tuple[float, float, float, float], wind:
                     bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt)
     sim.fdm.set_turbulence(config.turbulence, seed=case_index + 1)
     sim.load_mission(route.waypoints)
-    record = _fly_monitored(sim, route, config, planner, max_time_s)
+    record = _fly_monitored(sim, route, config, planner, max_time_s, site)
     log = sim.finish_log()
     route = record.pop("route")
     m = log.metrics(af.v_bg_kt, af.v_fe_kt, settle_s=settle_s, fix_index=route.approach_fix_index,
@@ -127,8 +128,9 @@ def fly_route(route: FlownRoute, start: tuple[float, float, float, float], wind:
 
 
 def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner: Any,
-                   max_time_s: float) -> dict[str, Any]:
-    """The flight loop: 1 s steps, wind shift, wind estimate, monitor, replans."""
+                   max_time_s: float, site: str | None = None) -> dict[str, Any]:
+    """The flight loop: 1 s steps, wind shift, wind estimate, monitor, replans (to ``site`` first,
+    the label of the site flown to, while it is reachable)."""
     import time
 
     from aclm_planner.glide.model import Wind
@@ -157,7 +159,8 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
             continue
         wind = estimate.wind() if estimate.converged else planned
         t0 = time.perf_counter()
-        res = planner.plan((st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg), wind, deadline_s=config.deadline_s)
+        res = planner.plan((st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg), wind, deadline_s=config.deadline_s,
+                           prefer_site=site)
         took = time.perf_counter() - t0
         entry = {"t_s": round(st.t_s, 1), "reason": dev.reason, "detail": dev.detail, "planning_time_s": took,
                  "wind": f"{wind.speed_kt:.1f}@{wind.from_deg:.0f}", "wind_source":
@@ -167,8 +170,8 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
             new_route = plan_to_route(res.to_message(f"replan-{len(replans)}"))
             sim.step(took)  # the old mission is flown while the planner works
             sim.load_mission(new_route.waypoints)
-            route = new_route
-            entry.update(site=f"{res.site.label}", method=res.chosen.method)
+            route, site = new_route, res.site.label
+            entry.update(site=site, method=res.chosen.method)
         else:
             entry["error"] = f"{res.error_code.name}: {res.message[:200]}"
         replans.append(entry)
@@ -215,7 +218,7 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
         out.waypoints = len(route.waypoints)
         out.metrics, out.airspeed_kt, record = fly_route(route, (lat, lon, alt, crs), config.true_wind,
                                                          config.max_time_s, config.settle_s, config,
-                                                         _PLANNER["planner"], index)
+                                                         _PLANNER["planner"], index, res.site.label)
         out.replans, out.monitor_worst, out.wind_estimate = (record["replans"], record["monitor_worst"],
                                                              record["wind_estimate"])
     except Exception as exc:  # noqa: BLE001 - one bad case must not end a campaign; it is reported
