@@ -59,6 +59,9 @@ class _Job:
         self.emergency_id = emergency_id
         self.cancel = threading.Event()
         self.wind_note = ""  # which wind the job plans with, and why (choose_wind)
+        self.prefer_site: str | None = None  # a replan keeps its site while it is reachable
+        self.root_id = emergency_id  # the emergency a replan belongs to
+        self.replans = 0  # replans of that emergency before this job
         self.provisional_count = 0  # provisional plans published: the Dubins baseline, then each better one
 
 
@@ -87,6 +90,7 @@ class PlannerNode(LifecycleNode):
             self, "wind_estimate_max_age_s", 10.0,
             "A converged wind/estimate is planned with if at most this old (seconds); otherwise the state's "
             "wind, else the configured default", min_value=0.1, max_value=3600.0)
+        self._replan = _declare_replan_parameters(self)
         if self.campaign not in ("airspace", "joint"):
             raise ValueError(f"parameter campaign must be 'airspace' or 'joint', got {self.campaign!r}")
 
@@ -115,6 +119,7 @@ class PlannerNode(LifecycleNode):
                                  event_callbacks=SubscriptionEventCallbacks(deadline=self._on_state_deadline))
         self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
         self._wind_estimate: dict | None = None  # newest wind/estimate payload
+        self._watch: _Watch | None = None  # the published final plan being monitored (replan_enabled)
         self.create_subscription(String, "wind/estimate", self._on_wind_estimate, LATCHED_QOS)
         self._publish_status("unconfigured", PlanErrorCode.NOT_READY, "node created, not configured")
         self._worker = threading.Thread(target=self._work, daemon=True, name="planner-worker")
@@ -195,8 +200,11 @@ class PlannerNode(LifecycleNode):
 
     # ------------------------------------------------------------------ inputs
     def _on_state(self, msg: String) -> None:
-        if self._states.accept(msg) is not None and self._stream_warning:
+        payload = self._states.accept(msg)
+        if payload is not None and self._stream_warning:
             self._clear_stream_warning()
+        if payload is not None and self._watch is not None:
+            self._monitor_state(payload)
 
     def _check_state_stream(self) -> None:
         _, last = self._states.latest()
@@ -277,6 +285,7 @@ class PlannerNode(LifecycleNode):
             self._seen.popitem(last=False)
         job = _Job(emergency_id)
         job.wind_note = wind_note
+        self._watch = None  # a new emergency: the old plan is no longer watched
         with self._wake:
             old, self._job = self._job, job
             if old is not None:
@@ -344,7 +353,8 @@ class PlannerNode(LifecycleNode):
 
         try:
             result = self.planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
-                                       should_cancel=job.cancel.is_set, on_provisional=on_provisional)
+                                       should_cancel=job.cancel.is_set, on_provisional=on_provisional,
+                                       prefer_site=job.prefer_site)
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
             if self._finish_job(job):
@@ -362,6 +372,7 @@ class PlannerNode(LifecycleNode):
                                  progress=1.0, plan_id=f"{emergency_id}.final", elapsed_s=elapsed)
             self._set_diag("ok", "last emergency planned", last_plan=f"{emergency_id}.final",
                            planning_time_s=f"{result.planning_time_s:.3f}", wind=job.wind_note)
+            self._watch_plan(job, result, inputs)
 
     def _finish_job(self, job: _Job) -> bool:
         """End ``job`` if it is still the current one; False if it was superseded or cancelled."""
@@ -404,11 +415,120 @@ class PlannerNode(LifecycleNode):
             self._plans_published += 1
         return True
 
+    # ------------------------------------------------------------------ in-flight replanning
+    def _watch_plan(self, job: _Job, result: Any, inputs: Any) -> None:
+        """Start monitoring the final plan just published (``replan_enabled``)."""
+        if not self._replan.enabled:
+            return
+        from aclm_planner.inflight.plan_monitor import PlanMonitor
+        from aclm_planner.inflight.plan_profile import PlanProfile
+
+        monitor = PlanMonitor(self._replan.thresholds)
+        monitor.replans = job.replans
+        monitor.plan_started(time.time(), inputs.wind)
+        profile = PlanProfile(result.to_message(f"{job.emergency_id}.final"), self.scenario.frame)
+        self._watch = _Watch(job.root_id, result.site.label, profile, monitor)
+
+    def _monitor_state(self, state: dict) -> None:
+        """Compare one state with the watched plan; a deviation past its threshold starts a replan."""
+        from aclm_msgs_json.convert import m_to_ft, mps_to_kt
+
+        watch = self._watch
+        here = watch.profile.locate(float(state["lat_deg"]), float(state["lon_deg"]))
+        alt_ft = m_to_ft(float(state["alt_msl_m"]))
+        dev = watch.monitor.check(float(state["stamp_s"]), cross_track_m=here.cross_track_m, alt_ft=alt_ft,
+                                  alt_planned_ft=here.alt_planned_ft,
+                                  airspeed_kt=mps_to_kt(float(state["airspeed_mps"])),
+                                  airspeed_planned_kt=here.airspeed_planned_kt,
+                                  height_above_threshold_ft=alt_ft - watch.profile.threshold_ft,
+                                  wind=_estimate_of(self._wind_estimate))
+        if dev is None:
+            return
+        n = watch.monitor.replans + 1
+        replan_id = f"{watch.root_id}.replan.{n}"
+        state = {k: v for k, v in state.items() if k not in ("schema", "source", "seq")}
+        try:
+            inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
+        except StateInputError as exc:
+            self._publish_status("failed", exc.code, f"replan {n} ({dev.detail}): {exc}", replan_id)
+            self._watch = None
+            return
+        inputs, wind_note = choose_wind(inputs, state, self._wind_estimate, time.time(), self.wind_estimate_max_age_s)
+        job = _Job(replan_id)
+        job.wind_note, job.prefer_site, job.root_id, job.replans = (f"replan {n}: {dev.detail}; {wind_note}",
+                                                                    watch.site, watch.root_id, n)
+        with self._wake:
+            if self._job is not None:  # an emergency is being planned: it wins, no replan now
+                return
+            watch.monitor.plan_started(float(state["stamp_s"]), inputs.wind, replan=True)  # no replan storm
+            self._job = job
+            self._next = (job, inputs)
+            self._wake.notify_all()
+        self.get_logger().warning(f"replanning {watch.root_id} ({n}): {dev.detail}")
+        self._set_diag("warn", f"replan {n} of {watch.root_id}: {dev.detail}", replan_reason=dev.reason)
+
     def _publish_status(self, phase: str, code: PlanErrorCode, message: str, emergency_id: str = "",
                         **extra: Any) -> None:
         payload = make("plan_status", stamp_s=time.time(), emergency_id=emergency_id, phase=phase,
                        error_code=int(code), error_name=code.name, error_msg=message[:2000], **extra)
         publish_if_alive(self, self.status_pub, encode(payload))
+
+
+class _Watch:
+    """The final plan being monitored: its emergency, site label, profile and monitor."""
+
+    def __init__(self, root_id: str, site: str, profile: Any, monitor: Any) -> None:
+        self.root_id, self.site, self.profile, self.monitor = root_id, site, profile, monitor
+
+
+class _ReplanParameters:
+    def __init__(self, enabled: bool, thresholds: Any) -> None:
+        self.enabled, self.thresholds = enabled, thresholds
+
+
+def _declare_replan_parameters(node: Any) -> _ReplanParameters:
+    """``replan_*`` parameters: the plan monitor's thresholds (defaults: docs/benchmarks/flyable)."""
+    from aclm_planner.inflight.plan_monitor import MonitorThresholds
+
+    d, t = declare, MonitorThresholds()
+    enabled = d(node, "replan_enabled", False, "Monitor the published final plan and replan from the current "
+                "state when the aircraft deviates from it")
+    th = MonitorThresholds(
+        cross_track_m=d(node, "replan_cross_track_m", t.cross_track_m, "Replan beyond this cross-track, m",
+                        min_value=1.0, max_value=10000.0),
+        altitude_ft=d(node, "replan_altitude_ft", t.altitude_ft,
+                      "Replan beyond this altitude error against the planned profile, ft", min_value=1.0,
+                      max_value=10000.0),
+        energy_ft=d(node, "replan_energy_ft", t.energy_ft, "Replan beyond this energy-height error, ft",
+                    min_value=1.0, max_value=10000.0),
+        wind_kt=d(node, "replan_wind_kt", t.wind_kt,
+                  "Replan when the converged wind estimate differs from the planned wind by more, kt",
+                  min_value=0.1, max_value=100.0),
+        min_interval_s=d(node, "replan_min_interval_s", t.min_interval_s,
+                         "No replan sooner than this after a plan began, s", min_value=0.1, max_value=3600.0),
+        persist_s=d(node, "replan_persist_s", t.persist_s, "A deviation must last this long, s",
+                    min_value=0.1, max_value=600.0),
+        wait_for_wind_s=d(node, "replan_wait_for_wind_s", t.wait_for_wind_s,
+                          "An altitude/energy replan waits this long for a converged wind estimate, s",
+                          min_value=0.1, max_value=3600.0),
+        min_height_ft=d(node, "replan_min_height_ft", t.min_height_ft,
+                        "No replan below this height above the threshold (the final is flown), ft",
+                        min_value=1.0, max_value=20000.0),
+        max_replans=d(node, "replan_max", t.max_replans, "Most replans per emergency", min_value=0,
+                      max_value=100))
+    return _ReplanParameters(enabled, th)
+
+
+def _estimate_of(payload: dict | None) -> Any:
+    """A ``wind_estimate`` payload as a :class:`WindEstimate` (None stays None)."""
+    if payload is None:
+        return None
+    from aclm_msgs_json.convert import mps_to_kt
+    from aclm_planner.inflight.wind_estimator import WindEstimate
+
+    return WindEstimate(float(payload["stamp_s"]), mps_to_kt(float(payload["wind"]["speed_mps"])),
+                        float(payload["wind"]["from_deg"]), mps_to_kt(float(payload["std_mps"])),
+                        int(payload["samples"]), bool(payload["converged"]))
 
 
 def main(args: list[str] | None = None) -> None:

@@ -1,0 +1,64 @@
+"""planner_node with replan_enabled on a real rclpy graph: a state that leaves the published plan's
+profile gives a replan from that state, with its reason on plan/status, and a new valid final plan."""
+from __future__ import annotations
+
+import time
+
+import pytest
+from rclpy.parameter import Parameter
+from ros_testing import RosHarness
+
+from aclm_msgs_json import encode, make
+from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+
+pytestmark = pytest.mark.ros
+
+STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_deg=1.5, airspeed_mps=46.3,
+             wind={"speed_mps": 3.6, "from_deg": 290.0})
+
+
+@pytest.fixture(scope="module")
+def harness():
+    from aclm_planner.nodes.planner_node import PlannerNode
+
+    h = RosHarness()
+    h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
+    h.plans = h.record("plan", LATCHED_QOS, expect="landing_plan")
+    node = PlannerNode(context=h.context, parameter_overrides=[
+        Parameter("scenario", value="dc"), Parameter("airframe", value="c182_jsbsim"),
+        Parameter("deadline_s", value=2.0), Parameter("replan_enabled", value=True),
+        Parameter("replan_min_interval_s", value=0.5), Parameter("replan_persist_s", value=0.5),
+        Parameter("replan_wait_for_wind_s", value=0.5), Parameter("replan_max", value=1)])
+    h.add(node)
+    h.node = node
+    assert h.spin_until(lambda: any(s["phase"] == "ready" for s in h.status), 60), h.status
+    yield h
+    h.close()
+
+
+def test_a_state_below_the_planned_profile_is_replanned_from_with_its_reason(harness):
+    h = harness
+    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
+    states = h.publisher("aircraft/state", STATE_QOS)
+    assert h.spin_until(lambda: pub.get_subscription_count() > 0 and states.get_subscription_count() > 0, 10)
+    pub.publish(encode(make("emergency", stamp_s=time.time(), emergency_id="eo-replan", kind="engine_out",
+                            state=dict(stamp_s=time.time(), **STATE))))
+    assert h.spin_until(lambda: any(p["emergency_id"] == "eo-replan" and not p["provisional"] for p in h.plans), 30)
+    low = dict(STATE, alt_msl_m=STATE["alt_msl_m"] - 100.0)  # 330 ft below the plan at its start
+    t_end = time.monotonic() + 3.0
+    while time.monotonic() < t_end and not any(s.get("emergency_id") == "eo-replan.replan.1" for s in h.status):
+        states.publish(encode(make("aircraft_state", stamp_s=time.time(), **low)))
+        h.spin_for(0.1)
+    assert h.spin_until(lambda: any(p["emergency_id"] == "eo-replan.replan.1" and not p["provisional"]
+                                    for p in h.plans), 30), [s["error_msg"] for s in h.status][-5:]
+    replan_status = [s for s in h.status if s.get("emergency_id") == "eo-replan.replan.1"]
+    assert replan_status[0]["phase"] == "planning"
+    assert "replan 1:" in replan_status[0]["error_msg"] and "deviation" in replan_status[0]["error_msg"]
+    final = next(p for p in h.plans if p["emergency_id"] == "eo-replan.replan.1" and not p["provisional"])
+    assert final["validity"]["valid"]
+    assert final["waypoints"][0]["alt_msl_m"] == pytest.approx(low["alt_msl_m"], abs=1.0)  # from the current state
+    far = dict(low, alt_msl_m=low["alt_msl_m"] - 100.0)
+    for _ in range(20):  # replan_max = 1: no second replan however far the states stay off
+        states.publish(encode(make("aircraft_state", stamp_s=time.time(), **far)))
+        h.spin_for(0.1)
+    assert not any(s.get("emergency_id") == "eo-replan.replan.2" for s in h.status)
