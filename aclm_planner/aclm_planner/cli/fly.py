@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from aclm_planner.sim.fly_case import AIRFRAME, CaseFlight, FlyConfig, init_planner, plan_and_fly
+from aclm_planner.sim.fly_case import AIRFRAME, CaseFlight, FlyConfig, init_planner, plan_and_fly, planning_airframe
 
 __all__ = ["main", "sample_states", "summarise"]
 
@@ -217,10 +217,11 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
 
     config = FlyConfig(scenario=args.scenario, wind_kt=args.wind[0], wind_from_deg=args.wind[1],
                        deadline_s=args.deadline_s, max_time_s=args.max_time_s, actual_wind=args.actual_wind,
-                       wind_shift=args.wind_shift, turbulence=args.turbulence, replan=args.replan == "on")
+                       wind_shift=args.wind_shift, turbulence=args.turbulence, replan=args.replan == "on",
+                       sink_margin=args.sink_margin)
     scenario = load_scenario(config.scenario)
     inline = args.workers <= 1
-    planner = Planner(scenario, airframe=AIRFRAME, campaign=config.campaign, warm=inline)
+    planner = Planner(scenario, airframe=planning_airframe(config), campaign=config.campaign, warm=inline)
     states, sampler = sample_states(args.cases, args.seed, config, scenario, planner)
     flights: list[CaseFlight] = []
     bar = tqdm(total=len(states), desc="aclm-fly", unit="case", file=sys.stderr, disable=args.quiet)
@@ -244,6 +245,7 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
         truth += f", shift to {kt:g} kt from {deg:g} deg at {t_s:g} s"
     truth += f", turbulence {config.turbulence}"
     summary.update(sampler=sampler, seed=args.seed, truth=truth, replan=config.replan,
+                   sink_margin=planning_airframe(config).planning_sink_margin,
                    actual_wind=config.actual_wind, wind_shift=config.wind_shift, turbulence=config.turbulence,
                    flights=[f.summary() for f in flights])
     return summary, flights
@@ -266,11 +268,15 @@ def main(argv: list[str] | None = None) -> int:
                    help="JSBSim MIL-F-8785C turbulence (default none)")
     p.add_argument("--replan", choices=("on", "off"), default="off",
                    help="replan in flight when the plan monitor sees a deviation (default off)")
+    p.add_argument("--sink-margin", type=float, default=None,
+                   help="planning_sink_margin the planner uses (default: the airframe's, 0.05 for c182_jsbsim)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
     if args.cases < 1 or args.seed < 0 or args.workers < 1 or not args.deadline_s > 0:
         p.error("--cases and --workers must be >= 1, --seed >= 0, --deadline-s > 0")
+    if args.sink_margin is not None and not 0.0 <= args.sink_margin < 0.3:
+        p.error(f"--sink-margin must be in [0, 0.3), got {args.sink_margin}")
     from aclm_planner.sites.runways import SiteDataWarning
 
     warnings.simplefilter("ignore", SiteDataWarning)

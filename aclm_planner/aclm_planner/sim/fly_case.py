@@ -34,7 +34,7 @@ from aclm_planner.sim.flight_log import TOUCHDOWN_HEIGHT_FT
 from aclm_planner.sim.mission_adapter import FlownRoute, plan_to_route
 from aclm_planner.sim.simulator import InitState, Simulator, SimWind
 
-__all__ = ["AIRFRAME", "CaseFlight", "FlyConfig", "fly_route", "plan_and_fly"]
+__all__ = ["AIRFRAME", "CaseFlight", "FlyConfig", "fly_route", "plan_and_fly", "planning_airframe"]
 
 #: The airframe identified from the simulator's own model: plans flown here are made with it.
 AIRFRAME = "c182_jsbsim"
@@ -59,6 +59,7 @@ class FlyConfig:
     turbulence: str = "none"
     replan: bool = False
     thresholds: MonitorThresholds = field(default_factory=MonitorThresholds)
+    sink_margin: float | None = None  #: planning_sink_margin the planner uses (None: the airframe's)
 
     @property
     def true_wind(self) -> SimWind:
@@ -180,6 +181,14 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
                               "std_kt": estimate.std_kt, "converged": estimate.converged}}
 
 
+def planning_airframe(config: FlyConfig):
+    """The airframe plans are made with: :data:`AIRFRAME`, with ``config.sink_margin`` if set."""
+    from dataclasses import replace
+
+    af = load_airframe(AIRFRAME)
+    return af if config.sink_margin is None else replace(af, planning_sink_margin=float(config.sink_margin))
+
+
 # --- per-process planner (a worker builds it once) -------------------------------------------
 _PLANNER: dict[str, Any] = {}
 
@@ -192,7 +201,8 @@ def init_planner(config: FlyConfig, planner: Any = None) -> None:
         from aclm_planner.sites.runways import SiteDataWarning
 
         warnings.simplefilter("ignore", SiteDataWarning)  # the parent process showed them
-        planner = Planner(load_scenario(config.scenario), airframe=AIRFRAME, campaign=config.campaign)
+        planner = Planner(load_scenario(config.scenario), airframe=planning_airframe(config),
+                          campaign=config.campaign)
     _PLANNER.update(planner=planner, config=config)
 
 
