@@ -37,10 +37,9 @@ def test_new_mission_in_auto_replaces_the_flown_one_with_no_gap():
     from aclm_planner.sim.simulator import InitState, Simulator, SimWind
 
     first, second = make_plan("a", n_vertices=3), make_plan("b", n_vertices=2)
-    w0, w1 = first["waypoints"][0], first["waypoints"][1]
-    course = 330.0
-    sim = Simulator(SimWind(7.0, 290.0), InitState(w0["lat_deg"], w0["lon_deg"], w0["alt_msl_m"] / 0.3048, course,
-                                                     90.0), engine_fail_at_s=0.0, terrain_ft=0.0)
+    w0 = first["waypoints"][0]
+    sim = Simulator(SimWind(7.0, 290.0), InitState(w0["lat_deg"], w0["lon_deg"], w0["alt_msl_m"] / 0.3048,
+                                                     w0["course_deg"], 90.0), engine_fail_at_s=0.0, terrain_ft=0.0)
     vehicle = SimVehicle(sim, lambda msg: None)
     assert _hand_off(first, vehicle, lambda v: None).ok
     vehicle.advance(10.0)
