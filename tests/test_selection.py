@@ -154,7 +154,7 @@ def test_sites_cli__dc_default_json(capsys):
 
 
 @pytest.mark.parametrize("args, code, text", [
-    (["--wind", "20@290"], 1, "exceeds"), (["--alt-ft", "-10"], 1, "altitude"),
+    (["--wind", "90@290"], 1, "polar model's limit"), (["--alt-ft", "-10"], 1, "altitude"),
     (["--lat", "40.5"], 1, "outside the region"), (["--alt-ft", "100"], 2, "no reachable site: nearest"),
     (["--wind", "7kt"], 1, "KT@DEG")])
 def test_sites_cli__bad_input(capsys, args, code, text):

@@ -64,4 +64,5 @@ def test_states_without_heading_give_no_estimate(harness):
         pub.publish(encode(_state(0.0, with_heading=False)))
         h.spin_for(0.02)
     h.spin_for(0.3)
-    assert h.estimates == [] and h.node.estimator.samples == 0
+    # this node published nothing (the recorder may still hold a latched estimate of the previous test's node)
+    assert h.node.published == 0 and h.node.estimator.samples == 0
