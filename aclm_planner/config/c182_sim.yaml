@@ -41,3 +41,6 @@
     wait_for_subscriber_s: 10.0
     # The flight ends at this simulation time at the latest, seconds.
     max_sim_time_s: 1800.0
+    # Put the simulator's true wind in aircraft/state (perfect knowledge); false leaves the wind to
+    # wind_estimator_node (heading, airspeed and ground velocity are always published).
+    report_true_wind: true

@@ -17,3 +17,18 @@
     default_wind_from_deg: 0.0
     # Configure and activate at start-up (as Nav2's lifecycle manager autostart does).
     autostart: true
+    # A converged wind/estimate (wind_estimator_node) is planned with if at most this old, seconds;
+    # otherwise the state's wind, else the default above. plan/status says which.
+    wind_estimate_max_age_s: 10.0
+    # In-flight replanning (docs/benchmarks/flyable): watch the final plan, replan from the current
+    # state when a deviation lasts replan_persist_s. Off by default.
+    replan_enabled: false
+    replan_cross_track_m: 300.0
+    replan_altitude_ft: 200.0
+    replan_energy_ft: 250.0
+    replan_wind_kt: 5.0
+    replan_min_interval_s: 30.0
+    replan_persist_s: 5.0
+    replan_wait_for_wind_s: 90.0
+    replan_min_height_ft: 1000.0
+    replan_max: 3
