@@ -82,3 +82,6 @@ SAMPLES["traffic_tracks"] = {"schema": "aclm/traffic_tracks/v1", "stamp_s": 1633
                                          "vertical_rate_mps": -2.54, "age_s": 1.5, "velocity_age_s": 0.5,
                                          "source": "sbs"}],
                              "dropped": {"crc_fail": 3, "stale": 1}}
+SAMPLES["wind_estimate"] = {"schema": "aclm/wind_estimate/v1", "source": "wind_estimator", "stamp_s": 1765650000.0,
+                            "wind": {"speed_mps": 7.7, "from_deg": 250.0}, "std_mps": 0.6, "samples": 42,
+                            "converged": True}

@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike
 
 from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 from aclm_planner.glide.aircraft import Airframe
+from aclm_planner.glide.energy import speed_change_height_ft
 from aclm_planner.units import KT_TO_MS, wrap360
 
 __all__ = ["Wind", "GlideBase", "GlideModelError", "WindOutOfRange", "wind_triangle", "as_output",
@@ -106,10 +107,12 @@ class GlideBase:
     wind: Wind
 
     def _check_wind(self) -> None:
-        if self.wind.speed_kt > self.airframe.max_wind_kt + 1e-6:
+        """The airframe's stated wind limit (its YAML ``max_wind_kt``), if it states one."""
+        limit = self.airframe.max_wind_kt
+        if limit is not None and self.wind.speed_kt > limit + 1e-6:
             raise WindOutOfRange(
-                f"wind {self.wind.speed_kt:.1f} kt ({self.wind.speed_ms:.2f} m/s) exceeds the glide model's "
-                f"validity of {self.airframe.max_wind_kt:.2f} kt for airframe {self.airframe.name!r}")
+                f"wind {self.wind.speed_kt:.1f} kt ({self.wind.speed_ms:.2f} m/s) exceeds the stated limit "
+                f"of {limit:.2f} kt of airframe {self.airframe.name!r}")
 
     @property
     def v_bg_kt(self) -> float:
@@ -152,6 +155,15 @@ class GlideBase:
     def gamma_turn_deg(self, course_start_deg: ArrayLike, dchi_deg: ArrayLike) -> np.ndarray | float:
         """Mean flight-path angle of a turn of signed ``dchi_deg`` from ``course_start_deg``, deg."""
         raise NotImplementedError
+    def speed_change_height_ft(self, v1_kt: float, v2_kt: float) -> float:
+        """Height (ft) spent changing true airspeed v1 -> v2 in the glide, negative = given back
+        (kinetic energy, polar-corrected: :func:`aclm_planner.glide.energy.speed_change_height_ft`).
+
+        Speeds are clipped to [v_bg, v_FE] first: a segment outside the band (an extrapolated
+        speed of an infeasible angle) is refused by the validator's ``airspeed`` check anyway,
+        and the polar is not defined far outside it."""
+        lo, hi = self.airframe.v_bg_kt, self.airframe.v_fe_kt
+        return speed_change_height_ft(self.airframe, min(max(v1_kt, lo), hi), min(max(v2_kt, lo), hi))
 
     def ground_speed_kt(self, course_deg: ArrayLike, airspeed_kt: ArrayLike) -> np.ndarray | float:
         """Ground speed (kt) along a ground course at a horizontal true airspeed (wind triangle, crab)."""

@@ -55,7 +55,7 @@ from aclm_msgs_json import AclmError, MessageError, PlanErrorCode, PlanPhase, de
 from aclm_msgs_json.choice import site_plan_id
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
-from aclm_planner.nodes.inputs import planning_inputs
+from aclm_planner.nodes.inputs import choose_wind, planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 from aclm_planner.nodes.traffic_watch import FlownPlan, TrafficWatch
 
@@ -78,6 +78,10 @@ class _Job:
         self.final_id = final_id or f"{emergency_id}.final"
         self.runways = runways  # None: every site; else a pilot's site choice (no provisional plans)
         self.cancel = threading.Event()
+        self.wind_note = ""  # which wind the job plans with, and why (choose_wind)
+        self.prefer_site: str | None = None  # a replan keeps its site while it is reachable
+        self.root_id = emergency_id  # the emergency a replan belongs to
+        self.replans = 0  # replans of that emergency before this job
         self.provisional_count = 0  # provisional plans published: the Dubins baseline, then each better one
 
 
@@ -115,6 +119,11 @@ class PlannerNode(LifecycleNode):
                                              "A coverage sample farther than this (NM) from the aircraft gives no "
                                              "prior", min_value=0.1, max_value=100.0)
         self.coverage_prior: Any = None
+        self.wind_estimate_max_age_s = declare(
+            self, "wind_estimate_max_age_s", 10.0,
+            "A converged wind/estimate is planned with if at most this old (seconds); otherwise the state's "
+            "wind, else the configured default", min_value=0.1, max_value=3600.0)
+        self._replan = _declare_replan_parameters(self)
         if self.campaign not in ("airspace", "joint"):
             raise ValueError(f"parameter campaign must be 'airspace' or 'joint', got {self.campaign!r}")
 
@@ -149,6 +158,10 @@ class PlannerNode(LifecycleNode):
         self._flown: FlownPlan | None = None
         self._traffic_replans = 0
         self.create_subscription(String, "traffic/tracks", self._on_traffic, RELIABLE_QOS)
+        # wind from the flight and in-flight replanning (issue 13)
+        self._wind_estimate: dict | None = None  # newest wind/estimate payload
+        self._watch: _Watch | None = None  # the published final plan being monitored (replan_enabled)
+        self.create_subscription(String, "wind/estimate", self._on_wind_estimate, LATCHED_QOS)
         self._publish_status(PlanPhase.UNCONFIGURED, PlanErrorCode.NOT_READY, "node created, not configured")
         self._worker = threading.Thread(target=self._work, daemon=True, name="planner-worker")
         self._worker.start()
@@ -233,8 +246,11 @@ class PlannerNode(LifecycleNode):
 
     # ------------------------------------------------------------------ inputs
     def _on_state(self, msg: String) -> None:
-        if self._states.accept(msg) is not None and self._stream_warning:
+        payload = self._states.accept(msg)
+        if payload is not None and self._stream_warning:
             self._clear_stream_warning()
+        if payload is not None and self._watch is not None:
+            self._monitor_state(payload)
 
     def _check_state_stream(self) -> None:
         _, last = self._states.latest()
@@ -252,6 +268,16 @@ class PlannerNode(LifecycleNode):
         self.get_logger().info("aircraft/state stream recovered")
         self.diag.clear_values("missed_deadlines")
         self.diag.set(*self._diag_base)
+
+    def _on_wind_estimate(self, msg: String) -> None:
+        """Keep the newest wind estimate (planned with when converged and fresh: ``choose_wind``)."""
+        try:
+            payload = decode(msg, expect="wind_estimate")
+        except MessageError as exc:
+            self._warn_once("bad_wind", f"ignoring malformed wind/estimate: {exc}")
+            return
+        if self._wind_estimate is None or payload["stamp_s"] >= self._wind_estimate["stamp_s"]:
+            self._wind_estimate = payload
 
     def _on_emergency(self, msg: String) -> None:
         try:
@@ -299,10 +325,14 @@ class PlannerNode(LifecycleNode):
         except AclmError as exc:
             self._publish_status(PlanPhase.FAILED, exc.error_code, exc.message, emergency_id)
             return
+        inputs, wind_note = choose_wind(inputs, state, self._wind_estimate, time.time(), self.wind_estimate_max_age_s)
         self._seen[emergency_id] = None
         while len(self._seen) > SEEN_EMERGENCIES:
             self._seen.popitem(last=False)
-        self._submit(_Job(emergency_id), inputs)
+        job = _Job(emergency_id)
+        job.wind_note = wind_note
+        self._watch = None  # a new emergency: the old plan is no longer watched
+        self._submit(job, inputs)
 
     def _submit(self, job: _Job, inputs: Any) -> None:
         """Make ``job`` the current one (the planning thread takes it next); supersede the old one."""
@@ -408,7 +438,8 @@ class PlannerNode(LifecycleNode):
         t0 = time.monotonic()
         emergency_id = job.emergency_id
         site_choice = {"plan_id": job.final_id} if job.runways is not None else {}
-        self._publish_status(PlanPhase.PLANNING, PlanErrorCode.NONE, "ranking sites, Dubins baseline first",
+        note = f"; {job.wind_note}" if job.wind_note else ""
+        self._publish_status(PlanPhase.PLANNING, PlanErrorCode.NONE, f"ranking sites, Dubins baseline first{note}",
                              emergency_id, progress=0.0, **site_choice)
 
         def on_provisional(result: Any) -> None:
@@ -432,7 +463,8 @@ class PlannerNode(LifecycleNode):
             result = self.planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
                                        should_cancel=job.cancel.is_set, runways=job.runways,
                                        on_provisional=on_provisional if job.runways is None else None,
-                                       traffic=picture, site_prior=prior.site_label if prior is not None else None)
+                                       traffic=picture, site_prior=prior.site_label if prior is not None else None,
+                                       prefer_site=job.prefer_site)
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
             if self._finish_job(job):
@@ -452,13 +484,15 @@ class PlannerNode(LifecycleNode):
         if self._publish_plan_if_current(job, result, provisional=False, finish=True):
             traffic_text = f"; traffic: {result.traffic.reason}" if result.traffic is not None else \
                 f"; {traffic_note}"
-            self._publish_status(PlanPhase.FINAL, PlanErrorCode.NONE, result.message + traffic_text, emergency_id,
-                                 progress=1.0, plan_id=job.final_id, elapsed_s=elapsed, **extra)
+            wind_text = f"; {job.wind_note}" if job.wind_note else ""
+            self._publish_status(PlanPhase.FINAL, PlanErrorCode.NONE, result.message + traffic_text + wind_text,
+                                 emergency_id, progress=1.0, plan_id=job.final_id, elapsed_s=elapsed, **extra)
             self._flown = FlownPlan(result.chosen.path, inputs.stamp_s,
                                     self.planner.glide(inputs.wind).ground_speed_kt,
                                     result.traffic is None or result.traffic.minima_kept, emergency_id)
             self._set_diag("ok", "last emergency planned", last_plan=job.final_id,
-                           planning_time_s=f"{result.planning_time_s:.3f}")
+                           planning_time_s=f"{result.planning_time_s:.3f}", wind=job.wind_note)
+            self._watch_plan(job, result, inputs)
 
     def _finish_job(self, job: _Job) -> bool:
         """End ``job`` if it is still the current one; False if it was superseded or cancelled."""
@@ -530,6 +564,58 @@ class PlannerNode(LifecycleNode):
         self._publish_status(PlanPhase.PLANNING, PlanErrorCode.NONE, f"replanning: {reason}", job.emergency_id)
         self._submit(job, inputs)
 
+    # ------------------------------------------------------------------ in-flight replanning
+    def _watch_plan(self, job: _Job, result: Any, inputs: Any) -> None:
+        """Start monitoring the final plan just published (``replan_enabled``)."""
+        if not self._replan.enabled:
+            return
+        from aclm_planner.inflight.plan_monitor import PlanMonitor
+        from aclm_planner.inflight.plan_profile import PlanProfile
+
+        monitor = PlanMonitor(self._replan.thresholds)
+        monitor.replans = job.replans
+        monitor.plan_started(time.time(), inputs.wind)
+        profile = PlanProfile(result.to_message(f"{job.emergency_id}.final"), self.scenario.frame)
+        self._watch = _Watch(job.root_id, result.site.label, profile, monitor)
+
+    def _monitor_state(self, state: dict) -> None:
+        """Compare one state with the watched plan; a deviation past its threshold starts a replan."""
+        from aclm_msgs_json.convert import m_to_ft, mps_to_kt
+
+        watch = self._watch
+        here = watch.profile.locate(float(state["lat_deg"]), float(state["lon_deg"]))
+        alt_ft = m_to_ft(float(state["alt_msl_m"]))
+        dev = watch.monitor.check(float(state["stamp_s"]), cross_track_m=here.cross_track_m, alt_ft=alt_ft,
+                                  alt_planned_ft=here.alt_planned_ft,
+                                  airspeed_kt=mps_to_kt(float(state["airspeed_mps"])),
+                                  airspeed_planned_kt=here.airspeed_planned_kt,
+                                  height_above_threshold_ft=alt_ft - watch.profile.threshold_ft,
+                                  wind=_estimate_of(self._wind_estimate))
+        if dev is None:
+            return
+        n = watch.monitor.replans + 1
+        replan_id = f"{watch.root_id}.replan.{n}"
+        state = {k: v for k, v in state.items() if k not in ("schema", "source", "seq")}
+        try:
+            inputs = planning_inputs(state, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
+        except AclmError as exc:
+            self._publish_status(PlanPhase.FAILED, exc.error_code, f"replan {n} ({dev.detail}): {exc}", replan_id)
+            self._watch = None
+            return
+        inputs, wind_note = choose_wind(inputs, state, self._wind_estimate, time.time(), self.wind_estimate_max_age_s)
+        job = _Job(replan_id)
+        job.wind_note, job.prefer_site, job.root_id, job.replans = (f"replan {n}: {dev.detail}; {wind_note}",
+                                                                    watch.site, watch.root_id, n)
+        with self._wake:
+            if self._job is not None:  # an emergency is being planned: it wins, no replan now
+                return
+            watch.monitor.plan_started(float(state["stamp_s"]), inputs.wind, replan=True)  # no replan storm
+            self._job = job
+            self._next = (job, inputs)
+            self._wake.notify_all()
+        self.get_logger().warning(f"replanning {watch.root_id} ({n}): {dev.detail}")
+        self._set_diag("warn", f"replan {n} of {watch.root_id}: {dev.detail}", replan_reason=dev.reason)
+
     def _publish_status(self, phase: PlanPhase, code: PlanErrorCode, message: str, emergency_id: str = "",
                         **extra: Any) -> None:
         payload = make("plan_status", stamp_s=time.time(), emergency_id=emergency_id, phase=PlanPhase(phase).value,
@@ -547,6 +633,61 @@ def _prior_status(prior: Any, result: Any, max_nm: float) -> dict:
         return {"site": prior.site_label, "reachable": False, "agreed": False, **where,
                 "detail": f"not applied: {result.message}"[:200]}
     return {**result.prior, **where}
+class _Watch:
+    """The final plan being monitored: its emergency, site label, profile and monitor."""
+
+    def __init__(self, root_id: str, site: str, profile: Any, monitor: Any) -> None:
+        self.root_id, self.site, self.profile, self.monitor = root_id, site, profile, monitor
+
+
+class _ReplanParameters:
+    def __init__(self, enabled: bool, thresholds: Any) -> None:
+        self.enabled, self.thresholds = enabled, thresholds
+
+
+def _declare_replan_parameters(node: Any) -> _ReplanParameters:
+    """``replan_*`` parameters: the plan monitor's thresholds (defaults: docs/benchmarks/flyable)."""
+    from aclm_planner.inflight.plan_monitor import MonitorThresholds
+
+    d, t = declare, MonitorThresholds()
+    enabled = d(node, "replan_enabled", False, "Monitor the published final plan and replan from the current "
+                "state when the aircraft deviates from it")
+    th = MonitorThresholds(
+        cross_track_m=d(node, "replan_cross_track_m", t.cross_track_m, "Replan beyond this cross-track, m",
+                        min_value=1.0, max_value=10000.0),
+        altitude_ft=d(node, "replan_altitude_ft", t.altitude_ft,
+                      "Replan beyond this altitude error against the planned profile, ft", min_value=1.0,
+                      max_value=10000.0),
+        energy_ft=d(node, "replan_energy_ft", t.energy_ft, "Replan beyond this energy-height error, ft",
+                    min_value=1.0, max_value=10000.0),
+        wind_kt=d(node, "replan_wind_kt", t.wind_kt,
+                  "Replan when the converged wind estimate differs from the planned wind by more, kt",
+                  min_value=0.1, max_value=100.0),
+        min_interval_s=d(node, "replan_min_interval_s", t.min_interval_s,
+                         "No replan sooner than this after a plan began, s", min_value=0.1, max_value=3600.0),
+        persist_s=d(node, "replan_persist_s", t.persist_s, "A deviation must last this long, s",
+                    min_value=0.1, max_value=600.0),
+        wait_for_wind_s=d(node, "replan_wait_for_wind_s", t.wait_for_wind_s,
+                          "An altitude/energy replan waits this long for a converged wind estimate, s",
+                          min_value=0.1, max_value=3600.0),
+        min_height_ft=d(node, "replan_min_height_ft", t.min_height_ft,
+                        "No replan below this height above the threshold (the final is flown), ft",
+                        min_value=1.0, max_value=20000.0),
+        max_replans=d(node, "replan_max", t.max_replans, "Most replans per emergency", min_value=0,
+                      max_value=100))
+    return _ReplanParameters(enabled, th)
+
+
+def _estimate_of(payload: dict | None) -> Any:
+    """A ``wind_estimate`` payload as a :class:`WindEstimate` (None stays None)."""
+    if payload is None:
+        return None
+    from aclm_msgs_json.convert import mps_to_kt
+    from aclm_planner.inflight.wind_estimator import WindEstimate
+
+    return WindEstimate(float(payload["stamp_s"]), mps_to_kt(float(payload["wind"]["speed_mps"])),
+                        float(payload["wind"]["from_deg"]), mps_to_kt(float(payload["std_mps"])),
+                        int(payload["samples"]), bool(payload["converged"]))
 
 
 def main(args: list[str] | None = None) -> None:

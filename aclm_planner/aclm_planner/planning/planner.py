@@ -187,7 +187,8 @@ class Planner:
              should_cancel: Callable[[], bool] | None = None,
              on_provisional: Callable[[PlanResult], None] | None = None,
              runways: Sequence[RunwayEnd] | None = None,
-             traffic: TrafficPicture | None = None, site_prior: str | None = None) -> PlanResult:
+             traffic: TrafficPicture | None = None, site_prior: str | None = None,
+             prefer_site: str | None = None) -> PlanResult:
         """Plan from ``state`` (lat_deg, lon_deg, alt_ft, course_deg) in ``wind``; never raises.
 
         ``runways`` restricts this call to those runway ends (default: all of ``self.runways``), e.g.
@@ -201,10 +202,13 @@ class Planner:
         site tried first (and the Dubins fallback's site) is the prior's; ``outcome`` stays relative
         to the live ranking. ``result.prior`` reports it: site, reachable, live_best, agreed (the
         prior is the live ranking's best site), chosen.
+        ``prefer_site`` (a site label, e.g. ``"KDCA 22"``): an in-flight replan keeps its site if it
+        is still reachable - the same mechanism as ``site_prior`` (which wins if both are given).
         """
         t0 = time.perf_counter()
         sites = self.runways if runways is None else list(runways)
         try:
+            site_prior = site_prior or prefer_site
             res = self._plan(state, wind, deadline_s, should_cancel, on_provisional, t0, sites, traffic, site_prior)
             if traffic is not None and len(traffic) and res.chosen is None and res.outcome is not None \
                     and res.error_code not in _NOT_TRAFFIC_FAILURES:
@@ -567,11 +571,11 @@ class _Improver:
         """``head`` (segments from s_0) continued by the minimum-risk Dubins path from its end."""
         from aclm_planner.dubins.baseline import min_risk_dubins
 
-        if head:
+        if head:  # the tail starts where the head ends, at the head's airspeed (energy-true)
             x, y, c, h = head[-1].end()
+            sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h, airspeed0_kt=head[-1].airspeed_kt)
         else:
-            x, y, c, h = problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft
-        sub = replace(problem, x0_ft=x, y0_ft=y, chi0_deg=c, h0_ft=h)
+            sub = problem
         tail = min_risk_dubins(sub, _selection_risk(self.ev, self.planner.campaign)).path
         if tail is None:
             return
