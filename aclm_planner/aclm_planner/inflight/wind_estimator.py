@@ -25,13 +25,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 from aclm_planner.glide.base import Wind
 
 __all__ = ["WindEstimate", "WindEstimator", "WindSampleError", "wind_difference_kt"]
 
 
-class WindSampleError(ValueError):
+class WindSampleError(AclmError):
     """A state sample the estimator cannot use (non-finite, negative speed, time going back)."""
+
+    error_code = PlanErrorCode.INVALID_MESSAGE
 
 
 @dataclass(frozen=True)

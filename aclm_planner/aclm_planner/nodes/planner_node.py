@@ -583,6 +583,8 @@ class PlannerNode(LifecycleNode):
         from aclm_msgs_json.convert import m_to_ft, mps_to_kt
 
         watch = self._watch
+        if watch is None:  # the plan stopped being watched (a new emergency) since the caller looked
+            return
         here = watch.profile.locate(float(state["lat_deg"]), float(state["lon_deg"]))
         alt_ft = m_to_ft(float(state["alt_msl_m"]))
         dev = watch.monitor.check(float(state["stamp_s"]), cross_track_m=here.cross_track_m, alt_ft=alt_ft,
