@@ -39,6 +39,9 @@ class HeldPlanner:
         self.release.clear()
         self._armed = True
 
+    def __getattr__(self, name):  # everything but plan() is the real planner's (glide, runways, ...)
+        return getattr(self.real, name)
+
     def plan(self, *args, **kwargs):
         result = self.real.plan(*args, **kwargs)
         if self._armed:

@@ -6,13 +6,14 @@ import pytest
 
 from aclm_msgs_json.convert import kt_to_mps
 from aclm_planner.glide.model import Wind
-from aclm_planner.nodes.inputs import PlanningInputs, StateFt, choose_wind
+from aclm_planner.nodes.inputs import PlanningInputs, choose_wind
+from aclm_planner.state import AircraftState
 
 NOW = 1765650000.0
 
 
 def _inputs(wind=Wind(7.0, 290.0)):
-    return PlanningInputs(StateFt(38.8, -77.0, 5000.0, 0.0), wind, NOW)
+    return PlanningInputs(AircraftState(38.8, -77.0, 5000.0, 0.0), wind, NOW)
 
 
 def _estimate(converged=True, age_s=1.0):
