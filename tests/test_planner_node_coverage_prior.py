@@ -84,8 +84,13 @@ def test_unreadable_coverage_table_fails_configure_with_a_clear_status(tmp_path)
     try:
         h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
         _node(h, str(tmp_path / "missing.parquet"))
-        assert h.spin_until(lambda: any(s["phase"] == "failed" for s in h.status), 60), h.status
-        failed = next(s for s in h.status if s["phase"] == "failed")
+        # the configure failure's own status (a stray latched message of an earlier test in this
+        # ROS domain may add other "failed" statuses: a malformed or future-stamped emergency)
+        def configure_failed(s):
+            return s["phase"] == "failed" and s["error_msg"].startswith("configure failed")
+
+        assert h.spin_until(lambda: any(configure_failed(s) for s in h.status), 60), h.status
+        failed = next(s for s in h.status if configure_failed(s))
         assert failed["error_code"] == PlanErrorCode.SCENARIO_NOT_LOADED
         assert "coverage table" in failed["error_msg"] and "missing.parquet" in failed["error_msg"]
     finally:

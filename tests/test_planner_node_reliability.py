@@ -232,8 +232,13 @@ def test_failed_configure_reports_scenario_not_loaded(tmp_path):
         h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
         node = _planner_node(h, scenario=str(tmp_path / "no_such_scenario.yaml"))
         h.add(node)
-        assert h.spin_until(lambda: any(s["phase"] == "failed" for s in h.status), 60), h.status
-        failed = next(s for s in h.status if s["phase"] == "failed")
+        # the configure failure's own status (a stray latched message of an earlier test in this
+        # ROS domain may add other "failed" statuses: a malformed or future-stamped emergency)
+        def configure_failed(s):
+            return s["phase"] == "failed" and s["error_msg"].startswith("configure failed")
+
+        assert h.spin_until(lambda: any(configure_failed(s) for s in h.status), 60), h.status
+        failed = next(s for s in h.status if configure_failed(s))
         assert failed["error_code"] == PlanErrorCode.SCENARIO_NOT_LOADED, failed
         assert node.state.current["lifecycle"] == "unconfigured"
         assert node.state.current["error_name"] == "SCENARIO_NOT_LOADED"
