@@ -129,7 +129,10 @@ def test_superseded_job_never_publishes_its_plan_race(harness):
         else:
             outcomes["finished_first"] += 1
             assert a_plans and "final" in phases
-        assert h.plans[-1]["emergency_id"] == b, "the latched plan must be the newest emergency's"
+        # this test's own plans (a latched plan of an earlier test's node in the same ROS domain
+        # can still be delivered to the harness: seen as "eo-prior" in a clean-clone CI run)
+        own = [p for p in h.plans if p["emergency_id"].startswith("race-")]
+        assert own[-1]["emergency_id"] == b, "the latched plan must be the newest emergency's"
     assert outcomes["superseded"] > 0, outcomes  # the race was actually run both ways
 
 
