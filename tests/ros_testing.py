@@ -101,3 +101,27 @@ def stop_bringup(proc, timeout_s: float = 40.0) -> None:
         except subprocess.TimeoutExpired:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+
+
+#: the shipped case as an aircraft_state payload body (SI, no stamp): KDCA area, 7404 ft, 7 kt @ 290
+SHIPPED_STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_deg=1.5, airspeed_mps=46.3,
+                     wind={"speed_mps": 3.6, "from_deg": 290.0})
+
+
+def planner_harness(**params) -> RosHarness:
+    """A harness recording ``plan/status`` (``h.status``) and ``plan`` (``h.plans``) around an active
+    ``planner_node`` (``h.node``) on dc with c182_jsbsim, 2 s deadline and ``params`` on top."""
+    from rclpy.parameter import Parameter
+
+    from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
+    from aclm_planner.nodes.planner_node import PlannerNode
+
+    h = RosHarness()
+    h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
+    h.plans = h.record("plan", LATCHED_QOS, expect="landing_plan")
+    overrides = {"scenario": "dc", "airframe": "c182_jsbsim", "deadline_s": 2.0, **params}
+    h.node = PlannerNode(context=h.context,
+                         parameter_overrides=[Parameter(k, value=v) for k, v in overrides.items()])
+    h.add(h.node)
+    assert h.spin_until(lambda: any(s["phase"] == "ready" for s in h.status), 60), h.status
+    return h

@@ -7,32 +7,20 @@ import time
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from rclpy.parameter import Parameter
-from ros_testing import RosHarness
+from ros_testing import SHIPPED_STATE, planner_harness
 from std_msgs.msg import String
 
 from aclm_msgs_json import PlanErrorCode, encode, make
-from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, RELIABLE_QOS, STATE_QOS
 
 pytestmark = pytest.mark.ros
 
-STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_deg=1.5, airspeed_mps=46.3,
-             wind={"speed_mps": 3.6, "from_deg": 290.0})
+STATE = SHIPPED_STATE
 
 
 @pytest.fixture(scope="module")
 def harness():
-    from aclm_planner.nodes.planner_node import PlannerNode
-
-    h = RosHarness()
-    h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
-    h.plans = h.record("plan", LATCHED_QOS, expect="landing_plan")
-    node = PlannerNode(context=h.context, parameter_overrides=[
-        Parameter("scenario", value="dc"), Parameter("airframe", value="c182_jsbsim"),
-        Parameter("deadline_s", value=2.0)])
-    h.add(node)
-    h.node = node
-    assert h.spin_until(lambda: any(s["phase"] == "ready" for s in h.status), 60), h.status
+    h = planner_harness()
     yield h
     h.close()
 

@@ -5,33 +5,20 @@ from __future__ import annotations
 import time
 
 import pytest
-from rclpy.parameter import Parameter
-from ros_testing import RosHarness
+from ros_testing import SHIPPED_STATE, planner_harness
 
 from aclm_msgs_json import encode, make
-from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, STATE_QOS
 
 pytestmark = pytest.mark.ros
 
-STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_deg=1.5, airspeed_mps=46.3,
-             wind={"speed_mps": 3.6, "from_deg": 290.0})
+STATE = SHIPPED_STATE
 
 
 @pytest.fixture(scope="module")
 def harness():
-    from aclm_planner.nodes.planner_node import PlannerNode
-
-    h = RosHarness()
-    h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
-    h.plans = h.record("plan", LATCHED_QOS, expect="landing_plan")
-    node = PlannerNode(context=h.context, parameter_overrides=[
-        Parameter("scenario", value="dc"), Parameter("airframe", value="c182_jsbsim"),
-        Parameter("deadline_s", value=2.0), Parameter("replan_enabled", value=True),
-        Parameter("replan_min_interval_s", value=0.5), Parameter("replan_persist_s", value=0.5),
-        Parameter("replan_wait_for_wind_s", value=0.5), Parameter("replan_max", value=1)])
-    h.add(node)
-    h.node = node
-    assert h.spin_until(lambda: any(s["phase"] == "ready" for s in h.status), 60), h.status
+    h = planner_harness(replan_enabled=True, replan_min_interval_s=0.5, replan_persist_s=0.5,
+                        replan_wait_for_wind_s=0.5, replan_max=1)
     yield h
     h.close()
 
