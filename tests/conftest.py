@@ -1,7 +1,9 @@
 """Test-wide set-up: the ACLM ROS environment, reference-data location, "no tests" = failure."""
 from __future__ import annotations
 
+import itertools
 import os
+import random
 from pathlib import Path
 
 import pytest
@@ -12,6 +14,26 @@ REPO = Path(__file__).resolve().parents[1]
 REFERENCE_DIR = Path(os.environ.get("ACLM_REFERENCE_DIR", REPO.parent / "shared" / "ggs_aclm"))
 
 apply_ros_env()  # before any rclpy import in a test module
+
+
+#: ROS domain ids handed to test modules in turn, from a random start so that two suites on one
+#: machine rarely meet; ids above 200 are left alone (Fast DDS port arithmetic tops out at 232).
+_MODULE_DOMAINS = itertools.cycle(random.sample(range(1, 201), 200))
+
+
+@pytest.fixture(scope="module", autouse=True)
+def private_ros_domain():
+    """Each test module runs in its own ``ROS_DOMAIN_ID``.
+
+    A node, a bring-up process or a latched message that one module leaves behind (a participant
+    outlives ``rclpy.shutdown`` until it is garbage-collected) then cannot reach the next module's
+    subscribers: clean-clone CI runs saw a stray latched ``planner/state`` and stray aircraft states
+    cross modules. Subprocesses inherit the id through ``os.environ``; module-level environments
+    built at import time must take it from :func:`ros_testing.current_domain_env`.
+    """
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("ROS_DOMAIN_ID", str(next(_MODULE_DOMAINS)))
+        yield os.environ["ROS_DOMAIN_ID"]
 
 
 @pytest.fixture(scope="session")

@@ -1,6 +1,7 @@
 """Helpers for rclpy tests: a fresh Context per test, spinning until a condition holds."""
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 
@@ -64,6 +65,11 @@ class RosHarness:
         for node in list(self.executor.get_nodes()):
             node.destroy_node()
         rclpy.shutdown(context=self.context)
+
+
+def current_domain_env(env: dict[str, str]) -> dict[str, str]:
+    """``env`` with this test module's ``ROS_DOMAIN_ID`` (``conftest.private_ros_domain``) on top."""
+    return {**env, "ROS_DOMAIN_ID": os.environ["ROS_DOMAIN_ID"]}
 
 
 def start_bringup(namespace: str, *extra: str):

@@ -5,6 +5,7 @@ import subprocess
 
 import pytest
 from rclpy.parameter import Parameter
+from ros_testing import current_domain_env
 
 from aclm_msgs_json.ros_run import resolve_executable, workspace_env
 
@@ -20,7 +21,8 @@ ENV = workspace_env()
 ])
 def test_bad_parameter_at_start_is_one_line_and_exit_2(package, executable, param, value):
     exe = resolve_executable(package, executable, ENV)
-    out = subprocess.run([str(exe), "--ros-args", "-p", f"{param}:={value}"], env=ENV, capture_output=True,
+    out = subprocess.run([str(exe), "--ros-args", "-p", f"{param}:={value}"],
+                         env=current_domain_env(ENV), capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 2, out.stderr[-2000:]
     errors = [line for line in (out.stdout + out.stderr).splitlines() if "cannot start" in line]

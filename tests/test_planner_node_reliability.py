@@ -114,7 +114,7 @@ def test_superseded_job_never_publishes_its_plan_race(harness):
         a, b = f"race-a-{i}", f"race-b-{i}"
         h.held.arm()
         h.epub.publish(_emergency(a))
-        assert h.spin_until(h.held.computed.is_set, 20), _phases(h, a)
+        assert h.spin_until(h.held.computed.is_set, 20), _statuses(h, a)
         h.epub.publish(_emergency(b))
         time.sleep(rng.uniform(0.0, 0.004))
         h.held.release.set()

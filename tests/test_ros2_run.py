@@ -7,6 +7,7 @@ import subprocess
 import time
 
 import pytest
+from ros_testing import current_domain_env
 
 from aclm_msgs_json.ros_run import declared_executables, package_share, resolve_executable, workspace_env
 
@@ -63,7 +64,8 @@ def test_node_starts_with_params_file_and_joins_the_graph(package, executable):
     probe_name = f"probe_{executable}"
     cmd = [str(path), "--ros-args", "--params-file", str(params[0]), "-r", f"__node:={probe_name}",
            "-r", "__ns:=/ros2_run_test"]
-    proc = subprocess.Popen(cmd, env=ENV, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, start_new_session=True)
+    proc = subprocess.Popen(cmd, env=current_domain_env(ENV), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            start_new_session=True)
     try:
         names = _graph_names(want=f"/ros2_run_test/{probe_name}")
         alive = proc.poll() is None

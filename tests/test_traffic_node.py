@@ -13,7 +13,7 @@ import socket
 import subprocess
 
 import pytest
-from ros_testing import RosHarness
+from ros_testing import RosHarness, current_domain_env
 
 from aclm_airspace.live.replay import load_events
 from aclm_airspace.live.tracks import Observation
@@ -40,7 +40,8 @@ def _free_port(kind=socket.SOCK_STREAM) -> int:
 
 
 def _start(package: str, exe: str, *args: str) -> subprocess.Popen:
-    return subprocess.Popen([str(resolve_executable(package, exe, ENV)), *args], env=ENV, stdout=subprocess.PIPE,
+    return subprocess.Popen([str(resolve_executable(package, exe, ENV)), *args], env=current_domain_env(ENV),
+                            stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, start_new_session=True)
 
 
