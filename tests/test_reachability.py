@@ -85,3 +85,48 @@ def test_dubins_reach__ranked_sites_get_a_dubins_baseline(dc_planner):
             assert spare == pytest.approx(site.altitude_excess_ft, abs=15.0)  # AEQD plane vs the local frame
             assert min_risk_dubins(problem, lambda segs: 0.0).path is not None, (state, site.label)
             checked += 1
+
+
+#: campaign states (ggs-reference airspace campaign, seed 0, cases 212 and 408) ranked reachable by a
+#: few tens of feet where every CSC word but one arrives low and that one is too high with a straight
+#: too short to steepen or S-turn: the baseline needs its last-resort detour
+_DETOUR_STATES = [((38.8461580078125, -77.0288890260631, 2108.8, 328.5131195335277), "KDCA 22"),
+                  ((38.871710742187496, -77.07391508916324, 1417.6, 69.42107455226987), "KDCA 19")]
+
+
+@pytest.fixture(scope="module")
+def reference_planner(reference_dir):
+    from aclm_airspace.scenario import load_scenario
+    from aclm_planner.glide.reference import glide_factory_for
+
+    return Planner(load_scenario("ggs-reference"),
+                   glide_factory=glide_factory_for("ggs-reference", "auto", "c182_paper"),
+                   anytime=AnytimeOptions(budget_pops=3000))
+
+
+@pytest.mark.reference
+@pytest.mark.parametrize("state,site", _DETOUR_STATES)
+def test_dubins_detour__meets_the_fix_when_every_word_misses_it(reference_planner, state, site):
+    from aclm_planner.dubins import baseline
+
+    glide = reference_planner.glide(WIND)
+    ranking = rank_sites(*state[:3], glide, reference_planner.runways, course_deg=state[3],
+                         region=reference_planner.scenario.region)
+    assert [s.label for s in ranking.ranked] == [site]
+    problem = build_problem(reference_planner.scenario.frame, state, ranking.ranked[0], glide)
+    bld = baseline._Builder(problem)
+    assert baseline._candidates(problem, bld, lambda segs: 0.0)[0] == []  # no word, no variant
+    res = min_risk_dubins(problem, lambda segs: 0.0)
+    assert res.path is not None and "detour" in res.reason, res.reason
+    # the detour's end meets the fix inside its final-glide window and the final lands on the threshold
+    assert res.path.fix_pose()[3] >= bld.end[3] - baseline.ALT_MATCH_FT
+
+
+@pytest.mark.reference
+@pytest.mark.parametrize("state,site", _DETOUR_STATES)
+def test_planner__plans_the_detour_states_that_used_to_get_no_plan(reference_planner, state, site):
+    res = reference_planner.plan(state, WIND)
+    assert res.valid, res.message
+    assert res.site.label == site
+    assert res.chosen.validity.valid, res.chosen.validity.failed()
+    assert res.baseline is not None and res.baseline.valid, res.baseline and res.baseline.validity.failed()

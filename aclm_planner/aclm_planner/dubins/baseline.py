@@ -20,6 +20,14 @@ Per word, the altitude error ``err = dh - dh*`` (dh* = h_0 - h_N) decides:
 * too low (``err > 3 ft``): **slope reduction** of the straight, accepted only within
   [gamma_bg, gamma_FE] of its course, with altitudes re-propagated (fixes [BUG] 7.2).
 
+Detour (this port's addition, a last resort): when no word and no variant meets the fix, not
+even with the end moved out (the typical case: high and close with a 3000-ft turn radius, where
+one orbit overshoots the excess and the straight is too short to steepen or S-turn), a first turn
+of 0..360 deg either way followed by one CSC word, its angle chosen so that the path meets the fix
+inside the final-glide window (the final flown steeper than the baseline's). A site that
+:func:`dubins_reach` calls reachable (some word arrives at or above the fix) then gets a path:
+a glider can always spend height it has, and the ranking and the baseline agree on reachability.
+
 Goal extension (docs/ALGORITHM.md 7.2 step 2): while the start is closer than 2R to the end,
 the end moves 0.1 R back along chi_t + 180 and its altitude rises by 0.1 R tan gamma_opt(chi_t).
 The end altitude is then clipped into the final-glide window [gamma_bg, gamma_FE](chi_t) to
@@ -49,6 +57,8 @@ ALT_MATCH_FT = 3.0  #: |err| band of "as built"
 STURN_ACCEPT_FT = 5.0  #: S-turn acceptance band
 X_MAX_FT = 40.0 * NM_TO_FT  #: largest S-turn offset tried
 EXTENSION_FRACTIONS = (0.25, 0.5, 1.0, 1.5, 2.0)  #: end extensions tried (x R) when nothing meets the fix
+DETOUR_STEP_DEG = 10.0  #: first-turn angle step of the last-resort detour scan (:func:`_detours`)
+DETOUR_WINDOW_MARGIN_FT = 20.0  #: margin kept inside the fix's final-glide window by a detour
 
 
 @dataclass
@@ -199,6 +209,7 @@ class _Builder:
         return csc_segments(p, self.start(), d1, ls, d2, psi, **kw).segments
 
     def two_leg(self, mx: float, my: float, mc: float) -> list[Segment] | None:
+        """Shortest CSC to the via pose (mx, my, mc) ft/ft/deg, then shortest CSC to the end."""
         p, (ex, ey, ec, _) = self.p, self.end
         r = p.turn_radius_ft
         w1, _, d1, l1, e1, psi1 = shortest_csc(p.x0_ft, p.y0_ft, p.chi0_deg, mx, my, mc, r)
@@ -302,6 +313,66 @@ def _loiter(p: SiteProblem, bld: _Builder, w: int, base: list[Segment], excess_f
     return None
 
 
+def _detour_segments(p: SiteProblem, bld: _Builder, turn_deg: float, w: int) -> list[Segment] | None:
+    """A first turn of ``turn_deg`` (signed, deg) from s_0, then CSC word ``w`` to the end pose."""
+    ex, ey, ec, _ = bld.end
+    b = bld.start()
+    b.arc(p.turn_radius_ft, turn_deg, turn_gamma_deg(p.glide, b.c, turn_deg), p.glide.v_ref_kt, "turn")
+    ok, d1, ls, d2, psi = csc_word(b.x, b.y, b.c, ex, ey, ec, p.turn_radius_ft, w)
+    if not ok:
+        return None
+    return csc_segments(p, b, d1, ls, d2, psi).segments
+
+
+def _detours(p: SiteProblem, bld: _Builder) -> list[tuple[str, list[Segment]]]:
+    """Detours that meet the fix inside its final-glide window: a first turn of 0..360 deg either
+    way, then one CSC word.
+
+    The window: the fix at most ``DETOUR_WINDOW_MARGIN_FT`` below the baseline's end altitude
+    and at most the height a final at gamma_FE of the runway course loses (less the margin)
+    above the threshold - the final approach then flies steeper
+    (:func:`append_final_approach`), and the validator checks it. For a fixed word the
+    altitude error is continuous in the first turn's angle except where one of the word's own
+    turns wraps through 0/360 deg (a jump of one orbit's loss), so the errors sampled every
+    :data:`DETOUR_STEP_DEG` are taken where they fall in the window, and brackets of a sign
+    change are bisected into it. Built paths (speed-change heights included) are what is checked.
+    """
+    ex, ey, _, eh = bld.end
+    d = max(p.final_distance_ft(ex, ey), 1.0)
+    h_top = p.zt_ft + d * _tan(tables_for(p.glide).fe(p.chiN_deg)) - DETOUR_WINDOW_MARGIN_FT
+    lo_err, hi_err = -(max(h_top, eh) - eh), ALT_MATCH_FT  # err = loss - target: < 0 arrives high
+    found: list[tuple[str, list[Segment]]] = []
+    for side in (-1.0, 1.0):
+        for w in range(4):
+            def err(a: float, w: int = w, side: float = side) -> float:
+                segs = _detour_segments(p, bld, side * a, w)
+                return math.nan if segs is None else _loss(segs) - bld.target_loss
+
+            hit, prev_a, prev_e = None, 0.0, math.nan
+            for k in range(1, int(360.0 / DETOUR_STEP_DEG) + 1):
+                a = k * DETOUR_STEP_DEG
+                e = err(a)
+                if lo_err <= e <= hi_err:
+                    hit = a
+                elif prev_e < lo_err and e > hi_err:  # a bracket: bisect into the window
+                    lo, hi = prev_a, a
+                    for _ in range(40):
+                        mid = 0.5 * (lo + hi)
+                        e_mid = err(mid)
+                        if not math.isfinite(e_mid) or lo_err <= e_mid <= hi_err:
+                            break
+                        lo, hi = (mid, hi) if e_mid < lo_err else (lo, mid)
+                    if math.isfinite(e_mid) and lo_err <= e_mid <= hi_err:
+                        hit = mid
+                if hit is not None:
+                    segs = _detour_segments(p, bld, side * hit, w)
+                    if segs is not None:
+                        found.append((f"{'L' if side < 0 else 'R'}{hit:.0f}+{WORDS[w]} detour", segs))
+                    break  # one detour per (side, word)
+                prev_a, prev_e = a, e
+    return found
+
+
 def _candidates(p: SiteProblem, bld: _Builder, risk_fn, label: str = "") -> tuple[list, list[str]]:
     """Every CSC candidate (and its altitude-matching variants) to ``bld``'s end, scored by ``risk_fn``."""
     cands: list[tuple[str, float, list[Segment]]] = []
@@ -347,6 +418,11 @@ def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], flo
         cands, more = _candidates(p, bld, risk_fn, label=f"+{bld.moved_ft:.0f} ft final")
         if cands:
             notes = more
+    if not cands:  # the last resort: a detour through a via point to the unmoved fix
+        bld = _Builder(p)
+        cands = [(lab, float(risk_fn(tuple(segs))), segs) for lab, segs in _detours(p, bld)]
+        if not cands:
+            notes.append("no altitude-matched detour")
     if not cands:
         return DubinsResult(None, "no Dubins solution: " + "; ".join(notes))
     finite = [c for c in cands if math.isfinite(c[1])]
