@@ -150,6 +150,12 @@ class Suite:
         self.vlink.stop()
 
 
+#: how long the loaded suite may take to report every node ready, s: the numba warm-up of three nodes
+#: under 2 busy processes took > 180 s at load average 11-14 (a shared machine); the wait is not a
+#: requirement of the suite, the report gives the measured ``suite_ready_s``
+SUITE_READY_TIMEOUT_S = 420.0
+
+
 def suite_phase(cfg: dict, rng: random.Random) -> dict:
     from hostile_payloads import CLASSES, TOPICS, payloads
     from std_msgs.msg import String
@@ -159,7 +165,7 @@ def suite_phase(cfg: dict, rng: random.Random) -> dict:
     s = Suite()
     t0 = time.monotonic()
     try:
-        assert s.h.spin_until(lambda: all(s.ready(t) for t in NODE_STATES), 180), \
+        assert s.h.spin_until(lambda: all(s.ready(t) for t in NODE_STATES), SUITE_READY_TIMEOUT_S), \
             f"suite not ready: {s.states}\n" + "".join(s.log[-40:])
         out["suite_ready_s"] = round(time.monotonic() - t0, 1)
         # -- a late-joining monitor reads every latched state
