@@ -17,10 +17,13 @@ class NodeSpec:
     params_file: str  # file name in share/<package>/config/
     optional: str = ""  # name of the bring-up option that enables it ("" = always)
     overrides: dict = field(default_factory=dict)
+    scenario_aware: bool = True  # takes the ``scenario`` parameter (scenario_overrides)
 
 
 SUITE: tuple[NodeSpec, ...] = (
     NodeSpec("aclm_airspace", "airspace_node", "airspace.yaml"),
+    # live ADS-B (issue 16): on by default; with no receiver on 127.0.0.1 it publishes an empty picture
+    NodeSpec("aclm_airspace", "traffic_node", "traffic.yaml", optional="traffic", scenario_aware=False),
     NodeSpec("aclm_planner", "site_selection_node", "site_selection.yaml"),
     NodeSpec("aclm_planner", "planner_node", "planner.yaml"),
     NodeSpec("aclm_planner", "mavlink_bridge_node", "mavlink_bridge.yaml", optional="bridge"),
@@ -29,6 +32,13 @@ SUITE: tuple[NodeSpec, ...] = (
 )
 
 
-def scenario_overrides(scenario: str | None) -> dict:
-    """Parameter overrides that point every scenario-aware node at the same scenario."""
-    return {} if not scenario else {"scenario": scenario}
+#: bring-up options and whether each is on without a flag (``--sim``, ``--gcs`` turn on; ``--no-bridge``,
+#: ``--no-traffic`` turn off)
+OPTION_DEFAULTS = {"sim": False, "bridge": True, "gcs": False, "traffic": True}
+
+
+def scenario_overrides(scenario: str | None, spec: NodeSpec | None = None) -> dict:
+    """Parameter overrides that point every scenario-aware node (``spec``; any if None) at the same scenario."""
+    if not scenario or (spec is not None and not spec.scenario_aware):
+        return {}
+    return {"scenario": scenario}

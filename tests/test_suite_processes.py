@@ -1,9 +1,15 @@
-"""The suite as separate processes (aclm_bringup → resolved executables + YAML), engine-out end to end."""
+"""The suite as separate processes (aclm_bringup → resolved executables + YAML), engine-out end to end.
+
+The bring-up includes ``traffic_node`` (on by default), pointed at an SBS port where nothing
+listens at first: it must be ready with an empty picture, then read ``aclm-adsb-replay``'s
+synthetic intruder once the replay serves that port, and the planner's plan must carry it.
+"""
 from __future__ import annotations
 
 import json
 import os
 import signal
+import socket
 import statistics
 import subprocess
 import sys
@@ -12,7 +18,7 @@ import uuid
 from pathlib import Path
 
 import pytest
-from ros_testing import RosHarness
+from ros_testing import RosHarness, current_domain_env
 
 from aclm_msgs_json import encode, make
 from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, NODE_STATE_QOS, RELIABLE_QOS
@@ -23,14 +29,24 @@ STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_d
              wind={"speed_mps": 3.6, "from_deg": 290.0})
 
 
+def _free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 @pytest.fixture(scope="module")
 def suite():
     ns = f"/aclm_mp_{uuid.uuid4().hex[:6]}"
+    sbs_port = _free_tcp_port()  # nothing listens there until test_traffic_node_... starts a replay
     proc = subprocess.Popen([sys.executable, str(REPO / "launch_scripts" / "aclm_bringup"), "--no-bridge",
-                             "--namespace", ns], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                             "--namespace", ns, "--set", f"traffic_node.sbs_port={sbs_port}"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             start_new_session=True, env=os.environ.copy())
     h = RosHarness()
-    h.ns, h.proc = ns, proc
+    h.ns, h.proc, h.sbs_port = ns, proc, sbs_port
+    h.traffic_state = h.record(f"{ns}/traffic/state", NODE_STATE_QOS, expect="node_state")
+    h.tracks = h.record(f"{ns}/traffic/tracks", RELIABLE_QOS, expect="traffic_tracks")
     h.plans = h.record(f"{ns}/plan", LATCHED_QOS, expect="landing_plan")
     h.status = h.record(f"{ns}/plan/status", RELIABLE_QOS, expect="plan_status")
     h.sites = h.record(f"{ns}/sites/ranked", LATCHED_QOS, expect="ranked_sites")
@@ -89,6 +105,47 @@ def test_engine_out_trigger_prints_the_final_plan(suite):
     assert out.returncode == 0, out.stderr[-2000:]
     plan = json.loads(out.stdout.strip().splitlines()[-1])
     assert plan["schema"] == "aclm/landing_plan/v1" and not plan["provisional"] and plan["validity"]["valid"]
+
+
+def test_traffic_node_in_the_bringup_reads_a_replay_and_the_plan_carries_its_traffic(suite):
+    h = suite
+    # no receiver yet: ready, an empty picture, and a state that says why
+    assert h.spin_until(lambda: bool(h.traffic_state) and bool(h.tracks), 60), "traffic_node silent in the bring-up"
+    first = h.traffic_state[-1]
+    assert first["ready"] and first["lifecycle"] == "active" and first["info"]["connected"] == "none", first
+    assert "no ADS-B source connected: empty traffic picture" in first["detail"]
+    assert f"sbs 127.0.0.1:{h.sbs_port} not connected" in first["detail"]
+    assert all(m["tracks"] == [] for m in h.tracks) and not any("connect" in k for k in h.tracks[-1]["dropped"])
+    # a synthetic intruder 20 NM east of the shipped case, flying south at 3000 ft, served as SBS-1
+    from aclm_msgs_json.ros_run import resolve_executable, workspace_env
+
+    env = workspace_env()
+    replay = subprocess.Popen([str(resolve_executable("aclm_airspace", "aclm-adsb-replay", env)), "synthetic",
+                               "--intruder", "crossing:38.85,-76.55,3000,90,300", "--format", "sbs",
+                               "--port", str(h.sbs_port), "--wait-s", "60"],
+                              env=current_domain_env(env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              start_new_session=True)
+    try:
+        seen = lambda: [t for m in h.tracks for t in m["tracks"] if t["icao24"] == "5e0000"]  # noqa: E731
+        assert h.spin_until(lambda: bool(seen()), 30), f"no intruder on traffic/tracks; state {h.traffic_state[-1:]}"
+        t = seen()[-1]
+        assert t["source"] == "sbs" and t["callsign"] == "SYN0" and t["course_deg"] == pytest.approx(180.0, abs=0.2)
+        assert t["alt_msl_m"] == pytest.approx(3000 * 0.3048, abs=1.0) and t["age_s"] < 5.0
+        assert h.spin_until(lambda: h.traffic_state[-1]["info"]["connected"] == "sbs", 10), h.traffic_state[-1]
+        assert h.traffic_state[-1]["detail"] == f"reading sbs 127.0.0.1:{h.sbs_port} connected"
+        assert h.spin_until(lambda: bool(h.planner_state) and h.planner_state[-1]["ready"], 120), \
+            f"planner never became ready: {h.planner_state[-1:]}"
+        _engine_out(h, "eo-mp-traffic")
+        final = [p for p in h.plans if p["emergency_id"] == "eo-mp-traffic" and not p["provisional"]][-1]
+        assert final["validity"]["valid"], final["validity"]
+        verdict = final["traffic"]
+        assert verdict["n_tracks"] == 1 and verdict["minima_kept"] and verdict["hard_minimum_kept"], verdict
+        status = lambda: [s for s in h.status if s.get("emergency_id") == "eo-mp-traffic" and s["phase"] == "final"]  # noqa: E731
+        assert h.spin_until(lambda: bool(status()), 10) and "; traffic: " in status()[-1]["error_msg"], status()
+    finally:
+        if replay.poll() is None:
+            os.killpg(replay.pid, signal.SIGINT)
+        replay.wait(timeout=15)
 
 
 def test_engine_out_trigger_times_out_with_a_message_and_nonzero_exit():

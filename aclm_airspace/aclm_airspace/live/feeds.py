@@ -5,7 +5,9 @@ lines (``kind="sbs"``, dump1090 port 30003) or Beast frames (``kind="beast"``, p
 decodes them (:mod:`aclm_airspace.live.sbs`, :mod:`aclm_airspace.live.beast` +
 :mod:`aclm_airspace.live.modes`) and calls ``sink(observation)`` for each. It reconnects after
 ``RECONNECT_S`` when the connection drops or is refused, counts every bad line or frame in
-:attr:`TcpFeed.counts` and never raises out of its thread. ``stamp`` chooses the observation
+:attr:`TcpFeed.counts` and never raises out of its thread. A receiver that is not running is
+not an error: the feed keeps trying, quietly, and :meth:`TcpFeed.status` says so (``live``
+False, "not connected ... N attempts") for the node's state and diagnostics. ``stamp`` chooses the observation
 time: ``"arrival"`` (``time.time()`` on receipt: live data) or ``"message"`` (SBS: the line's
 generated time; Beast: the 12 MHz counter from the first frame on, anchored at the time of
 that frame's arrival - what a replay at N x speed needs to keep the recording's clock).
@@ -50,6 +52,10 @@ class _ThreadedFeed:
     def _run(self) -> None:  # pragma: no cover - overridden
         raise NotImplementedError
 
+    def status(self) -> tuple[bool, str]:  # pragma: no cover - overridden
+        """(live, one line): is data arriving or can it arrive now, and what the feed is doing."""
+        raise NotImplementedError
+
 
 class TcpFeed(_ThreadedFeed):
     """One TCP feed in a daemon thread (see the module docstring); ``start()``, ``stop()``."""
@@ -65,6 +71,14 @@ class TcpFeed(_ThreadedFeed):
         super().__init__(f"adsb-{kind}-{port}")
         self.kind, self.host, self.port, self.sink, self.stamp = kind, host, int(port), sink, stamp
         self.connected = False
+
+    def status(self) -> tuple[bool, str]:
+        """(connected, "sbs 127.0.0.1:30003 connected" or "... not connected (retrying ...)");
+        the attempts are counted in ``counts["connect_failures"]``."""
+        where = f"{self.kind} {self.host}:{self.port}"
+        if self.connected:
+            return True, f"{where} connected"
+        return False, f"{where} not connected (retrying every {RECONNECT_S:g} s; is dump1090 running?)"
 
     def _run(self) -> None:
         while not self._stop.is_set():
@@ -135,13 +149,26 @@ class MavlinkAdsbFeed(_ThreadedFeed):
             raise ValueError(f"MAVLink URL must stay on 127.0.0.1 (udpin:/udp:/tcp:), got {url!r}")
         super().__init__("adsb-mavlink")
         self.url, self.sink = url, sink
+        self.listening = False
+
+    def status(self) -> tuple[bool, str]:
+        """(listening, "mavlink URL listening" or "... could not be opened")."""
+        if not self.listening:
+            return False, f"mavlink {self.url} could not be opened" if self.counts["open_failures"] else \
+                f"mavlink {self.url} opening"
+        return True, f"mavlink {self.url} listening"
 
     def _run(self) -> None:
         from pymavlink import mavutil
 
         from aclm_airspace.live.adsb_vehicle import observation_from_adsb_vehicle
 
-        conn = mavutil.mavlink_connection(self.url)
+        try:
+            conn = mavutil.mavlink_connection(self.url)
+        except OSError:  # the port is taken: counted and said by status(), not a dead thread's traceback
+            self.counts["open_failures"] += 1
+            return
+        self.listening = True
         try:
             while not self._stop.is_set():
                 try:
@@ -159,4 +186,5 @@ class MavlinkAdsbFeed(_ThreadedFeed):
                 self.counts["messages"] += 1
                 self.sink(obs)
         finally:
+            self.listening = False
             conn.close()

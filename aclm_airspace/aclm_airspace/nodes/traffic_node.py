@@ -15,7 +15,10 @@ Outputs, every ``publish_period_s``:
   velocity arrow, in ``marker_frame_id`` = local east/north/up metres about
   (``frame_lat0_deg``, ``frame_lon0_deg``) (the scenario frame's origin to overlay
   ``airspace/markers``; 0, 0 = the first track's position);
-- ``traffic/state`` (latched ``aclm/node_state/v1``) and ``/diagnostics``.
+- ``traffic/state`` (latched ``aclm/node_state/v1``) and ``/diagnostics``: which inputs are
+  connected. A receiver that is not running (no dump1090 on this machine) is not a failure:
+  the node stays ready, publishes an empty picture and says "no ADS-B source connected" once
+  (republished when a feed connects or drops), while the feed retries quietly.
 
 ``stamp``: ``arrival`` (live: observations are timed on receipt, the picture's clock is the
 wall clock) or ``message`` (replays: the message times, and the picture's clock is the newest
@@ -44,6 +47,9 @@ from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, declare, run
 from aclm_msgs_json.ros.qos import RELIABLE_QOS
 
 _MAX_QUEUE = 100_000
+#: feed counters that are not drops (traffic/tracks ``dropped`` counts data, not connection attempts)
+_NOT_DROPS = frozenset(("lines", "messages", "connections", "connect_failures", "open_failures", "beast_frames",
+                        "modes_adsb"))
 
 
 class TrafficNode(Node):
@@ -93,9 +99,8 @@ class TrafficNode(Node):
         self.published = 0
         self._last_ids: set[int] = set()
         self.create_timer(self.period_s, self._publish)
-        inputs = ", ".join(f"{type(f).__name__}({getattr(f, 'kind', 'mavlink')})" for f in self.feeds) or "none"
-        self.diag.set("ok" if self.feeds else "warn", f"inputs: {inputs}")
-        self.state.set("active", True, f"reading {inputs}", inputs=inputs)
+        self._connected = ""
+        self._report_inputs(0)
 
     def _sink(self, obs) -> None:
         """Called from the feed threads: queue the observation (bounded; overflow counted)."""
@@ -117,21 +122,41 @@ class TrafficNode(Node):
             self.table.update(obs, self._now() if self.stamp == "arrival" else None)
         now = self._now()
         if not math.isfinite(now):
-            return  # nothing received yet on the message clock
+            self._report_inputs(0)
+            return  # nothing received yet on the message clock: no picture time to publish
         self.table.age_out(now)
         tracks = self.table.airborne(now)
         dropped = Counter(self.table.dropped)
         for f in self.feeds:
-            dropped.update({k: v for k, v in f.counts.items() if k not in ("lines", "messages", "connections",
-                                                                              "beast_frames", "modes_adsb")})
+            dropped.update({k: v for k, v in f.counts.items() if k not in _NOT_DROPS})
         if self._overflow:
             dropped["queue_overflow"] = self._overflow
         msg = tracks_message(tracks, max(now, 0.0), self.max_age_s, dict(dropped))
         self.tracks_pub.publish(encode(msg))
         self.marker_pub.publish(self._markers(tracks))
         self.published += 1
-        self.diag.set("ok" if self.feeds else "warn", f"{len(tracks)} tracks", tracks=len(tracks),
-                      accepted=self.table.accepted, **{f"dropped_{k}": v for k, v in dropped.items()})
+        self._report_inputs(len(tracks), accepted=self.table.accepted,
+                            **{f"dropped_{k}": v for k, v in dropped.items()})
+
+    def _report_inputs(self, n_tracks: int, **values: Any) -> None:
+        """State and diagnostics from the feeds' status: no receiver is an empty picture, said once.
+
+        ``traffic/state`` is republished only when a feed connects or disconnects (its ``info``
+        changes); a receiver that is not running keeps the node ready and its picture empty.
+        """
+        statuses = [f.status() for f in self.feeds]
+        live = [text for ok, text in statuses if ok]
+        inputs = "; ".join(text for _, text in statuses) or "no input configured (sbs_port, beast_port, mavlink_url)"
+        detail = f"reading {'; '.join(live)}" if live else f"no ADS-B source connected: empty traffic picture " \
+                                                           f"({inputs})"
+        failures = {f"{getattr(f, 'kind', 'mavlink')}_connect_failures": f.counts["connect_failures"]
+                    for f in self.feeds if f.counts["connect_failures"]}
+        self.diag.set("ok", f"{n_tracks} tracks; {detail}", tracks=n_tracks, inputs=inputs, **failures, **values)
+        connected = ",".join(text.split(" ", 1)[0] for ok, text in statuses if ok) or "none"
+        if connected != self._connected:  # logged on a change only: a missing receiver is one line, not a loop
+            self._connected = connected
+            self.get_logger().info(detail)
+        self.state.set("active", True, detail, inputs=len(self.feeds), connected=connected)
 
     def _markers(self, tracks) -> MarkerArray:
         out = MarkerArray()
