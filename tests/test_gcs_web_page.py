@@ -6,8 +6,10 @@ open the page through selenium. Checked on the page: the plan polyline and the a
 appear and move; bad requests (malformed, unknown plan id, unreachable site) are errors on the
 page and the bridge hands nothing off for them; "Use alternative" makes the bridge upload the
 final plan's alternative (its hand-off status names the alternative, chosen by the pilot); "fly
-to" another ranked site makes the planner plan to it and the bridge hand that plan off. A
-screenshot is saved to out/gcs_web/.
+to" another ranked site makes the planner plan to it and the bridge hand that plan off. Live
+traffic: ``aclm-adsb-replay`` serves a synthetic intruder as SBS-1 to the demo's ``traffic_node``;
+the page draws it (marker, label, velocity vector, predicted band) and moves it, and shows the
+final plan's separation verdict. A screenshot is saved to out/gcs_web/.
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ import json
 import os
 import shutil
 import signal
+import socket
 import subprocess
 import sys
 import threading
@@ -36,9 +39,9 @@ if CHROMIUM is None or CHROMEDRIVER is None:
 class Demo:
     """The demo as a subprocess; its timeline lines are collected by a reader thread."""
 
-    def __init__(self, out: Path) -> None:
+    def __init__(self, out: Path, *extra: str) -> None:
         cmd = [sys.executable, str(REPO / "launch_scripts" / "aclm_demo"), "--semi-auto", "--choice-timeout-s",
-               "120", "--time-scale", "20", "--timeout-s", "240", "--out", str(out)]
+               "120", "--time-scale", "20", "--timeout-s", "240", "--out", str(out), *extra]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      start_new_session=True)
         self.lines: list[str] = []
@@ -83,6 +86,27 @@ def _browser():
     return webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
 
 
+def _free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+#: the intruder: east-bound at 9000 ft along 38.83 N, 3 NM south of the demo's glide and above it,
+#: so that it is on the map and never in conflict (the choices below stay the planner's own)
+INTRUDER = "crossing:38.83,-76.90,9000,0,300"
+
+
+def _replay_intruder(port: int) -> subprocess.Popen:
+    from aclm_msgs_json.ros_run import resolve_executable, workspace_env
+
+    env = workspace_env()
+    return subprocess.Popen([str(resolve_executable("aclm_airspace", "aclm-adsb-replay", env)), "synthetic",
+                             "--intruder", INTRUDER, "--format", "sbs", "--port", str(port), "--wait-s", "180"],
+                            env={**env, "ROS_DOMAIN_ID": os.environ.get("ROS_DOMAIN_ID", "0")},
+                            stdout=subprocess.DEVNULL, stderr=subprocess.STDOUT, start_new_session=True)
+
+
 def _until(predicate, timeout_s: float, what: str, poll_s: float = 0.2):
     end = time.monotonic() + timeout_s
     while time.monotonic() < end:
@@ -96,7 +120,9 @@ def _until(predicate, timeout_s: float, what: str, poll_s: float = 0.2):
 def test_page_shows_the_plans_and_the_pilots_alternative_and_site_are_uploaded(tmp_path):
     shots = REPO / "out" / "gcs_web"
     shots.mkdir(parents=True, exist_ok=True)
-    demo = Demo(tmp_path)
+    sbs_port = _free_tcp_port()
+    replay = _replay_intruder(sbs_port)
+    demo = Demo(tmp_path, "--set", f"traffic_node.sbs_port={sbs_port}")
     driver = None
     try:
         url = demo.wait_for("GROUND STATION  open ", 120).split("open ", 1)[1].split()[0]
@@ -122,6 +148,29 @@ def test_page_shows_the_plans_and_the_pilots_alternative_and_site_are_uploaded(t
         final_id = js("return window.gcs.finalId")
         assert final_id.endswith(".final")
         assert js("return window.gcs.plans[arguments[0]].alternative !== null", final_id), "no alternative to choose"
+
+        # live traffic: the intruder's marker, label, 60 s vector and predicted band, moving with traffic/tracks
+        _until(lambda: js("return document.querySelectorAll('path.traffic-track').length") >= 1, 20,
+               "the live traffic marker")
+        assert js("return document.querySelectorAll('path.traffic-band').length") >= 1
+        assert js("return document.querySelectorAll('path.traffic-vector').length") >= 1
+        labels = js("return [...document.querySelectorAll('.traffic-label')].map(e => e.textContent)")
+        assert "SYN0 090" in labels, labels
+        first = js("return window.gcs.traffic.tracks.find(t => t.icao24 === '5e0000')")
+        assert first["source"] == "sbs" and first["course_deg"] == pytest.approx(90.0, abs=0.2)
+        assert first["ground_speed_kt"] == pytest.approx(120.0, abs=0.5) and abs(first["lat_deg"] - 38.83) < 0.01
+        updates = js("return window.gcs.stats.trafficUpdates")
+        _until(lambda: js("var t = window.gcs.traffic.tracks.find(t => t.icao24 === '5e0000');"
+                          "return t && t.lon_deg > arguments[0] + 0.002", first["lon_deg"]), 20,
+               "the intruder to move east")
+        assert js("return window.gcs.stats.trafficUpdates") > updates
+        assert "SYN0" in driver.find_element("id", "traffic-list").text
+        # the final plan's separation verdict, beside the validator's, and in its table row
+        verdict = js("return window.gcs.plans[arguments[0]].traffic", final_id)
+        assert verdict["n_tracks"] == 1 and verdict["minima_kept"], verdict
+        assert "traffic separation: kept" in driver.find_element("id", "traffic-verdict").text
+        assert js("return document.querySelector(`#plans tr[data-plan='${arguments[0]}'] td.traffic-cell`)"
+                  ".textContent", final_id) == "kept"
 
         # bad input: an error on the page each, and the bridge hands nothing off
         unreachable = js("var s = window.gcs.sites.sites.filter(x => !x.reachable)[0];"
@@ -178,3 +227,6 @@ def test_page_shows_the_plans_and_the_pilots_alternative_and_site_are_uploaded(t
         if driver is not None:
             driver.quit()
         demo.stop()
+        if replay.poll() is None:
+            os.killpg(replay.pid, signal.SIGINT)
+        replay.wait(timeout=15)

@@ -147,8 +147,7 @@ class TrafficNode(Node):
         statuses = [f.status() for f in self.feeds]
         live = [text for ok, text in statuses if ok]
         inputs = "; ".join(text for _, text in statuses) or "no input configured (sbs_port, beast_port, mavlink_url)"
-        detail = f"reading {'; '.join(live)}" if live else f"no ADS-B source connected: empty traffic picture " \
-                                                           f"({inputs})"
+        detail = f"reading {'; '.join(live)}" if live else f"no ADS-B source connected: empty traffic picture; {inputs}"
         failures = {f"{getattr(f, 'kind', 'mavlink')}_connect_failures": f.counts["connect_failures"]
                     for f in self.feeds if f.counts["connect_failures"]}
         self.diag.set("ok", f"{n_tracks} tracks; {detail}", tracks=n_tracks, inputs=inputs, **failures, **values)

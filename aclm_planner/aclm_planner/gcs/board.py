@@ -1,7 +1,8 @@
 """What the ground-station page shows, and the check of every choice it sends (no ROS, no server).
 
 :class:`GcsBoard` keeps the newest message of each kind the page draws (airspace layers and
-summary, ranked sites, emergency, hand-off state), the aircraft's recent track, and the plans
+summary, ranked sites, emergency, hand-off state, live traffic as
+:func:`aclm_planner.gcs.traffic_layer.traffic_event` draws it), the aircraft's recent track, and the plans
 and statuses of the current emergency. :meth:`GcsBoard.update` turns one decoded message into
 the event the page receives (``{"type": kind, "data": payload}``); :meth:`GcsBoard.snapshot` is
 the list of events that brings a newly opened page up to date.
@@ -22,13 +23,15 @@ from typing import Any
 from aclm_msgs_json import AclmError, MessageError, PlanErrorCode, make
 from aclm_msgs_json.choice import CHOICE_OPTIONS
 from aclm_msgs_json.codec import parse_json
+from aclm_planner.gcs.traffic_layer import traffic_event
 
 #: Kinds of which the page needs only the newest message.
-LATEST_KINDS = ("layers", "summary", "sites", "emergency", "handoff_state")
+LATEST_KINDS = ("layers", "summary", "sites", "emergency", "handoff_state", "traffic")
 #: Message kind -> the ACLM schema name it is decoded with (the node subscribes to these).
 KIND_SCHEMAS = {"layers": "airspace_layers", "summary": "airspace_summary", "sites": "ranked_sites",
                 "emergency": "emergency", "handoff_state": "node_state", "state": "aircraft_state",
-                "plan": "landing_plan", "plan_status": "plan_status", "handoff_status": "handoff_status"}
+                "plan": "landing_plan", "plan_status": "plan_status", "handoff_status": "handoff_status",
+                "traffic": "traffic_tracks"}
 #: Statuses of the current emergency kept for a page that opens late.
 MAX_STATUSES = 200
 #: Largest request a page may send, in characters.
@@ -74,6 +77,9 @@ class GcsBoard:
                 self._latest[kind] = payload
             elif kind == "state":
                 self._track.append(_track_point(payload))
+            elif kind == "traffic":  # drawn as the page needs it: labels, vectors, predicted bands
+                self._latest[kind] = traffic_event(payload)
+                return {"type": kind, "data": self._latest[kind]}
             elif kind == "plan":
                 eid = payload.get("emergency_id") or ""
                 if eid and eid != self.emergency_id:

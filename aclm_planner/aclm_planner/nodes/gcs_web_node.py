@@ -4,7 +4,8 @@ Thin adapter: :class:`aclm_planner.gcs.board.GcsBoard` keeps what the page shows
 every choice; :class:`aclm_planner.gcs.server.GcsServer` (aiohttp, own thread and loop) serves
 the page, the vendored Leaflet and the events. Subscribes ``airspace/layers``,
 ``airspace/summary``, ``sites/ranked``, ``emergency``, ``aircraft/state``, ``plan``,
-``plan/status``, ``handoff/status``, ``handoff/state``; publishes a pilot's choice on
+``plan/status``, ``handoff/status``, ``handoff/state``, ``traffic/tracks`` (live ADS-B, drawn with
+each track's velocity vector and predicted position band); publishes a pilot's choice on
 ``plan/choice`` (``aclm/plan_choice/v1``) once the board accepted it. A refused choice, or a
 malformed request, is answered on the page with its code and message, and nothing is published.
 ``gcs/state`` (latched ``aclm/node_state/v1``) carries the page's URL (``info.url``).
@@ -27,7 +28,7 @@ TOPICS = (("layers", "airspace/layers", LATCHED_QOS), ("summary", "airspace/summ
           ("sites", "sites/ranked", LATCHED_QOS), ("emergency", "emergency", EMERGENCY_SUB_QOS),
           ("state", "aircraft/state", STATE_QOS), ("plan", "plan", LATCHED_QOS),
           ("plan_status", "plan/status", RELIABLE_QOS), ("handoff_status", "handoff/status", RELIABLE_QOS),
-          ("handoff_state", "handoff/state", NODE_STATE_QOS))
+          ("handoff_state", "handoff/state", NODE_STATE_QOS), ("traffic", "traffic/tracks", RELIABLE_QOS))
 
 
 class GcsWebNode(Node):

@@ -6,19 +6,21 @@
 const FT_PER_M = 3.28084;
 const S = {
   config: {}, plans: {}, finalId: null, emergencyId: "", sites: null, aircraft: null, track: [],
-  activePlanId: null, handoff: null, handoffs: {}, errors: [], stats: {aircraftUpdates: 0, planUpdates: 0, events: 0},
+  activePlanId: null, handoff: null, handoffs: {}, errors: [], traffic: null,
+  stats: {aircraftUpdates: 0, planUpdates: 0, trafficUpdates: 0, events: 0},
 };
 window.gcs = S;
 
 const map = L.map("map", {preferCanvas: false, zoomControl: true}).setView([38.85, -77.04], 9);
 const layers = {
   traffic: L.layerGroup().addTo(map), corridors: L.layerGroup().addTo(map), nofly: L.layerGroup().addTo(map),
-  sites: L.layerGroup().addTo(map), plans: L.layerGroup().addTo(map), aircraft: L.layerGroup().addTo(map),
+  sites: L.layerGroup().addTo(map), plans: L.layerGroup().addTo(map), live: L.layerGroup().addTo(map),
+  aircraft: L.layerGroup().addTo(map),
 };
 L.control.layers(null, {
   "Traffic density (kappa)": layers.traffic, "Helicopter corridors": layers.corridors,
   "Prohibited areas": layers.nofly, "Runways and ranked sites": layers.sites, "Plans": layers.plans,
-  "Aircraft": layers.aircraft,
+  "Live traffic (ADS-B)": layers.live, "Aircraft": layers.aircraft,
 }, {collapsed: false}).addTo(map);
 L.control.scale({imperial: true}).addTo(map);
 const legend = L.control({position: "bottomright"});
@@ -26,7 +28,9 @@ legend.onAdd = () => {
   const div = L.DomUtil.create("div", "legend");
   div.innerHTML = [["#3af", "solid", "final plan"], ["#aaa", "dashed", "provisional plan"],
     ["#c6f", "dashed", "alternative"], ["#4e4", "solid", "plan to a chosen site"], ["#fd4", "solid", "aircraft track"],
-    ["#f33", "solid", "prohibited area"], ["#f90", "solid", "helicopter corridor"]]
+    ["#f33", "solid", "prohibited area"], ["#f90", "solid", "helicopter corridor"],
+    ["#2ee", "solid", "live traffic: 60 s velocity vector"], ["#2ee", "dotted", "live traffic: predicted band (2 min)"],
+    ["#f44", "solid", "track closest to the final plan, minima lost"]]
     .map(([c, st, t]) => `<div><span style="border-top:3px ${st} ${c}"></span>${t}</div>`).join("")
     + '<div><span class="heat"></span>traffic density kappa (column max)</div>'
     + '<div><span class="dot"></span>ranked site (size = rank)</div>';
@@ -111,6 +115,7 @@ const HANDLERS = {
     }
   },
   handoff_status(h) { onHandoff(h); },
+  traffic(t) { S.traffic = t; S.stats.trafficUpdates += 1; drawTraffic(); },
   handoff_state(st) {
     if (!S.handoff) $("handoff").textContent = `bridge: ${st.detail}`;
   },
@@ -174,6 +179,7 @@ function onPlan(p) {
   // the profile follows the plan chosen for the hand-off, else the final plan, else the newest provisional
   S.activePlanId = (S.chosen && S.plans[S.chosen]) ? S.chosen : (S.finalId || p.plan_id);
   drawPlanTable();
+  drawTraffic();
   scheduleProfile();
 }
 
@@ -196,7 +202,7 @@ function drawPlanTable() {
     rows.push(`<tr data-plan="${esc(p.plan_id)}"${p.plan_id === S.activePlanId ? ' class="active"' : ""}>`
       + `<td>${esc(p.plan_id.replace(S.emergencyId + ".", ""))}</td><td>${p.method}</td>`
       + `<td>${esc(siteLabel(p.site))}</td><td>${fmt(p.risk.sigma_a_s)}</td><td>${fmt(p.risk.sigma_g_s)}</td>`
-      + `<td class="${v ? "ok" : "bad"}">${v ? "valid" : "INVALID"}</td>`
+      + `<td class="${v ? "ok" : "bad"}">${v ? "valid" : "INVALID"}</td>${trafficCell(p.traffic)}`
       + `<td>${p.planning_time_s !== undefined ? fmt(p.planning_time_s * 1000, 0) : ""}</td></tr>`);
   }
   $("plans").tBodies[0].innerHTML = rows.join("");
@@ -206,8 +212,51 @@ function drawPlanTable() {
     $("checks").innerHTML = `<div>final: ${esc(f.outcome)}, ${esc(f.method_reason || "")}</div>`
       + `<div>validator: <span class="${f.validity.valid ? "ok" : "bad"}">${f.validity.valid ? "valid" : "INVALID"}`
       + `</span> (${f.validity.checks.length} checks${failed.length ? ", failed: "
-        + failed.map((c) => esc(c.name)).join(", ") : ""})</div>`;
+        + failed.map((c) => esc(c.name)).join(", ") : ""})</div>`
+      + (f.traffic ? `<div id="traffic-verdict">traffic separation: ${trafficCell(f.traffic, "span")} `
+        + `${esc(f.traffic.reason)}</div>` : '<div id="traffic-verdict">traffic separation: planned without '
+        + "a traffic picture</div>");
   }
+}
+
+// the plan's separation from live traffic: minima kept, lost (hard minimum kept) or hard minimum violated
+function trafficCell(t, tag = "td") {
+  if (!t) return `<${tag}>–</${tag}>`;
+  const [cls, text] = t.minima_kept ? ["ok", "kept"] : t.hard_minimum_kept ? ["warn", "minima lost"]
+    : ["bad", "HARD MIN"];
+  return `<${tag} class="${cls} traffic-cell">${text}</${tag}>`;
+}
+
+// ------------------------------------------------------------------ live traffic
+function drawTraffic() {
+  layers.live.clearLayers();
+  const t = S.traffic;
+  if (!t) return;
+  const f = S.plans[S.finalId];
+  const conflict = f && f.traffic && !f.traffic.minima_kept ? f.traffic.icao24 : null;
+  const rows = [];
+  for (const tr of t.tracks) {
+    const bad = tr.icao24 === conflict;
+    const color = bad ? "#f44" : "#2ee";
+    L.polygon(tr.band, {color, weight: 1, dashArray: "2 4", fillOpacity: 0.07, interactive: false,
+      className: "traffic-band"}).addTo(layers.live);
+    if (tr.vector) L.polyline(tr.vector, {color, weight: 2, interactive: false, className: "traffic-vector"})
+      .addTo(layers.live);
+    const text = `${esc(tr.callsign || "")} ${tr.icao24}: ${fmt(tr.alt_ft, 0)} ft, `
+      + (tr.ground_speed_kt === null ? "no velocity" : `${fmt(tr.ground_speed_kt, 0)} kt, course `
+        + `${fmt(tr.course_deg, 0)}°, ${fmt(tr.vertical_rate_fpm, 0)} ft/min`)
+      + `, age ${fmt(tr.age_s, 1)} s, ${tr.source}; band ±${fmt(tr.band_half_height_ft, 0)} ft at `
+      + `${fmt(t.horizon_s, 0)} s`;
+    L.circleMarker([tr.lat_deg, tr.lon_deg], {radius: 5, color, fillOpacity: 0.9,
+      className: `traffic-track${bad ? " traffic-conflict" : ""}`})
+      .bindTooltip(esc(tr.label), {permanent: true, direction: "right", offset: [6, 0], className: "traffic-label"})
+      .bindPopup(text).addTo(layers.live);
+    rows.push(`<li class="${bad ? "bad" : ""}">${text}</li>`);
+  }
+  const dropped = Object.entries(t.dropped).map(([k, v]) => `${k} ${v}`).join(", ");
+  $("traffic-summary").textContent = `${t.tracks.length} tracks at ${new Date(t.stamp_s * 1000).toISOString()
+    .slice(11, 19)} UTC` + (dropped ? `; dropped: ${dropped}` : "");
+  $("traffic-list").innerHTML = rows.slice(0, 50).join("");
 }
 
 // ------------------------------------------------------------------ sites
