@@ -61,6 +61,44 @@ def test_prediction_is_constant_velocity_with_growing_uncertainty():
     assert r[1, 0] > r[0, 0] > 300.0 and zr[1, 0] > zr[0, 0] > 50.0
 
 
+def test_retimed_picture_predicts_from_its_own_time_on_the_plan_clock():
+    to_local = lambda lat, lon: (np.asarray(lon) * 0.0, np.asarray(lat) * 0.0)  # noqa: E731
+    trk = Track("abcdef", Source.SYNTHETIC, 100.0, 0.0, 0.0, 5000.0, position_t_s=100.0, ground_speed_kt=120.0,
+                course_deg=90.0, vertical_rate_fpm=-600.0, velocity_t_s=100.0)
+    now = TrafficPicture.from_tracks([trk], to_local, t_ref_s=100.0)
+    on_plan = now.retimed(70.0)  # the plan started 70 s before the picture
+    for a, b in zip(on_plan.at(np.array([70.0, 130.0])), now.at(np.array([0.0, 60.0]))):
+        assert a == pytest.approx(b)
+    assert on_plan.minima.hard_after_s == pytest.approx(now.minima.hard_after_s + 70.0)
+    # flying the picture back to the plan's start instead grows the uncertainty by the 70 s twice
+    back = TrafficPicture.from_tracks([trk], to_local, t_ref_s=30.0)
+    assert back.at(np.array([70.0]))[3][0, 0] - on_plan.at(np.array([70.0]))[3][0, 0] == pytest.approx(
+        2 * 70.0 * 19.4 * NM_FT / 3600.0)
+
+
+def test_traffic_watch_sees_a_conflict_that_appears_long_after_the_plan_started(planner, clear_plan):
+    from aclm_planner.nodes.traffic_watch import FlownPlan, TrafficWatch
+
+    t_start = 1000.0
+    w = clear_plan.chosen.waypoints[len(clear_plan.chosen.waypoints) // 2]  # met in the middle of the glide
+    t_meet = t_start + w["time_s"] - clear_plan.chosen.waypoints[0]["time_s"]
+    now = t_start + 0.4 * (t_meet - t_start)  # well past traffic_max_age_s after the plan's start
+    assert now - t_start > 30.0
+    hit = intruder_meeting("c0ffee", "crossing", lat_deg=w["lat_deg"], lon_deg=w["lon_deg"],
+                           alt_ft=w["alt_msl_m"] / 0.3048, path_course_deg=w["course_deg"], t_meet_s=t_meet,
+                           t_ref_s=now)
+    watch = TrafficWatch(max_age_s=10.0, replan_interval_s=10.0)
+    watch.update(tracks_message([hit], now, 30.0, {}))
+    flown = FlownPlan(clear_plan.chosen.path, t_start, planner.glide(WIND).ground_speed_kt, True, "eo")
+    reason = watch.conflict(planner, flown, now)
+    assert reason is not None and reason.startswith("traffic now breaks the hard minimum"), reason
+    assert watch.conflict(planner, flown, now + 11.0) is None  # that picture is too old by then
+    far = intruder_meeting("0badc0", "head_on", lat_deg=w["lat_deg"] + 1.0, lon_deg=w["lon_deg"], alt_ft=9000.0,
+                           path_course_deg=0.0, t_meet_s=t_meet, t_ref_s=now)
+    watch.update(tracks_message([far], now, 30.0, {}))
+    assert watch.conflict(planner, flown, now) is None
+
+
 def test_head_on_separation_is_the_analytic_one():
     pic = TrafficPicture(("abcdef",), np.array([[0.0, 30000.0, 5000.0, 0.0, -200.0, 0.0, 0.0, 0.0, 0.0, 0.0]]))
     t = np.linspace(0.0, 200.0, 2001)

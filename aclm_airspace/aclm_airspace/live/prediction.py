@@ -26,7 +26,7 @@ the picture's reference time (the plan's start).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -147,6 +147,21 @@ class TrafficPicture:
 
     def __len__(self) -> int:
         return len(self.icao24)
+
+    def retimed(self, dt_s: float) -> TrafficPicture:
+        """The same prediction on a clock whose t = 0 is ``dt_s`` seconds *earlier* (a plan started
+        ``dt_s`` before this picture's reference time): positions and uncertainty at the new
+        ``t`` equal this picture's at ``t - dt_s``, and the hard minimum starts ``dt_s`` later, so
+        a conflict is judged from the picture's time on, with the uncertainty grown from there
+        (not flown back to the plan's start and forward again, which counts the gap twice).
+        Only meaningful for ``t >= dt_s``."""
+        d = float(dt_s)
+        s = self.state.copy()
+        s[:, 0:3] -= s[:, 3:6] * d
+        s[:, 6] -= s[:, 7] * d
+        s[:, 8] -= s[:, 9] * d
+        minima = replace(self.minima, hard_after_s=self.minima.hard_after_s + max(d, 0.0))
+        return TrafficPicture(self.icao24, np.ascontiguousarray(s), minima)
 
     def packed(self) -> np.ndarray:
         """(M, 10) float64, :data:`PACKED_COLUMNS` (what the compiled cost term reads)."""

@@ -5,7 +5,9 @@ No ROS import (payloads are plain dicts). :class:`TrafficWatch` keeps the newest
 (None, with the reason, when there is no picture or its clock is more than ``max_age_s`` from
 the plan's: a replay on a recording's clock, a dead receiver); :meth:`~TrafficWatch.conflict`
 tells whether the newest picture breaks the last final plan's separation *from now on*: the hard
-minimum now violated, or the minima lost where that plan kept them. Replans are at least
+minimum now violated (from ``hard_after_s`` after now on), or the minima lost where that plan kept
+them, however long the plan has been flown (the picture is predicted from now, on the plan's clock:
+:meth:`TrafficPicture.retimed`). Replans are at least
 ``replan_interval_s`` apart, so a flickering track cannot keep the planner busy.
 """
 from __future__ import annotations
@@ -57,11 +59,15 @@ class TrafficWatch:
         """The reason to replan ``plan`` at ``now_s``, or None (also None within replan_interval_s)."""
         if now_s - self.last_replan_s < self.replan_interval_s:
             return None
-        pic, _ = self.picture(planner, plan.t_start_s) if self.stamp_s is not None and \
-            abs(now_s - self.stamp_s) <= self.max_age_s else (None, "")
-        if pic is None or not len(pic):
+        if self.stamp_s is None or abs(now_s - self.stamp_s) > self.max_age_s or not self.tracks:
+            return None  # no picture, or one too old (or too new) to judge the plan by now
+        # predicted from now, on the plan's clock (a plan flown for minutes is judged, not skipped
+        # because its start is older than max_age_s; the uncertainty grows from now, not from its start)
+        elapsed = max(0.0, now_s - plan.t_start_s)
+        pic = planner.traffic_picture(self.tracks, now_s).retimed(elapsed)
+        if not len(pic):
             return None
-        sep = path_separation(plan.path.segments, pic, plan.ground_speed_kt, from_t_s=max(0.0, now_s - plan.t_start_s))
+        sep = path_separation(plan.path.segments, pic, plan.ground_speed_kt, from_t_s=elapsed)
         if not sep.hard_kept:
             return "traffic now breaks the hard minimum of the plan being flown: " + sep.describe()
         if plan.minima_kept and not sep.minima_kept:
