@@ -51,12 +51,13 @@ def band_ring(lat_deg: float, lon_deg: float, course_deg: float | None, ground_s
     ``ground_speed_kt`` (None: no velocity). The band covers ``t`` in [0, ``horizon_s``] from now.
     """
     e = errors or PredictionErrors()
-    has_v = course_deg is not None and ground_speed_kt is not None
-    vel_err_kt = e.velocity_kt if has_v else e.unknown_velocity_kt
+    u, speed = np.zeros(2), 0.0  # unit vector of travel (east, north), ground speed m/s
+    if course_deg is not None and ground_speed_kt is not None:
+        u = np.array([math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))])
+        speed = ground_speed_kt * _KT_TO_MPS
+    vel_err_kt = e.velocity_kt if course_deg is not None and ground_speed_kt is not None else e.unknown_velocity_kt
     r0 = e.position_ft * FT_TO_M + vel_err_kt * _KT_TO_MPS * age_s  # m, now
     r1 = r0 + vel_err_kt * _KT_TO_MPS * horizon_s  # m, at the horizon
-    u = np.array([math.sin(math.radians(course_deg)), math.cos(math.radians(course_deg))]) if has_v else np.zeros(2)
-    speed = ground_speed_kt * _KT_TO_MPS if has_v else 0.0
     c0, c1 = u * speed * age_s, u * speed * (age_s + horizon_s)  # east/north m of the disc centres
     d = float(np.hypot(*(c1 - c0)))
     if d <= r1 - r0:  # the first disc lies inside the last one: the band is the last disc
