@@ -102,14 +102,14 @@ def test_bringup_restarts_a_killed_node_and_the_others_keep_running():
         return out
 
     try:
-        assert wait(lambda: len(pids()) == 3, 30), "".join(log)
+        assert wait(lambda: len(pids()) == 4, 30), "".join(log)  # airspace, traffic, site selection, planner
         before = pids()
         time.sleep(3.0)  # let every node get going
         os.kill(before["airspace_node"], signal.SIGKILL)
         assert wait(lambda: any("restarted airspace_node" in line for line in log), 20), "".join(log[-30:])
         after = pids()
         assert after["airspace_node"] != before["airspace_node"]
-        for name in ("planner_node", "site_selection_node"):
+        for name in ("planner_node", "site_selection_node", "traffic_node"):
             os.kill(before[name], 0)  # still the same, living process (raises if it is gone)
             assert after[name] == before[name]
 

@@ -6,11 +6,12 @@ decodes them (:mod:`aclm_airspace.live.sbs`, :mod:`aclm_airspace.live.beast` +
 :mod:`aclm_airspace.live.modes`) and calls ``sink(observation)`` for each. It reconnects after
 ``RECONNECT_S`` when the connection drops or is refused, counts every bad line or frame in
 :attr:`TcpFeed.counts` and never raises out of its thread. A receiver that is not running is
-not an error: the feed keeps trying, quietly, and :meth:`TcpFeed.status` says so (``live``
-False, "not connected ... N attempts") for the node's state and diagnostics. ``stamp`` chooses the observation
-time: ``"arrival"`` (``time.time()`` on receipt: live data) or ``"message"`` (SBS: the line's
-generated time; Beast: the 12 MHz counter from the first frame on, anchored at the time of
-that frame's arrival - what a replay at N x speed needs to keep the recording's clock).
+not an error: the feed keeps trying, quietly (attempts in ``counts["connect_failures"]``), and
+:meth:`TcpFeed.status` says so ("... not connected") for the node's state and diagnostics.
+``stamp`` chooses the observation time: ``"arrival"`` (``time.time()`` on receipt: live data)
+or ``"message"`` (SBS: the line's generated time; Beast: the 12 MHz counter from the first frame
+on, anchored at the time of that frame's arrival - what a replay at N x speed needs to keep the
+recording's clock).
 :class:`MavlinkAdsbFeed` does the same for MAVLink ``ADSB_VEHICLE`` (pymavlink, imported only there).
 """
 from __future__ import annotations
