@@ -2,7 +2,8 @@
 
 The bring-up includes ``traffic_node`` (on by default), pointed at an SBS port where nothing
 listens at first: it must be ready with an empty picture, then read ``aclm-adsb-replay``'s
-synthetic intruder once the replay serves that port, and the planner's plan must carry it.
+synthetic intruder once the replay serves that port, and the planner's plan must carry it; then
+a slice of the real Paris recording, replayed as SBS-1 on the same port, shows on traffic/tracks.
 """
 from __future__ import annotations
 
@@ -142,6 +143,39 @@ def test_traffic_node_in_the_bringup_reads_a_replay_and_the_plan_carries_its_tra
         assert verdict["n_tracks"] == 1 and verdict["minima_kept"] and verdict["hard_minimum_kept"], verdict
         status = lambda: [s for s in h.status if s.get("emergency_id") == "eo-mp-traffic" and s["phase"] == "final"]  # noqa: E731
         assert h.spin_until(lambda: bool(status()), 10) and "; traffic: " in status()[-1]["error_msg"], status()
+    finally:
+        if replay.poll() is None:
+            os.killpg(replay.pid, signal.SIGINT)
+        replay.wait(timeout=15)
+
+
+def test_a_paris_slice_replayed_as_sbs_into_the_running_suite_shows_on_traffic_tracks(suite):
+    """Issue 16: real traffic (30 s of the Paris recording, below 10 000 ft) into the bring-up's traffic_node."""
+    from aclm_airspace.live.replay import load_events
+    from aclm_airspace.recordings import adsb_dir
+    from aclm_msgs_json.ros_run import resolve_executable, workspace_env
+
+    h = suite
+    path = adsb_dir() / "quickstart.json.gz"
+    if not path.is_file():
+        pytest.skip(f"ADS-B recording not found at {path} (set ACLM_ADSB_DIR)")
+    expected = {obs.icao24 for _, obs in load_events(path, "mavlink", start_s=1800.0, duration_s=30.0,
+                                                          max_alt_ft=10000.0)
+                if obs.lat_deg is not None and obs.alt_ft is not None and not obs.on_ground}
+    assert len(expected) >= 5
+    env = workspace_env()
+    n_before = len(h.tracks)
+    replay = subprocess.Popen([str(resolve_executable("aclm_airspace", "aclm-adsb-replay", env)), str(path),
+                               "--format", "sbs", "--port", str(h.sbs_port), "--speed", "10", "--start-s", "1800",
+                               "--duration-s", "30", "--max-alt-ft", "10000", "--wait-s", "60"],
+                              env=current_domain_env(env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                              start_new_session=True)
+    try:
+        seen = lambda: {t["icao24"] for m in h.tracks[n_before:] for t in m["tracks"]} & expected  # noqa: E731
+        assert h.spin_until(lambda: len(seen()) >= 0.8 * len(expected), 60), \
+            f"saw {len(seen())} of {len(expected)} aircraft of the slice; state {h.traffic_state[-1:]}"
+        paris = [t for m in h.tracks[n_before:] for t in m["tracks"] if t["icao24"] in expected]
+        assert all(t["source"] == "sbs" and 48.0 < t["lat_deg"] < 49.8 and 1.4 < t["lon_deg"] < 3.6 for t in paris)
     finally:
         if replay.poll() is None:
             os.killpg(replay.pid, signal.SIGINT)
