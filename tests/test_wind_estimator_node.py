@@ -46,10 +46,15 @@ def test_states_with_heading_give_a_converged_estimate_of_the_true_wind(harness)
     h = harness
     pub = h.publisher("aircraft/state", STATE_QOS)
     assert h.spin_until(lambda: pub.get_subscription_count() > 0, 10)
-    for k in range(60):
+    # ~36 samples bring the 1-sigma below 2.5 kt; the stream is best effort (depth 5), so under CPU load
+    # some states are dropped before the node reads them: keep streaming (a slow turn) until it converges
+    for k in range(600):
         pub.publish(encode(_state(2.0 * k)))
         h.spin_for(0.02)
-    assert h.spin_until(lambda: h.estimates and h.estimates[-1]["converged"], 10)
+        if h.estimates and h.estimates[-1]["converged"]:
+            break
+    assert h.spin_until(lambda: h.estimates and h.estimates[-1]["converged"], 10), \
+        (h.node.estimator.samples, h.estimates[-1:] if h.estimates else "no estimate")
     last = h.estimates[-1]
     assert mps_to_kt(last["wind"]["speed_mps"]) == pytest.approx(15.0, abs=1.0)
     assert last["wind"]["from_deg"] == pytest.approx(250.0, abs=4.0)
