@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from aclm_planner.inflight.plan_monitor import MonitorThresholds
 from aclm_planner.sim.fly_case import AIRFRAME, CaseFlight, FlyConfig, init_planner, plan_and_fly, planning_airframe
 from aclm_planner.units import FT_TO_M
 
@@ -219,7 +220,8 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
     config = FlyConfig(scenario=args.scenario, wind_kt=args.wind[0], wind_from_deg=args.wind[1],
                        deadline_s=args.deadline_s, max_time_s=args.max_time_s, actual_wind=args.actual_wind,
                        wind_shift=args.wind_shift, turbulence=args.turbulence, replan=args.replan == "on",
-                       sink_margin=args.sink_margin)
+                       sink_margin=args.sink_margin, measured_sink=args.measured_sink == "on",
+                       flaps=args.flaps == "on", thresholds=MonitorThresholds(max_replans=args.max_replans))
     scenario = load_scenario(config.scenario)
     inline = args.workers <= 1
     planner = Planner(scenario, airframe=planning_airframe(config), campaign=config.campaign, warm=inline)
@@ -247,6 +249,7 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
     truth += f", turbulence {config.turbulence}"
     summary.update(sampler=sampler, seed=args.seed, truth=truth, replan=config.replan,
                    sink_margin=planning_airframe(config).planning_sink_margin,
+                   measured_sink=config.measured_sink, flaps=config.flaps,
                    actual_wind=config.actual_wind, wind_shift=config.wind_shift, turbulence=config.turbulence,
                    flights=[f.summary() for f in flights])
     return summary, flights
@@ -271,9 +274,17 @@ def main(argv: list[str] | None = None) -> int:
                    help="replan in flight when the plan monitor sees a deviation (default off)")
     p.add_argument("--sink-margin", type=float, default=None,
                    help="planning_sink_margin the planner uses (default: the airframe's, 0.05 for c182_jsbsim)")
+    p.add_argument("--max-replans", type=int, default=MonitorThresholds().max_replans,
+                   help=f"most replans per flight (default {MonitorThresholds().max_replans})")
+    p.add_argument("--measured-sink", choices=("on", "off"), default="on",
+                   help="replans plan with the sink excess measured in flight (default on)")
+    p.add_argument("--flaps", choices=("on", "off"), default="on",
+                   help="the guidance lowers flaps when high on the profile (default on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     args = p.parse_args(argv)
+    if args.max_replans < 0:
+        p.error(f"--max-replans must be >= 0, got {args.max_replans}")
     if args.cases < 1 or args.seed < 0 or args.workers < 1 or not args.deadline_s > 0:
         p.error("--cases and --workers must be >= 1, --seed >= 0, --deadline-s > 0")
     if args.sink_margin is not None and not 0.0 <= args.sink_margin < 0.3:

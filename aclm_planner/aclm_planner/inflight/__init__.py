@@ -4,6 +4,8 @@ Modules: ``wind_estimator`` (``WindEstimator``: the steady wind from ground velo
 velocity, a Kalman filter with its 1-sigma uncertainty), ``plan_monitor`` (``PlanMonitor``:
 cross-track, altitude and energy height against the planned profile, estimated against planned
 wind; says when and why to replan), ``plan_profile`` (``PlanProfile``: a published plan's
-track, altitude and airspeed at the aircraft's position). Plain libraries, no ROS: the fly study
+track, altitude and airspeed at the aircraft's position), ``sink_excess``
+(``SinkExcessEstimator``: the energy height lost against the still-air polar, measured; the
+sink margin a replan plans with). Plain libraries, no ROS: the fly study
 (:mod:`aclm_planner.sim.fly_case`) and the nodes use them alike.
 """

@@ -176,6 +176,10 @@ class C182Fdm:
         f["fcs/aileron-cmd-norm"] = min(1.0, max(-1.0, aileron))
         f["fcs/rudder-cmd-norm"] = min(1.0, max(-1.0, rudder))
 
+    def set_flaps(self, flap_norm: float) -> None:
+        """Flap command 0 (up) .. 1 (full, 30 deg in the c182 model)."""
+        self.fdm["fcs/flap-cmd-norm"] = min(1.0, max(0.0, flap_norm))
+
     def run(self) -> None:
         """Advance one integration step (no real-time pacing)."""
         self.fdm.run()

@@ -20,6 +20,16 @@ altitude against the planned profile, energy height, estimated against planned w
 estimate (the planned wind until then); the flight goes on with the old mission for the
 planning time it took (wall clock, so loaded machines make it longer), then the new one is
 loaded, as an in-flight mission replacement would.
+
+With ``measured_sink`` a replan plans with the sink the flight has shown: a
+:class:`~aclm_planner.inflight.sink_excess.SinkExcessEstimator` compares the energy height lost
+with the still-air polar, and the replan's planning sink margin is
+:func:`~aclm_planner.inflight.sink_excess.replan_sink_margin` of it (measured excess shrunk, +5 %
+reserve, 25 % at most). When no site is reachable with it, the replan tries again with the
+airframe's own margin, then with none: the reserve is given up before the landing is.
+With ``flaps`` the guidance lowers the flaps when the aircraft is high on the profile
+(:class:`~aclm_planner.sim.guidance.WaypointGuidance`), which is what lets a plan with margin
+arrive on profile instead of high.
 """
 from __future__ import annotations
 
@@ -29,6 +39,7 @@ from typing import Any
 
 from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.inflight.plan_monitor import MonitorThresholds, PlanMonitor
+from aclm_planner.inflight.sink_excess import SinkExcessEstimator, replan_sink_margin
 from aclm_planner.inflight.wind_estimator import WindEstimator
 from aclm_planner.sim.flight_log import TOUCHDOWN_HEIGHT_FT
 from aclm_planner.sim.mission_adapter import FlownRoute, plan_to_route
@@ -60,6 +71,8 @@ class FlyConfig:
     replan: bool = False
     thresholds: MonitorThresholds = field(default_factory=MonitorThresholds)
     sink_margin: float | None = None  #: planning_sink_margin the planner uses (None: the airframe's)
+    measured_sink: bool = True  #: replans plan with the measured sink excess (module docstring)
+    flaps: bool = True  #: the guidance lowers flaps above the profile
 
     @property
     def true_wind(self) -> SimWind:
@@ -91,6 +104,7 @@ class CaseFlight:
     replans: list[dict[str, Any]] = field(default_factory=list)
     monitor_worst: dict[str, float] = field(default_factory=dict)
     wind_estimate: dict[str, Any] = field(default_factory=dict)
+    sink_excess: dict[str, float] = field(default_factory=dict)  #: measured vs polar energy loss, flight
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready record without the airspeed samples."""
@@ -119,6 +133,8 @@ def fly_route(route: FlownRoute, start: tuple[float, float, float, float], wind:
                     terrain_ft=route.threshold.alt_ft, turn_radius_ft=af.turn_radius_ft,
                     bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt)
     sim.fdm.set_turbulence(config.turbulence, seed=case_index + 1)
+    if not config.flaps:
+        sim.params["flap_full_ft"] = 0.0  # WaypointGuidance: full <= from disables the flaps
     sim.load_mission(route.waypoints)
     record = _fly_monitored(sim, route, config, planner, max_time_s, site)
     log = sim.finish_log()
@@ -137,6 +153,7 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
     from aclm_planner.glide.model import Wind
 
     estimator, monitor = WindEstimator(), PlanMonitor(config.thresholds)
+    sink = SinkExcessEstimator(load_airframe(AIRFRAME))
     planned = Wind(config.wind_kt, config.wind_from_deg)
     monitor.plan_started(0.0, planned)
     threshold_ft = route.threshold.alt_ft
@@ -150,6 +167,8 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
             shifted = True
         st, cmd = sim.state(), sim._last_cmd
         estimate = estimator.update(st.t_s, st.ground_speed_kt, st.course_deg, st.tas_kt, st.heading_deg)
+        excess = sink.update(st.t_s, st.alt_ft, st.tas_kt, st.cas_kt, st.roll_deg,
+                             flaps_up=cmd is None or cmd.flap_norm == 0.0)
         if cmd is None:
             continue
         leg_speed = sim.guidance.speeds[min(cmd.leg + 1, len(sim.guidance.speeds) - 1)]
@@ -160,12 +179,20 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
             continue
         wind = estimate.wind() if estimate.converged else planned
         t0 = time.perf_counter()
-        res = planner.plan((st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg), wind, deadline_s=config.deadline_s,
-                           prefer_site=site)
+        base = planner.airframe.planning_sink_margin
+        margins = [replan_sink_margin(excess, base)] if config.measured_sink else []
+        margins += [m for m in (base, 0.0) if not margins or m < margins[-1]]
+        for margin in margins:
+            res = _with_sink_margin(planner, margin).plan((st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg), wind,
+                                                          deadline_s=config.deadline_s, prefer_site=site)
+            if res.valid:
+                break
         took = time.perf_counter() - t0
         entry = {"t_s": round(st.t_s, 1), "reason": dev.reason, "detail": dev.detail, "planning_time_s": took,
                  "wind": f"{wind.speed_kt:.1f}@{wind.from_deg:.0f}", "wind_source":
-                 "estimate" if estimate.converged else "planned", "ok": bool(res.valid)}
+                 "estimate" if estimate.converged else "planned", "ok": bool(res.valid),
+                 "sink_excess": round(excess.fraction, 3), "sink_excess_shrunk": round(excess.shrunk, 3),
+                 "sink_margin": margin, "margins_tried": margins[:margins.index(margin) + 1]}
         monitor.plan_started(st.t_s, wind, replan=True)  # counted even if it failed: no replan storm
         if res.valid:
             new_route = plan_to_route(res.to_message(f"replan-{len(replans)}"))
@@ -176,9 +203,35 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
         else:
             entry["error"] = f"{res.error_code.name}: {res.message[:200]}"
         replans.append(entry)
+    final = sink.estimate()
     return {"route": route, "replans": replans, "monitor_worst": dict(monitor.worst),
+            "sink_excess": {"fraction": final.fraction, "measured_ft": final.measured_ft, "model_ft": final.model_ft},
             "wind_estimate": {"speed_kt": estimate.speed_kt, "from_deg": estimate.from_deg,
                               "std_kt": estimate.std_kt, "converged": estimate.converged}}
+
+
+def _with_sink_margin(planner: Any, margin: float) -> Any:
+    """``planner`` itself if it plans with ``margin`` already, else a planner like it whose airframe
+    plans with that ``planning_sink_margin`` (cached; it shares the process's compiled kernels, so
+    it is built in ~0.2 s and needs no warm-up)."""
+    from dataclasses import replace
+
+    from aclm_planner.planning.planner import Planner
+
+    if abs(planner.airframe.planning_sink_margin - margin) < 1e-9:
+        return planner
+    key = (id(planner), round(float(margin), 4))
+    if key not in _MARGIN_PLANNERS:
+        _MARGIN_PLANNERS[key] = Planner(planner.scenario, airframe=replace(planner.airframe,
+                                                                           planning_sink_margin=float(margin)),
+                                        campaign=planner.campaign, runways=planner.runways,
+                                        search_options=planner.search.options,
+                                        selection_options=planner.selection_options, anytime=planner.anytime,
+                                        warm=False)
+    return _MARGIN_PLANNERS[key]
+
+
+_MARGIN_PLANNERS: dict[tuple[int, float], Any] = {}
 
 
 def planning_airframe(config: FlyConfig):
@@ -231,6 +284,7 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
                                                          _PLANNER["planner"], index, res.site.label)
         out.replans, out.monitor_worst, out.wind_estimate = (record["replans"], record["monitor_worst"],
                                                              record["wind_estimate"])
+        out.sink_excess = record["sink_excess"]
     except Exception as exc:  # noqa: BLE001 - one bad case must not end a campaign; it is reported
         out.error = f"{type(exc).__name__}: {exc}"
     return out

@@ -71,6 +71,7 @@ class GuidanceCommand:
     along_to_go_m: float
     alt_planned_ft: float
     passed_threshold: bool
+    flap_norm: float = 0.0  #: flap command 0 (up) .. 1 (full): drag to lose height above the profile
 
 
 class WaypointGuidance:
@@ -91,12 +92,27 @@ class WaypointGuidance:
         Airspeed limits of the altitude-tracking modulation (KCAS).
     k_alt_kt_per_ft : float
         Airspeed increment per foot above the planned profile (0 disables).
+    flap_from_ft, flap_full_ft : float
+        Height above the planned profile (ft) at which the flaps start to come down and are
+        full (linear between; ``flap_full_ft <= flap_from_ft`` disables them). Speed alone
+        can only steepen the glide ~8 % (v* to v_FE); full flaps at v_FE steepen it ~45 % in
+        the JSBSim C182 (L/D 9.9 -> 6.8 at 95 KCAS), so a plan that arrives high - a planning
+        margin against sinking air that did not come - is flown down to the profile. Flaps are
+        only ever commanded below v_FE, the commanded speeds' upper limit.
+    final_aim_ft : float
+        Height (ft) above the last waypoint the final aims to cross it at: the planned altitude
+        on the final leg is raised by it in proportion to the leg flown (0 at its start). The
+        mission's threshold item carries the runway elevation, so without it the reference ends
+        on the ground; low-level turbulence (JSBSim's moderate gusts move the aircraft +-30 ft
+        within seconds below 500 ft) then puts a glide that tracks it on the ground short of
+        the threshold. 50 ft is the search's own crossing height (``sites.approach``).
     """
 
     def __init__(self, waypoints: list[Waypoint], turn_radius_m: float = 914.4,
                  bank_limit_deg: float = 30.0, v_bg_kt: float = 80.0, v_fe_kt: float = 100.0,
                  k_alt_kt_per_ft: float = 0.08, xtk_gain_per_m: float = 1.0 / 150.0,
-                 chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0) -> None:
+                 chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0,
+                 flap_from_ft: float = 80.0, flap_full_ft: float = 280.0, final_aim_ft: float = 50.0) -> None:
         if len(waypoints) < 2:
             raise ValueError("guidance needs at least two waypoints")
         self.wps = list(waypoints)
@@ -106,6 +122,8 @@ class WaypointGuidance:
         self.bank_limit = math.radians(bank_limit_deg)
         self.v_bg, self.v_fe = v_bg_kt, v_fe_kt
         self.k_alt = k_alt_kt_per_ft
+        self.flap_from_ft, self.flap_full_ft = flap_from_ft, flap_full_ft
+        self.final_aim_ft = final_aim_ft
         self.k_xt = xtk_gain_per_m
         self.chi_inf = math.radians(chi_intercept_deg)
         self.tau = tau_chi_s
@@ -204,10 +222,19 @@ class WaypointGuidance:
         bank = math.atan(vg * chidot / G0_MS2)
         bank = max(-self.bank_limit, min(self.bank_limit, bank))
         h_plan = self.planned_alt_ft(self.flown[i] + from_mid)
+        if i == len(self.legs) - 1 and length > 0.0:
+            h_plan += self.final_aim_ft * min(1.0, max(0.0, 1.0 - to_go / length))
         v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_plan)
         v_cmd = max(self.v_bg, min(self.v_fe, v_cmd))
         passed = i == len(self.legs) - 1 and to_go <= 0.0
-        return GuidanceCommand(bank, v_cmd, i, xt, to_go, h_plan, passed)
+        return GuidanceCommand(bank, v_cmd, i, xt, to_go, h_plan, passed, self.flap_command(alt_ft - h_plan))
+
+    def flap_command(self, above_profile_ft: float) -> float:
+        """Flap command 0..1 for a height ``above_profile_ft`` (ft, + above the planned profile)."""
+        span = self.flap_full_ft - self.flap_from_ft
+        if span <= 0.0:
+            return 0.0
+        return max(0.0, min(1.0, (above_profile_ft - self.flap_from_ft) / span))
 
 
     def reference_path(self, spacing_m: float = 10.0) -> tuple[list[float], list[float]]:

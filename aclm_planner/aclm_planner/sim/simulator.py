@@ -152,10 +152,12 @@ class Simulator:
             cmd = self.guidance.update(lat, lon, alt, crs, gs_kt)
             bank, v_cmd = cmd.bank_rad, cmd.airspeed_kt
             self.passed_threshold = cmd.passed_threshold
+            f.set_flaps(cmd.flap_norm if self.failure_time_s is not None else 0.0)
         else:
             err = math.radians(((self._cruise_crs - crs + 180.0) % 360.0) - 180.0)
             bank = max(-0.4, min(0.4, 0.8 * err))
             v_cmd = self.init.cas_kt
+            f.set_flaps(0.0)
             if self.failure_time_s is None:  # cruise: throttle holds altitude
                 thr = 0.55 + 0.004 * (self._cruise_alt - alt) - 0.01 * f["velocities/h-dot-fps"]
                 f.set_throttle(thr)

@@ -1,0 +1,105 @@
+"""How much more height the glide loses than the still-air polar says, measured in flight.
+
+Each sample gives the energy height h + v^2/2g (ft, true airspeed); between two samples the
+glide lost ``measured`` = E_prev - E_now, while the airframe's polar (without its planning
+margin) says ``model`` = air distance x tan(gamma_a(KCAS, n = 1/cos(bank))). Summed since the
+first sample, ``measured / model - 1`` is the sink excess: sinking air, turbulence (the pitch
+loop chasing gusts), guidance losses. Samples with flaps down are left out (their drag is
+commanded on purpose, to lose height above the profile), and so is an interval in which the
+aircraft turned more than the polar's load factor covers (none in the C182's 30 deg limit) or
+flew outside the airspeeds the airframe's glides were measured at (a gust, 60-110 KCAS).
+
+In JSBSim's moderate (MIL-F-8785C) turbulence the vertical gust has a 1-sigma of ~10 ft/s,
+correlated over ~5 s: its mean over a minute is +-5 ft/s, a third of the C182's ~15 ft/s sink.
+So a short measurement says little about the glide still to fly; :attr:`SinkExcess.shrunk`
+weighs it by ``model / (model + prior_ft)`` toward 0, and the replan margin
+(:func:`replan_sink_margin`) adds a reserve on top.
+
+>>> from aclm_planner.glide.aircraft import load_airframe
+>>> af = load_airframe("c182_jsbsim")
+>>> est = SinkExcessEstimator(af)
+>>> import math
+>>> sink = 90 * 1.68781 * math.tan(math.radians(af.gamma_air_deg(90.0, include_margin=False))) * 1.2
+>>> for k in range(200):  # 90 kt, wings level, 20 % more sink than the polar
+...     e = est.update(float(k), 8000.0 - sink * k, 90.0, 90.0, 0.0)
+>>> round(e.fraction, 2), e.ready
+(0.2, True)
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from aclm_planner.glide.energy import kinetic_height_ft
+from aclm_planner.units import KT_TO_FT_S
+
+__all__ = ["SinkExcess", "SinkExcessEstimator", "replan_sink_margin"]
+
+
+@dataclass(frozen=True)
+class SinkExcess:
+    """``fraction`` = measured / model - 1 (0 until ``ready``), ``measured_ft`` and ``model_ft``
+    (energy height lost, ft, flaps-up samples), ``shrunk`` = fraction x model / (model + prior),
+    ``ready`` once ``model_ft`` reaches the estimator's ``min_model_ft``."""
+
+    fraction: float
+    measured_ft: float
+    model_ft: float
+    shrunk: float
+    ready: bool
+
+
+class SinkExcessEstimator:
+    """Accumulates the measured and the modelled energy-height loss (see the module docstring).
+
+    ``airframe``: an :class:`~aclm_planner.glide.aircraft.Airframe` (its ``gamma_air_deg``);
+    ``min_model_ft``: modelled loss before the fraction is reported; ``prior_ft``: the shrinkage
+    weight's half point (ft of modelled loss).
+    """
+
+    def __init__(self, airframe, min_model_ft: float = 300.0, prior_ft: float = 500.0) -> None:
+        if not (math.isfinite(min_model_ft) and min_model_ft > 0 and math.isfinite(prior_ft) and prior_ft >= 0):
+            raise ValueError(f"SinkExcessEstimator: min_model_ft > 0 and prior_ft >= 0 needed, "
+                             f"got {min_model_ft!r}, {prior_ft!r}")
+        self.airframe = airframe
+        self.min_model_ft, self.prior_ft = float(min_model_ft), float(prior_ft)
+        self.measured_ft = self.model_ft = 0.0
+        self._last: tuple[float, float, bool] | None = None  # (t_s, energy height ft, flaps up)
+
+    def update(self, t_s: float, alt_ft: float, tas_kt: float, cas_kt: float, bank_deg: float,
+               flaps_up: bool = True) -> SinkExcess:
+        """Fold in one sample (ft MSL, kt TAS and KCAS, deg bank); a non-finite one is skipped."""
+        if not all(math.isfinite(v) for v in (t_s, alt_ft, tas_kt, cas_kt, bank_deg)) or cas_kt <= 0:
+            return self.estimate()
+        energy = float(alt_ft + kinetic_height_ft(tas_kt))
+        last, self._last = self._last, (float(t_s), energy, bool(flaps_up))
+        if last is None or not (flaps_up and last[2]) or not t_s > last[0] or abs(bank_deg) >= 60.0:
+            return self.estimate()
+        load_factor = 1.0 / math.cos(math.radians(bank_deg))
+        try:
+            gamma = math.radians(self.airframe.gamma_air_deg(cas_kt, load_factor, include_margin=False))
+        except ValueError:  # an airspeed outside the airframe's measured glides: no model to compare with
+            return self.estimate()
+        self.model_ft += tas_kt * KT_TO_FT_S * (t_s - last[0]) * math.tan(gamma)
+        self.measured_ft += last[1] - energy
+        return self.estimate()
+
+    def estimate(self) -> SinkExcess:
+        ready = self.model_ft >= self.min_model_ft
+        fraction = self.measured_ft / self.model_ft - 1.0 if ready else 0.0
+        weight = self.model_ft / (self.model_ft + self.prior_ft) if ready else 0.0
+        return SinkExcess(fraction, self.measured_ft, self.model_ft, fraction * weight, ready)
+
+
+def replan_sink_margin(excess: SinkExcess, base: float, reserve: float = 0.05, cap: float = 0.25) -> float:
+    """The planning sink margin of a replan: the shrunk measured excess or the airframe's ``base``
+    margin, whichever is larger, plus ``reserve``, within [base, cap] (fractions of the sink), rounded
+    up to a hundredth (a replan builds one planner per margin).
+
+    >>> replan_sink_margin(SinkExcess(0.3, 0.0, 0.0, 0.123, True), base=0.05)
+    0.18
+    >>> replan_sink_margin(SinkExcess(-0.2, 0.0, 0.0, -0.1, True), base=0.05)
+    0.1
+    """
+    margin = min(cap, max(base, max(base, excess.shrunk) + reserve))
+    return float(min(cap, math.ceil(round(margin * 100.0, 6)) / 100.0))
