@@ -113,3 +113,20 @@ def test_monitor_wind_deviation_uses_only_a_converged_estimate_and_caps_replans(
     mon.plan_started(9.0, good.wind(), replan=True)
     far = WindEstimate(20.0, 30.0, 250.0, 1.0, 40, converged=True)
     assert _check(mon, 20.0, wind=far) is None and _check(mon, 30.0, wind=far) is None  # max_replans reached
+
+
+def test_monitor_wind_replans_have_their_own_cap_and_leave_the_rest_to_energy():
+    from aclm_planner.inflight.wind_estimator import WindEstimate
+
+    mon = PlanMonitor(MonitorThresholds(wind_kt=5.0, persist_s=1.0, min_interval_s=1.0, max_replans=3,
+                                        max_wind_replans=1))
+    mon.plan_started(0.0, Wind(7.0, 290.0))
+    off = WindEstimate(8.0, 15.0, 250.0, 1.0, 30, converged=True)
+    _check(mon, 8.0, wind=off)
+    assert _check(mon, 9.0, wind=off).reason == "wind"
+    mon.plan_started(9.0, Wind(7.0, 290.0), replan=True, reason="wind")  # say it was replanned in the old wind
+    _check(mon, 20.0, wind=off)
+    assert _check(mon, 25.0, wind=off) is None  # the wind's one replan is spent
+    low = _check(mon, 26.0, alt_ft=4500.0, wind=off)  # 500 ft below the profile: still replans
+    low = low or _check(mon, 31.0, alt_ft=4500.0, wind=off)
+    assert low is not None and low.reason in ("energy", "altitude") and mon.replans == 1

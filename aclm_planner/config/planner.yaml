@@ -40,4 +40,5 @@
     replan_persist_s: 5.0
     replan_wait_for_wind_s: 90.0
     replan_min_height_ft: 1000.0
-    replan_max: 3
+    replan_max: 5
+    replan_max_wind: 2

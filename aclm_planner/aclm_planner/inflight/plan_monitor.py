@@ -12,7 +12,9 @@ Four deviations, each against a threshold of :class:`MonitorThresholds`:
 A replan is asked for when one stays past its threshold for ``persist_s`` (a gust is not a
 deviation), no sooner than ``min_interval_s`` after
 the plan began, and not below ``min_height_ft`` above the threshold (the final is flown, not
-replanned), at most ``max_replans`` times. An altitude or energy deviation waits up to
+replanned), at most ``max_replans`` times, of which at most ``max_wind_replans`` for the wind: in
+moderate turbulence the converged estimate wanders 5-6 kt about the true wind, and wind replans
+for that used up the budget an energy deficit needed later (aclm-fly row 3, 60 cases). An altitude or energy deviation waits up to
 ``wait_for_wind_s`` after the plan began for a converged wind estimate: replanning with the
 wind that made the plan wrong would make the same plan again. Defaults: docs/benchmarks/flyable/README.md gives
 the deviations measured in nominal flights (true wind = planned) that they sit above.
@@ -44,7 +46,8 @@ class MonitorThresholds:
     persist_s: float = 5.0
     wait_for_wind_s: float = 90.0
     min_height_ft: float = 1000.0
-    max_replans: int = 3
+    max_replans: int = 5
+    max_wind_replans: int = 2
 
     def __post_init__(self) -> None:
         for name in ("cross_track_m", "altitude_ft", "energy_ft", "wind_kt", "min_interval_s", "persist_s",
@@ -52,8 +55,9 @@ class MonitorThresholds:
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"MonitorThresholds.{name} must be a positive number, got {value!r}")
-        if self.max_replans < 0:
-            raise ValueError(f"MonitorThresholds.max_replans must be >= 0, got {self.max_replans}")
+        for name in ("max_replans", "max_wind_replans"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"MonitorThresholds.{name} must be >= 0, got {getattr(self, name)}")
 
 
 @dataclass(frozen=True)
@@ -73,14 +77,17 @@ class PlanMonitor:
     def __init__(self, thresholds: MonitorThresholds | None = None) -> None:
         self.thresholds = thresholds or MonitorThresholds()
         self.replans = 0
+        self.wind_replans = 0
         self.started_s = 0.0
         self.planned_wind: Wind | None = None
         self.worst: dict[str, float] = dict.fromkeys(REASONS, 0.0)  #: largest |deviation| seen, per reason
         self._beyond_since: dict[str, float] = {}  # reason -> time it went past its threshold
 
-    def plan_started(self, t_s: float, planned_wind: Wind, replan: bool = False) -> None:
+    def plan_started(self, t_s: float, planned_wind: Wind, replan: bool = False, reason: str | None = None) -> None:
+        """A (new) plan is active from ``t_s``; ``replan`` counts it, ``reason`` (of :data:`REASONS`) says why."""
         self.started_s, self.planned_wind = float(t_s), planned_wind
         self.replans += int(replan)
+        self.wind_replans += int(replan and reason == "wind")
         self._beyond_since.clear()
 
     def check(self, t_s: float, *, cross_track_m: float, alt_ft: float, alt_planned_ft: float,
@@ -112,6 +119,8 @@ class PlanMonitor:
         units = {"cross_track": "m", "altitude": "ft", "energy": "ft", "wind": "kt"}
         wind_known = wind is not None and wind.converged
         for reason in REASONS:
+            if reason == "wind" and self.wind_replans >= th.max_wind_replans:
+                continue
             if reason in ("altitude", "energy") and not wind_known and t_s - self.started_s < th.wait_for_wind_s:
                 continue
             if reason in self._beyond_since and t_s - self._beyond_since[reason] >= th.persist_s:

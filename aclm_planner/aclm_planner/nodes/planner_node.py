@@ -611,7 +611,8 @@ class PlannerNode(LifecycleNode):
         with self._wake:
             if self._job is not None:  # an emergency is being planned: it wins, no replan now
                 return
-            watch.monitor.plan_started(float(state["stamp_s"]), inputs.wind, replan=True)  # no replan storm
+            watch.monitor.plan_started(float(state["stamp_s"]), inputs.wind, replan=True,
+                                       reason=dev.reason)  # no replan storm
             self._job = job
             self._next = (job, inputs)
             self._wake.notify_all()
@@ -676,7 +677,10 @@ def _declare_replan_parameters(node: Any) -> _ReplanParameters:
                         "No replan below this height above the threshold (the final is flown), ft",
                         min_value=1.0, max_value=20000.0),
         max_replans=d(node, "replan_max", t.max_replans, "Most replans per emergency", min_value=0,
-                      max_value=100))
+                      max_value=100),
+        max_wind_replans=d(node, "replan_max_wind", t.max_wind_replans,
+                           "Most of them for a wind deviation (an energy deficit keeps the rest)", min_value=0,
+                           max_value=100))
     return _ReplanParameters(enabled, th)
 
 

@@ -193,7 +193,7 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
                  "estimate" if estimate.converged else "planned", "ok": bool(res.valid),
                  "sink_excess": round(excess.fraction, 3), "sink_excess_shrunk": round(excess.shrunk, 3),
                  "sink_margin": margin, "margins_tried": margins[:margins.index(margin) + 1]}
-        monitor.plan_started(st.t_s, wind, replan=True)  # counted even if it failed: no replan storm
+        monitor.plan_started(st.t_s, wind, replan=True, reason=dev.reason)  # counted even if it failed: no replan storm
         if res.valid:
             new_route = plan_to_route(res.to_message(f"replan-{len(replans)}"))
             sim.step(took)  # the old mission is flown while the planner works

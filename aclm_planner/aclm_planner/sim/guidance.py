@@ -112,7 +112,7 @@ class WaypointGuidance:
                  bank_limit_deg: float = 30.0, v_bg_kt: float = 80.0, v_fe_kt: float = 100.0,
                  k_alt_kt_per_ft: float = 0.08, xtk_gain_per_m: float = 1.0 / 150.0,
                  chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0,
-                 flap_from_ft: float = 80.0, flap_full_ft: float = 280.0, final_aim_ft: float = 50.0) -> None:
+                 flap_from_ft: float = 40.0, flap_full_ft: float = 240.0, final_aim_ft: float = 50.0) -> None:
         if len(waypoints) < 2:
             raise ValueError("guidance needs at least two waypoints")
         self.wps = list(waypoints)

@@ -1,0 +1,31 @@
+"""Energy management of the simulator's guidance: flaps above the profile, the final aimed 50 ft
+over the threshold (sim/guidance.py). Pure Python, no JSBSim."""
+from __future__ import annotations
+
+import pytest
+
+from aclm_planner.sim.guidance import Waypoint, WaypointGuidance
+
+# a straight final of ~5.6 km due north, 1200 ft down to a threshold at 0 ft
+FINAL = [Waypoint(38.90, -77.0, 1200.0, airspeed_kt=90.0), Waypoint(38.95, -77.0, 0.0, course_deg=0.0)]
+
+
+@pytest.mark.parametrize("above_ft, flap", [(-50.0, 0.0), (80.0, 0.0), (180.0, 0.5), (280.0, 1.0), (900.0, 1.0)])
+def test_flaps_come_down_linearly_between_from_and_full_height_above_the_profile(above_ft, flap):
+    g = WaypointGuidance(FINAL, flap_from_ft=80.0, flap_full_ft=280.0)
+    assert g.flap_command(above_ft) == pytest.approx(flap)
+
+
+def test_flaps_are_off_when_disabled_and_commanded_by_the_height_above_the_profile():
+    assert WaypointGuidance(FINAL, flap_full_ft=0.0).flap_command(500.0) == 0.0
+    g = WaypointGuidance(FINAL)
+    on_profile = g.update(38.925, -77.0, g.planned_alt_ft(0.0), 0.0, 80.0)
+    high = g.update(38.925, -77.0, on_profile.alt_planned_ft + 400.0, 0.0, 80.0)
+    assert high.flap_norm == 1.0 and g.update(38.925, -77.0, on_profile.alt_planned_ft, 0.0, 80.0).flap_norm == 0.0
+
+
+def test_final_reference_rises_to_the_aim_height_at_the_threshold():
+    aimed, ground = WaypointGuidance(FINAL, final_aim_ft=50.0), WaypointGuidance(FINAL, final_aim_ft=0.0)
+    for lat, raise_ft in ((38.90, 0.0), (38.925, 25.0), (38.9499, 50.0)):
+        a, b = aimed.update(lat, -77.0, 500.0, 0.0, 80.0), ground.update(lat, -77.0, 500.0, 0.0, 80.0)
+        assert a.alt_planned_ft - b.alt_planned_ft == pytest.approx(raise_ft, abs=0.5)
