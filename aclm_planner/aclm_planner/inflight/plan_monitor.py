@@ -14,7 +14,8 @@ deviation), no sooner than ``min_interval_s`` after
 the plan began, and not below ``min_height_ft`` above the threshold (the final is flown, not
 replanned), at most ``max_replans`` times, of which at most ``max_wind_replans`` for the wind: in
 moderate turbulence the converged estimate wanders 5-6 kt about the true wind, and wind replans
-for that used up the budget an energy deficit needed later (aclm-fly row 3, 60 cases). An altitude or energy deviation waits up to
+for that used up the budget an energy deficit needed later (aclm-fly row 3, 60 cases). An
+altitude or energy deviation waits up to
 ``wait_for_wind_s`` after the plan began for a converged wind estimate: replanning with the
 wind that made the plan wrong would make the same plan again. Defaults: docs/benchmarks/flyable/README.md gives
 the deviations measured in nominal flights (true wind = planned) that they sit above.
