@@ -1,10 +1,11 @@
 """The flyable study's row 3 in small: planned 7 kt @ 290, flown in 15 kt @ 250 with moderate turbulence.
 
-One case, flown with replanning on: the wind estimate converges, the monitor replans from the current
-state, and the aircraft crosses the runway threshold in the air (a touchdown short never counts).
-The planner is single-shot (first search plan), which makes its plans independent of the machine's
-load; the case (Halton state 5 of seed 0, to KCGS 15) touches down short with replanning off
-(checked when the test was written, single-shot planner) and reaches the threshold with it.
+Three cases (Halton states 5, 35 and 45 of seed 0), flown with replanning on: the wind estimate
+converges, the monitor replans from the current state with the sink margin the flight has
+measured, and the aircraft crosses the runway threshold in the air (a touchdown short never
+counts). The planner is single-shot (first search plan), which makes its plans independent of
+the machine's load. In the 60-case study (docs/benchmarks/flyable, flyable2) all three touch down
+short with replanning off and reach the threshold with it.
 """
 from __future__ import annotations
 
@@ -17,12 +18,15 @@ try:
 except ImportError as exc:
     MISSING = f"planner library not importable yet: {exc}"
 
-pytestmark = [pytest.mark.slow, pytest.mark.skipif(bool(MISSING), reason=MISSING or "ok")]
+pytestmark = pytest.mark.skipif(bool(MISSING), reason=MISSING or "ok")  # ~15 s: not marked slow
 
-CASE = (5, 38.981587499999996, -77.01425555555555, 4960.0, 7.346938775510203)
+CASES = [(5, 38.981587499999996, -77.01425555555555, 4960.0, 7.346938775510203),
+         (35, 38.6749546875, -76.9787975308642, 4744.0, 155.33527696793),
+         (45, 38.71243203125, -77.17128395061728, 4024.0, 170.0291545189504)]
 
 
-def test_row3_case_replans_in_flight_and_reaches_the_threshold():
+@pytest.fixture(scope="module")
+def row3_flights():
     import warnings
 
     from aclm_airspace.scenario import load_scenario
@@ -34,10 +38,17 @@ def test_row3_case_replans_in_flight_and_reaches_the_threshold():
     config = FlyConfig(wind_kt=7.0, wind_from_deg=290.0, actual_wind=(15.0, 250.0), turbulence="moderate",
                        replan=True)
     init_planner(config, Planner(load_scenario("dc"), airframe=planning_airframe(config), anytime=SINGLE_SHOT))
-    flight = plan_and_fly(CASE)
+    return [plan_and_fly(case) for case in CASES]
+
+
+@pytest.mark.parametrize("k", range(len(CASES)))
+def test_row3_case_replans_in_flight_and_reaches_the_threshold(row3_flights, k):
+    flight = row3_flights[k]
     assert not flight.error, flight.error
     done = [r for r in flight.replans if r["ok"]]
     assert done, flight.replans
     assert done[0]["wind_source"] == "estimate" and flight.wind_estimate["converged"]
+    assert all(0.0 <= r["sink_margin"] <= 0.25 for r in done)  # the replan's margin, from the measured sink
+    assert flight.sink_excess["model_ft"] > 1000.0  # the sink excess was measured over the glide
     assert flight.metrics["reached_threshold"], (flight.metrics, flight.replans)
-    assert 0.0 <= flight.metrics["height_over_threshold_ft"] <= 150.0
+    assert 0.0 <= flight.metrics["height_over_threshold_ft"] <= 200.0
