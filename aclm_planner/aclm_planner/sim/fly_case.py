@@ -7,7 +7,8 @@ from the first flown item, so the simulator flies what the bridge would upload.
 Flight set-up: the aircraft starts at the planned start state (position, altitude, course
 of the case) at the plan's first commanded airspeed (KCAS), the engine fails at t = 0, the
 terrain is flat at the threshold elevation and AUTO is engaged at once (no planning
-latency: that is the closed loop of ``c182_sim_node``). The flight ends at the threshold,
+latency: that is the closed loop of ``c182_sim_node``); a replan to another site moves the terrain
+to its threshold elevation. The flight ends at the threshold,
 on the ground or after ``max_time_s``. Airspeed figures leave out the first ``settle_s`` after
 the failure and the last :data:`TOUCHDOWN_HEIGHT_FT` above the threshold elevation.
 
@@ -198,6 +199,7 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
             new_route = plan_to_route(res.to_message(f"replan-{len(replans)}"))
             sim.step(took)  # the old mission is flown while the planner works
             sim.load_mission(new_route.waypoints)
+            sim.set_terrain(new_route.threshold.alt_ft)  # flat at the threshold flown to, as at the start
             route, site = new_route, res.site.label
             entry.update(site=site, method=res.chosen.method)
         else:

@@ -112,6 +112,12 @@ class Simulator:
         """Replace the mission (guidance restarts at its first leg)."""
         self.guidance = WaypointGuidance(list(waypoints), **self.params)
 
+    def set_terrain(self, terrain_ft: float) -> None:
+        """Move the flat terrain to ``terrain_ft`` (ft MSL), e.g. the threshold elevation of a
+        replanned site: the terrain is modelled flat at the threshold flown to."""
+        self.terrain_ft = float(terrain_ft)
+        self.fdm.fdm["position/terrain-elevation-asl-ft"] = self.terrain_ft
+
     def clear_mission(self, hold_course_deg: float | None = None) -> None:
         """Drop the mission: hold ``hold_course_deg`` (deg true; None = the initial
         heading), wings level, at best glide after the failure (cruise before it)."""
