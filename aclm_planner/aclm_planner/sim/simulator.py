@@ -112,6 +112,12 @@ class Simulator:
         """Replace the mission (guidance restarts at its first leg)."""
         self.guidance = WaypointGuidance(list(waypoints), **self.params)
 
+    def set_terrain(self, terrain_ft: float) -> None:
+        """Move the flat terrain to ``terrain_ft`` (ft MSL), e.g. the threshold elevation of a
+        replanned site: the terrain is modelled flat at the threshold flown to."""
+        self.terrain_ft = float(terrain_ft)
+        self.fdm.fdm["position/terrain-elevation-asl-ft"] = self.terrain_ft
+
     def clear_mission(self, hold_course_deg: float | None = None) -> None:
         """Drop the mission: hold ``hold_course_deg`` (deg true; None = the initial
         heading), wings level, at best glide after the failure (cruise before it)."""
@@ -152,10 +158,12 @@ class Simulator:
             cmd = self.guidance.update(lat, lon, alt, crs, gs_kt)
             bank, v_cmd = cmd.bank_rad, cmd.airspeed_kt
             self.passed_threshold = cmd.passed_threshold
+            f.set_flaps(cmd.flap_norm if self.failure_time_s is not None else 0.0)
         else:
             err = math.radians(((self._cruise_crs - crs + 180.0) % 360.0) - 180.0)
             bank = max(-0.4, min(0.4, 0.8 * err))
             v_cmd = self.init.cas_kt
+            f.set_flaps(0.0)
             if self.failure_time_s is None:  # cruise: throttle holds altitude
                 thr = 0.55 + 0.004 * (self._cruise_alt - alt) - 0.01 * f["velocities/h-dot-fps"]
                 f.set_throttle(thr)
