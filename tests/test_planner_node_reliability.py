@@ -140,10 +140,14 @@ def test_superseded_job_never_publishes_its_plan_race(harness):
             assert "final" not in phases
         else:
             outcomes["finished_first"] += 1
-            assert a_plans and "final" in phases
+            assert "final" in phases
+            # a plan and its "final" status travel on different topics: either may arrive first
+            assert h.spin_until(lambda a=a: [p for p in h.plans if p["emergency_id"] == a and not p["provisional"]],
+                                5), _statuses(h, a)
         if "final" not in _phases(h, b):
             not_raced.append(_statuses(h, b))
             continue
+        assert h.spin_until(lambda b=b: any(p["emergency_id"] == b for p in h.plans), 5), _statuses(h, b)
         own = [p for p in h.plans if p["emergency_id"].startswith("race-")]
         assert own[-1]["emergency_id"] == b, "the latched plan must be the newest emergency's"
     assert len(not_raced) <= 4, not_raced
@@ -294,6 +298,8 @@ def test_emergency_received_before_activation_is_planned_once_active():
         h.spin_for(0.2)
         node.trigger_activate()
         assert h.spin_until(lambda: "final" in _phases(h, "eo-early"), 30), _phases(h, "eo-early")
-        assert [p for p in h.plans if p["emergency_id"] == "eo-early" and not p["provisional"]]
+        # the plan and its "final" status travel on different topics: either may arrive first
+        assert h.spin_until(lambda: [p for p in h.plans if p["emergency_id"] == "eo-early" and not p["provisional"]],
+                            10), _statuses(h, "eo-early")
     finally:
         h.close()
