@@ -60,6 +60,19 @@ class RosHarness:
     def spin_for(self, seconds: float) -> None:
         self.spin_until(lambda: False, seconds)
 
+    def final_plans(self, emergency_id: str) -> list[dict]:
+        """The non-provisional plans recorded on ``plan`` (``self.plans``, see :func:`planner_harness`) for one id."""
+        return [p for p in self.plans if p["emergency_id"] == emergency_id and not p["provisional"]]
+
+    def wait_final_plan(self, emergency_id: str, timeout_s: float) -> list[dict]:
+        """Spin until a final plan for ``emergency_id`` is recorded; its final plans ([] on timeout).
+
+        A plan and its ``final`` status travel on different topics, so either may arrive first:
+        a test that saw the status waits for the plan with this.
+        """
+        self.spin_until(lambda: bool(self.final_plans(emergency_id)), timeout_s)
+        return self.final_plans(emergency_id)
+
     def close(self) -> None:
         self.executor.shutdown(timeout_sec=2.0)
         for node in list(self.executor.get_nodes()):

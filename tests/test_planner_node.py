@@ -39,7 +39,7 @@ def test_emergency_gives_a_provisional_then_a_valid_final_plan(harness):
     pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
     assert h.spin_until(lambda: pub.get_subscription_count() > 0, 10)
     pub.publish(_emergency("eo-main"))
-    assert h.spin_until(lambda: any(p["emergency_id"] == "eo-main" and not p["provisional"] for p in h.plans), 30)
+    assert h.wait_final_plan("eo-main", 30)
     assert h.spin_until(lambda: any(s["phase"] == "final" for s in _statuses(h, "eo-main")), 10)
     plans = [p for p in h.plans if p["emergency_id"] == "eo-main"]
     assert plans[0]["provisional"] and plans[0]["method"] == "dubins"
@@ -76,7 +76,7 @@ def test_second_emergency_supersedes_the_first(harness):
     pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
     pub.publish(_emergency("eo-first", alt_msl_m=2800.0))
     pub.publish(_emergency("eo-second", alt_msl_m=2700.0))
-    assert h.spin_until(lambda: any(p["emergency_id"] == "eo-second" and not p["provisional"] for p in h.plans), 30)
+    assert h.wait_final_plan("eo-second", 30)
     first = [s["phase"] for s in _statuses(h, "eo-first")]
     assert "superseded" in first and "final" not in first
 
@@ -91,7 +91,7 @@ def test_malformed_emergency_is_reported_and_the_node_keeps_planning(harness):
     for junk in ["", "{", json.dumps({"schema": "aclm/aircraft_state/v1", "lat_deg": 1e308 * 10})]:
         spub.publish(String(data=junk))
     pub.publish(_emergency("eo-after-bad"))
-    assert h.spin_until(lambda: any(p["emergency_id"] == "eo-after-bad" and not p["provisional"] for p in h.plans), 30)
+    assert h.wait_final_plan("eo-after-bad", 30)
 
 
 def _site_choice(choice_id, airport, runway, eid="eo-choice"):

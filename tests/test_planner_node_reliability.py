@@ -132,7 +132,7 @@ def test_superseded_job_never_publishes_its_plan_race(harness):
         ended = h.spin_until(lambda b=b: {"final", "failed"} & set(_phases(h, b)), 20)
         assert ended, f"iteration {i}: {b} never ended: {_statuses(h, b)}"
         h.spin_for(0.05)
-        a_plans = [p for p in h.plans if p["emergency_id"] == a and not p["provisional"]]
+        a_plans = h.final_plans(a)
         phases = _phases(h, a)
         if "superseded" in phases:
             outcomes["superseded"] += 1
@@ -141,9 +141,7 @@ def test_superseded_job_never_publishes_its_plan_race(harness):
         else:
             outcomes["finished_first"] += 1
             assert "final" in phases
-            # a plan and its "final" status travel on different topics: either may arrive first
-            assert h.spin_until(lambda a=a: [p for p in h.plans if p["emergency_id"] == a and not p["provisional"]],
-                                5), _statuses(h, a)
+            assert h.wait_final_plan(a, 5), _statuses(h, a)
         if "final" not in _phases(h, b):
             not_raced.append(_statuses(h, b))
             continue
@@ -166,7 +164,7 @@ def test_deactivate_cancels_the_job_with_canceled(harness):
     assert canceled["error_code"] == PlanErrorCode.CANCELED
     h.spin_for(0.3)
     assert "final" not in _phases(h, "eo-deact")
-    assert not [p for p in h.plans if p["emergency_id"] == "eo-deact" and not p["provisional"]]
+    assert not h.final_plans("eo-deact")
     assert h.node.state.current["lifecycle"] == "inactive" and not h.node.state.current["ready"]
     h.node.trigger_activate()
     assert h.node.state.current["ready"]
@@ -298,8 +296,6 @@ def test_emergency_received_before_activation_is_planned_once_active():
         h.spin_for(0.2)
         node.trigger_activate()
         assert h.spin_until(lambda: "final" in _phases(h, "eo-early"), 30), _phases(h, "eo-early")
-        # the plan and its "final" status travel on different topics: either may arrive first
-        assert h.spin_until(lambda: [p for p in h.plans if p["emergency_id"] == "eo-early" and not p["provisional"]],
-                            10), _statuses(h, "eo-early")
+        assert h.wait_final_plan("eo-early", 10), _statuses(h, "eo-early")
     finally:
         h.close()

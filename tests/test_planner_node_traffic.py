@@ -45,15 +45,19 @@ def test_plans_carry_traffic_and_a_new_conflict_replans():
         assert final["traffic"]["n_tracks"] == 1 and final["traffic"]["minima_kept"], final["traffic"]
         assert h.spin_until(lambda: any(s["phase"] == "final" and s["emergency_id"] == "eo-trf" for s in status), 10)
         assert "traffic: minima kept" in next(s for s in status if s["phase"] == "final")["error_msg"]
-        # an intruder that meets the plan being flown half-way through: the node replans
+        # an intruder that meets the plan being flown half-way through, seen while the newest state is
+        # stale (older than stale_state_s = 2 s): the conflict waits for the next state, then the node replans
+        h.spin_until(lambda: time.time() - now > 2.5, 5)
         t0 = final["waypoints"][0]["time_s"]
         w = final["waypoints"][len(final["waypoints"]) // 2]
         t_now = time.time()
-        states.publish(encode(make("aircraft_state", source="sim", seq=2, **{**STATE, "stamp_s": t_now})))
         hit = intruder_meeting("c0ffee", "crossing", lat_deg=w["lat_deg"], lon_deg=w["lon_deg"],
                                alt_ft=w["alt_msl_m"] / 0.3048, path_course_deg=w["course_deg"],
                                t_meet_s=now + w["time_s"] - t0, t_ref_s=t_now)
         traffic.publish(encode(tracks_message([far, hit], t_now, 30.0, {})))
+        replanning = lambda: any(s["emergency_id"].startswith("eo-trf.traffic") for s in status)  # noqa: E731
+        assert not h.spin_until(replanning, 2.0), "a replan started from a stale state"
+        states.publish(encode(make("aircraft_state", source="sim", seq=2, **{**STATE, "stamp_s": time.time()})))
         assert h.spin_until(lambda: any(s["emergency_id"].startswith("eo-trf.traffic") and s["phase"] == "final"
                                         for s in status), 40), [s["error_msg"][:120] for s in status[-5:]]
         why = [s for s in status if s["emergency_id"] == "eo-trf.traffic1" and s["phase"] == "planning"]

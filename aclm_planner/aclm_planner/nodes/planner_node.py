@@ -156,6 +156,7 @@ class PlannerNode(LifecycleNode):
         # live traffic (issue 16): the picture each plan is made with, and a replan when it matters
         self.traffic = TrafficWatch(self.traffic_max_age_s, self.traffic_replan_interval_s)
         self._flown: FlownPlan | None = None
+        self._traffic_pending = False  # a conflict seen with no fresh state: judged again on the next state
         self._traffic_replans = 0
         self.create_subscription(String, "traffic/tracks", self._on_traffic, RELIABLE_QOS)
         # wind from the flight and in-flight replanning (issue 13)
@@ -251,6 +252,8 @@ class PlannerNode(LifecycleNode):
             self._clear_stream_warning()
         if payload is not None and self._watch is not None:
             self._monitor_state(payload)
+        if payload is not None and self._traffic_pending:
+            self._traffic_check()
 
     def _check_state_stream(self) -> None:
         _, last = self._states.latest()
@@ -482,14 +485,16 @@ class PlannerNode(LifecycleNode):
                 self._set_diag("warn", f"last emergency failed: {result.message}")
             return
         if self._publish_plan_if_current(job, result, provisional=False, finish=True):
+            # the plan is being flown from the moment it is published: a traffic picture arriving while
+            # its status goes out must already be judged against it
+            self._flown = FlownPlan(result.chosen.path, inputs.stamp_s,
+                                    self.planner.glide(inputs.wind).ground_speed_kt,
+                                    result.traffic is None or result.traffic.minima_kept, emergency_id)
             traffic_text = f"; traffic: {result.traffic.reason}" if result.traffic is not None else \
                 f"; {traffic_note}"
             wind_text = f"; {job.wind_note}" if job.wind_note else ""
             self._publish_status(PlanPhase.FINAL, PlanErrorCode.NONE, result.message + traffic_text + wind_text,
                                  emergency_id, progress=1.0, plan_id=job.final_id, elapsed_s=elapsed, **extra)
-            self._flown = FlownPlan(result.chosen.path, inputs.stamp_s,
-                                    self.planner.glide(inputs.wind).ground_speed_kt,
-                                    result.traffic is None or result.traffic.minima_kept, emergency_id)
             self._set_diag("ok", "last emergency planned", last_plan=job.final_id,
                            planning_time_s=f"{result.planning_time_s:.3f}", wind=job.wind_note)
             self._watch_plan(job, result, inputs)
@@ -543,12 +548,27 @@ class PlannerNode(LifecycleNode):
         except MessageError as exc:
             self._warn_once("bad_traffic", f"rejecting malformed traffic/tracks (further ones not logged): {exc}")
             return
+        self._traffic_check()
+
+    def _traffic_check(self) -> None:
+        """Replan the plan being flown if the newest picture breaks its separation.
+
+        A conflict seen while the newest state is stale (traffic and state are different topics,
+        either may be delivered first) is kept pending and judged again on the next state, never
+        dropped: the picture may not be republished.
+        """
+        self._traffic_pending = False
         flown = self._flown
         if flown is None or not self._active or self.planner is None or self._job is not None:
             return
         reason = self.traffic.conflict(self.planner, flown, time.time())
+        if reason is None:
+            return
         latest, _ = self._states.latest()
-        if reason is None or latest is None or time.time() - float(latest["stamp_s"]) > self.stale_state_s:
+        if latest is None or time.time() - float(latest["stamp_s"]) > self.stale_state_s:
+            self._traffic_pending = True
+            self._warn_once("traffic_stale_state", "traffic conflict with the plan being flown, but no fresh "
+                            "aircraft/state to replan from: waiting for the next state")
             return
         try:
             inputs = planning_inputs(latest, self.scenario, self.default_wind_kt, self.default_wind_from_deg)
