@@ -247,6 +247,31 @@ def _restraighten(p: SiteProblem, segs: list[Segment], err_ft: float, orbits: in
     return bld.word(w, straight_gamma=g_new, extra_orbits=orbits)
 
 
+def _bisect_into_band(err, lo: float, hi: float, *, below, accept, done=None, iterations: int = 60) -> float | None:
+    """Bisect the bracket [lo, hi] of ``err`` (below the band at ``lo``, above it at ``hi``) into a band.
+
+    ``below(e)`` says the error is on ``lo``'s side, ``accept(e)`` that it is in the band; the
+    last accepted point is kept and bisection goes on until ``done(e)`` (default: ``accept``) or
+    ``iterations`` evaluations. A non-finite error (no path there) counts as above the band.
+    Returns the accepted point, or None. The errors of these callers are continuous inside a
+    bracket except at a jump (a turn wrapping through 360 deg), where no point may be accepted.
+    """
+    done = accept if done is None else done
+    best = None
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        e = err(mid)
+        if math.isfinite(e) and accept(e):
+            best = mid
+            if done(e):
+                break
+        if math.isfinite(e) and below(e):
+            lo = mid
+        else:
+            hi = mid
+    return best
+
+
 def _sturn(p: SiteProblem, bld: _Builder, base: list[Segment], side: float) -> list[Segment] | None:
     i = _straight_index(base)
     if i < 0:
@@ -273,20 +298,13 @@ def _sturn(p: SiteProblem, bld: _Builder, base: list[Segment], side: float) -> l
         e_hi = err(hi)
     if e_hi < 0 or math.isinf(e_hi):
         return None
-    best = hi if abs(e_hi) <= STURN_ACCEPT_FT else None
-    for _ in range(60):
-        if abs(e_hi) <= ALT_MATCH_FT:
-            break
-        mid = 0.5 * (lo + hi)
-        e_mid = err(mid)
-        if math.isfinite(e_mid) and abs(e_mid) <= STURN_ACCEPT_FT:
-            best = mid
-            if abs(e_mid) <= ALT_MATCH_FT:
-                break
-        if e_mid < 0:
-            lo = mid
-        else:
-            hi, e_hi = mid, e_mid
+    if abs(e_hi) <= ALT_MATCH_FT:
+        best = hi
+    else:
+        best = _bisect_into_band(err, lo, hi, below=lambda e: e < 0, accept=lambda e: abs(e) <= STURN_ACCEPT_FT,
+                                 done=lambda e: abs(e) <= ALT_MATCH_FT, iterations=60)
+        if best is None and abs(e_hi) <= STURN_ACCEPT_FT:
+            best = hi
     if best is None:
         return None
     return bld.two_leg(mx + best * math.sin(n), my + best * math.cos(n), st.course0_deg)
@@ -355,15 +373,8 @@ def _detours(p: SiteProblem, bld: _Builder) -> list[tuple[str, list[Segment]]]:
                 if lo_err <= e <= hi_err:
                     hit = a
                 elif prev_e < lo_err and e > hi_err:  # a bracket: bisect into the window
-                    lo, hi = prev_a, a
-                    for _ in range(40):
-                        mid = 0.5 * (lo + hi)
-                        e_mid = err(mid)
-                        if not math.isfinite(e_mid) or lo_err <= e_mid <= hi_err:
-                            break
-                        lo, hi = (mid, hi) if e_mid < lo_err else (lo, mid)
-                    if math.isfinite(e_mid) and lo_err <= e_mid <= hi_err:
-                        hit = mid
+                    hit = _bisect_into_band(err, prev_a, a, below=lambda e: e < lo_err,
+                                            accept=lambda e: lo_err <= e <= hi_err, iterations=40)
                 if hit is not None:
                     segs = _detour_segments(p, bld, side * hit, w)
                     if segs is not None:
