@@ -62,6 +62,52 @@ def measure(samples, job, executor, chunk: int) -> dict:
             "load_before": before, "load_after": after, "rows": rows}
 
 
+_PLANNER = None  # the ChunkPlanner of a control process (PlainProcesses)
+
+
+def _init_plain(job) -> None:
+    global _PLANNER
+    from aclm_planner.coverage.job import ChunkPlanner
+
+    _PLANNER = ChunkPlanner(job)
+
+
+def _plan_plain(item):
+    cid, cols = item
+    return cid, _PLANNER.plan_chunk(cols)
+
+
+def _pid(_):
+    time.sleep(0.2)  # long enough that every process of the pool takes one
+    return os.getpid()
+
+
+class PlainProcesses:
+    """The control: ``n`` plain processes (multiprocessing, no Ray), each with its own warmed planner.
+
+    Whether two busy processes on this machine each keep the single-process rate says what the
+    machine gives, apart from anything Ray does.
+    """
+
+    def __init__(self, job, n: int) -> None:
+        import multiprocessing as mp
+
+        t0 = time.perf_counter()
+        self.workers = n
+        self.pool = mp.get_context("fork").Pool(n, initializer=_init_plain, initargs=(job,))
+        pids = set(self.pool.map(_pid, range(4 * n), chunksize=1))  # returns once every process is warm
+        if len(pids) != n:
+            raise RuntimeError(f"control pool: {len(pids)} of {n} processes answered")
+        self.warm_s = time.perf_counter() - t0
+
+    def run(self, chunks):
+        yield from self.pool.imap_unordered(_plan_plain, chunks, chunksize=1)
+
+    def close(self) -> None:
+        self.pool.close()
+        self.pool.join()
+
+
 def same(a: dict, b: dict) -> bool:
     def eq(x, y):
         return x == y or (isinstance(x, float) and isinstance(y, float) and math.isnan(x) and math.isnan(y))
@@ -105,6 +151,17 @@ def report(doc: dict) -> str:
                     f"{r2['busy_fraction']:.2f} | {ip['load_before'][0]:.1f} .. {r2['load_after'][0]:.1f} | "
                     f"{'yes' if r['identical_tables'] else 'NO'} |")
         ratios.append(r)
+    control = ""
+    if any("plain_2" in r for r in doc["rounds"]):
+        lines = [f"| {i} | {r['in_process']['plans_per_s']:.2f} | {r['plain_2']['plans_per_s']:.2f} | "
+                 f"{r['plain_2_per_process_over_in_process']:.2f} | {r['ray_2']['plans_per_s']:.2f} | "
+                 f"{r['ray_2_over_plain_2']:.2f} | {r['plain_2']['load_before'][0]:.1f} |"
+                 for i, r in enumerate(doc["rounds"], start=1) if "plain_2" in r]
+        control = ("**Control: two plain processes, no Ray** (`--control`: a multiprocessing pool of 2, each process "
+                   "with its own warmed planner, the same chunks). What two busy processes get from this machine, "
+                   "apart from anything Ray does:\n\n| round | in process | 2 plain processes | per process / in "
+                   "process | Ray 2 workers | Ray 2 / plain 2 | load avg, 1 min |\n|---|---|---|---|---|---|---|\n"
+                   + "\n".join(lines) + "\n\n")
     loads = [x for r in doc["rounds"] for k in ("in_process", "ray_1", "ray_2")
              for x in (r[k]["load_before"][0], r[k]["load_after"][0])]
     loaded = min(loads) > doc["cpus"]
@@ -141,11 +198,11 @@ table equals the in-process one in every column but planning time).
 {HEADER}
 {chr(10).join(rows)}
 
-{verdict}the Ray workers spent {min(busy):.2f} to {max(busy):.2f} of their wall time inside `Planner.plan` (busy
-fraction: sum of the measured plan times / (workers x wall)): a worker spent {100 * (1 - max(busy)):.0f} to
-{100 * (1 - min(busy)):.0f} % of the run outside `plan()` - waiting for, receiving and returning chunks - so the
-chunking keeps Ray's dispatch cost small against the plans (the median 1-worker ratio to in process is {eff1:.2f}).
-A fair test of the 2-worker targets needs the machine to
+{control}{verdict}the Ray workers spent {min(busy):.2f} to {max(busy):.2f} of their wall time inside
+`Planner.plan` (busy fraction: sum of the measured plan times / (workers x wall)): a worker spent
+{100 * (1 - max(busy)):.0f} to {100 * (1 - min(busy)):.0f} % of the run outside `plan()` - waiting for,
+receiving and returning chunks - so the chunking keeps Ray's dispatch cost small against the plans (the
+median 1-worker ratio to in process is {eff1:.2f}). A fair test of the 2-worker targets needs the machine to
 itself: `python scripts/bench_coverage.py --rounds 3` on an idle 2-core machine (or more workers on a bigger
 one, same script).
 
@@ -177,6 +234,8 @@ def main() -> int:
     p.add_argument("--chunk", type=int, default=16)
     p.add_argument("--out", default="docs/benchmarks/coverage")
     p.add_argument("--report-only", action="store_true", help="rewrite scaling.md from results.json")
+    p.add_argument("--control", action="store_true",
+                   help="also plan with 2 plain processes (no Ray): what the machine gives two busy processes")
     args = p.parse_args()
     out = Path(args.out)
     if args.report_only:
@@ -208,8 +267,14 @@ def main() -> int:
                     res[f"ray_{n}"] = measure(samples, job, pool, args.chunk)
                 finally:
                     pool.close()
+            if args.control:
+                plain = PlainProcesses(job, 2)
+                try:
+                    res["plain_2"] = measure(samples, job, plain, args.chunk)
+                finally:
+                    plain.close()
             ref = res["in_process"]["rows"]
-            res["identical_tables"] = all(same(ref, res[k]["rows"]) for k in ("ray_1", "ray_2"))
+            res["identical_tables"] = all(same(ref, res[k]["rows"]) for k in ("ray_1", "ray_2", "plain_2") if k in res)
             for v in res.values():
                 if isinstance(v, dict):
                     v.pop("rows")
@@ -217,9 +282,15 @@ def main() -> int:
             res["ratio_2_over_1"] = round(r2 / r1, 3)
             res["ray_1_over_in_process"] = round(r1 / ip, 3)
             res["ray_2_per_worker_over_in_process"] = round(r2 / 2 / ip, 3)
+            ctl = ""
+            if "plain_2" in res:
+                p2 = res["plain_2"]["plans_per_s"]
+                res["plain_2_per_process_over_in_process"] = round(p2 / 2 / ip, 3)
+                res["ray_2_over_plain_2"] = round(r2 / p2, 3)
+                ctl = f"; control 2 plain processes {p2:.2f} plans/s ({p2 / 2 / ip:.2f} per process)"
             rounds.append(res)
             print(f"round {r + 1}: in-process {ip:.2f}, Ray 1 {r1:.2f}, Ray 2 {r2:.2f} plans/s; "
-                  f"2/1 = {r2 / r1:.2f}, per worker {r2 / 2 / ip:.2f} of in-process; load {load()}", flush=True)
+                  f"2/1 = {r2 / r1:.2f}, per worker {r2 / 2 / ip:.2f} of in-process{ctl}; load {load()}", flush=True)
     finally:
         stop_ray()
     out.mkdir(parents=True, exist_ok=True)
