@@ -90,6 +90,11 @@ class AnytimeOptions:
         primary (and portfolio) found no search plan, before the next site is tried; default:
         the look-ahead's prohibited rays as prunes (the code) - the two settings fail on
         different states.
+    late_trees : portfolio trees that the shared improvement budget never reached (the trees
+        before them kept finding goals, and each goal renews a tree's share) still run, each
+        with one share (``budget_pops / (1 + len(portfolio))``) of its own, while the wall-clock
+        cap allows. The trees of the shared budget find the same plans as without them; the
+        tree completion and the tail shortcuts then start from the best of all trees.
     tail_shortcuts : cut points of the local refinement of the best search plan (its tail from a
         segment end replaced by the minimum-risk Dubins path from there); 0 = none.
     shortcut_keep : fraction of the plan's manoeuvre segments a tail shortcut keeps at least
@@ -111,6 +116,7 @@ class AnytimeOptions:
     completion_nodes: int = 24
     completion_when: str = "always"
     rescue: tuple[tuple[tuple[str, Any], ...], ...] = ((("altitude_weight", "linear"),),)
+    late_trees: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.budget_s) and self.budget_s > 0):
@@ -127,7 +133,7 @@ class AnytimeOptions:
 #: Default portfolio: the variants of the primary options that found the best plans where the
 #: primary did not (issue 11 measurements, docs/benchmarks/plan_quality.md)
 DEFAULT_PORTFOLIO_OVERRIDES: tuple[dict, ...] = ({"altitude_weight": "square"}, {"heuristic_scale": 0.5},
-                                                 {"lookahead_dive": "code"})
+                                                 {"lookahead_dive": "code"}, {"heuristic_scale": 0.25})
 
 #: One search, first goal only: the method as published (no anytime improvement).
 SINGLE_SHOT = AnytimeOptions(budget_pops=1, budget_s=1e9, continue_after_goal=False, portfolio=(), tail_shortcuts=0,
@@ -314,16 +320,20 @@ class Planner:
             # portfolio's trees (improvement only: a site without a plan costs at most 1 + rescues trees)
             queue = [("", primary)] + [("rescue", o) for o in rescues]
             n_tree, runs = 0, []
+            late_pops = self.anytime.budget_pops // (1 + len(self._portfolio))
             while queue:
                 kind, opts = queue.pop(0)
                 if kind == "rescue" and improve.search is not None:
                     continue
+                cap = None
                 if kind == "variant" and improve.spent(budget_end):
-                    break
+                    if not self.anytime.late_trees or time.perf_counter() >= budget_end:
+                        break
+                    kind, cap = "late", late_pops  # a tree the shared budget never reached: one share of its own
                 run = self.search.start(problem, opts, traffic=ev.traffic)
                 runs.append(run)
                 status, reason = self._drive(run, improve, site, problem, search_deadline, budget_end,
-                                             should_cancel)
+                                             should_cancel, cap_pops=cap)
                 expansions += run.expansions
                 label = f"{site.label} ({kind} {n_tree})" if kind else site.label
                 statuses.append((label, f"{len(run.goals)} goals" if run.goals else status, run.expansions))
@@ -388,15 +398,24 @@ class Planner:
                 return cand, k
         return first, 0
 
-    def _drive(self, run, improve, site, problem, deadline, budget_end, should_cancel) -> tuple[str, str]:
+    def _drive(self, run, improve, site, problem, deadline, budget_end, should_cancel,
+               cap_pops: int | None = None) -> tuple[str, str]:
         """Run one search to completion, the budget or the deadline; hand every goal to ``improve``.
 
         Returns (final status name, stop reason: "" | "deadline" | "cancelled"). After a goal the
         run resumes (anytime) while the final-plan budget lasts; before any search plan exists
-        the search may use the whole deadline.
+        the search may use the whole deadline. ``cap_pops``: a late tree's own pop budget, in
+        place of the shared one (the wall-clock cap still holds).
         """
         chunk, goals_left = self.search.options.chunk_pops, self.anytime.max_goals_per_run
         done_before = improve.pops
+        share = self.anytime.budget_pops // (1 + len(self._portfolio))
+
+        def spent() -> bool:
+            if cap_pops is None:
+                return improve.spent(budget_end)
+            return run.expansions >= cap_pops or time.perf_counter() >= budget_end
+
         while True:
             status = run.advance(chunk)
             improve.pops = done_before + run.expansions
@@ -404,8 +423,8 @@ class Planner:
                 improve.offer(run, site, problem)
                 goals_left -= 1
                 # each tree of the portfolio gets an equal share of the improvement budget
-                limit = run.expansions + self.anytime.budget_pops // (1 + len(self._portfolio))
-                if not (self.anytime.continue_after_goal and goals_left > 0 and not improve.spent(budget_end)
+                limit = run.expansions + share if cap_pops is None else cap_pops
+                if not (self.anytime.continue_after_goal and goals_left > 0 and not spent()
                         and run.resume(pop_limit=limit)):
                     return "goal", ""
                 continue
@@ -415,7 +434,7 @@ class Planner:
                 return "cancelled", "cancelled"
             if time.perf_counter() >= deadline:
                 return "deadline", "deadline"
-            if improve.search is not None and improve.spent(budget_end):
+            if improve.search is not None and spent():
                 return "budget", ""
 
     def _decide(self, ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start, glide, ev):
