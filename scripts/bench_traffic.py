@@ -131,7 +131,11 @@ def main(argv: list[str] | None = None) -> int:
             "min_v_ft": sep.vertical_ft if sep is not None and sep.icao24 else math.inf,
             "closest_geometry": kinds[[t.icao24 for t in tracks].index(sep.icao24)] if sep is not None
             and sep.icao24 else "", "reason": r1.traffic.reason,
+            "traffic_aware_dubins": r1.valid and "traffic-aware Dubins" in r1.chosen.reason,
         })
+        fam = r1.traffic_family or {}
+        row.update({f"family_{k}": fam.get(k, "") for k in ("sites", "ranked_sites", "members", "minima_kept",
+                                                            "hard_kept", "best_norm", "elapsed_s")})
         rows.append(row)
         print(f"{st.index:3d} {len(tracks)} {row['geometries']:40s} kept={row['minima_kept']} "
               f"valid={r1.valid} dsa={row['traffic_sigma_a'] - row['clear_sigma_a']:+.2f} "
@@ -155,6 +159,16 @@ def _med(v) -> float | None:
     return float(np.median(v)) if v else None
 
 
+def _family_reason(r: dict) -> str:
+    """Why the minima were lost, from the traffic-aware Dubins family's counts of the case."""
+    if r.get("family_members", "") == "":
+        return "no family count"
+    part = "" if r["family_sites"] >= r["family_ranked_sites"] else " (time share: not every site enumerated)"
+    if r["family_minima_kept"] == 0:
+        return f"no Dubins-family candidate keeps the minima{part}"
+    return f"a family candidate keeps them by the ranking's prediction, not chosen{part}"
+
+
 def summarise(rows, cfg, args) -> dict:
     done = [r for r in rows if r["clear_valid"]]
     kept = [r for r in done if r["minima_kept"]]
@@ -171,7 +185,7 @@ def summarise(rows, cfg, args) -> dict:
     for r in not_kept:
         key = ("no valid plan (" + r["traffic_error"] + ")" if not r["traffic_valid"] else
                "no path keeps the hard minimum: planned without the traffic" if r.get("planned_without_traffic")
-               else "valid plan inside the minima, hard minimum kept") + f", closest: {r['closest_geometry'] or '-'}"
+               else "valid plan inside the minima, hard minimum kept") + "; " + _family_reason(r)
         reasons[key] = reasons.get(key, 0) + 1
     head = {
         "cases": len(rows), "clear_plans": len(done),
@@ -190,6 +204,12 @@ def summarise(rows, cfg, args) -> dict:
         "time_p95_traffic_s": float(np.percentile([r["traffic_time_s"] for r in done], 95)) if done else None,
         "first_plan_median_clear_s": _med([r["clear_first_plan_s"] for r in done]),
         "first_plan_median_traffic_s": _med([r["traffic_first_plan_s"] for r in done]),
+        "traffic_aware_dubins_chosen": sum(bool(r.get("traffic_aware_dubins")) for r in done),
+        "family_keeps_minima_cases": sum(bool(r.get("family_minima_kept")) for r in done),
+        "family_all_sites_cases": sum(r.get("family_sites", "") != "" and r["family_sites"] == r["family_ranked_sites"]
+                                      for r in done),
+        "family_time_median_s": _med([r["family_elapsed_s"] for r in done if r.get("family_elapsed_s") != ""]),
+        "family_members_median": _med([r["family_members"] for r in done if r.get("family_members") != ""]),
     }
     return {"headline": head, "by_geometry": by_geom, "not_achievable_reasons": reasons,
             "config": {"scenario": cfg.scenario, "airframe": cfg.airframe, "wind": f"{cfg.wind_kt}@{cfg.wind_from_deg}",
@@ -227,6 +247,12 @@ def report(s: dict) -> str:
         f"| planning time p95, clear / traffic | {f(h['time_p95_clear_s'], 3)} / {f(h['time_p95_traffic_s'], 3)} s |",
         f"| first (provisional) plan median, clear / traffic | {f(h['first_plan_median_clear_s'], 3)} / "
         f"{f(h['first_plan_median_traffic_s'], 3)} s |",
+        f"| plan chosen from the traffic-aware Dubins family | {h['traffic_aware_dubins_chosen']} |",
+        f"| cases where some family member keeps the minima (ranking's prediction) | "
+        f"{h['family_keeps_minima_cases']} |",
+        f"| cases whose family covered every reachable site | {h['family_all_sites_cases']} |",
+        f"| family: members median, time median | {f(h['family_members_median'], 0)}, "
+        f"{f(h['family_time_median_s'], 3)} s |",
         "", "Times are wall clock on a 2-core machine shared with other sessions (inflated by the load); "
         "both columns come from the same process, one case after the other.", "",
         "## By intruder geometry", "", "| cases | n | minima kept |", "|---|---|---|",

@@ -50,8 +50,8 @@ from aclm_planner.paths import FlightPath, PathBuilder, Segment
 from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_deg
 from aclm_planner.units import NM_TO_FT
 
-__all__ = ["DubinsResult", "min_risk_dubins", "csc_segments", "append_final_approach", "dubins_end", "dubins_reach",
-           "ALT_MATCH_FT"]
+__all__ = ["DubinsResult", "min_risk_dubins", "dubins_variants", "finish_dubins", "csc_segments",
+           "append_final_approach", "dubins_end", "dubins_reach", "ALT_MATCH_FT"]
 
 ALT_MATCH_FT = 3.0  #: |err| band of "as built"
 STURN_ACCEPT_FT = 5.0  #: S-turn acceptance band
@@ -438,3 +438,72 @@ def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], flo
     append_final_approach(p, b)
     path = b.build("dubins", {"candidate": lab, "goal_extension_ft": bld.moved_ft})
     return DubinsResult(path, f"{lab} (lowest risk of {len(cands)} candidates)", [(la, r) for la, r, _ in cands])
+
+
+def _finished_path(p: SiteProblem, segs: list[Segment] | tuple[Segment, ...], label: str, moved_ft: float,
+                   sketch: bool = False) -> FlightPath:
+    """A candidate manoeuvre (energy-true, from s_0) with its final approach: the path flown.
+
+    ``sketch``: the final at the geometric angle to the threshold, without solving its speed
+    change (~50 x cheaper; the manoeuvre is unchanged): for ranking many candidates only, never
+    for a plan (:func:`finish_dubins` rebuilds the true final)."""
+    b = p.path_builder()
+    b.segments.extend(segs)
+    b.x, b.y, b.c, b.h = segs[-1].end()
+    b.v = segs[-1].airspeed_kt
+    if sketch:
+        b.speed_change = None
+    append_final_approach(p, b)
+    meta = {"candidate": label, "goal_extension_ft": moved_ft}
+    return b.build("dubins", dict(meta, sketch=True) if sketch else meta)
+
+
+def finish_dubins(p: SiteProblem, path: FlightPath) -> FlightPath:
+    """The flown path of a :func:`dubins_variants` member: its manoeuvre with the energy-true final."""
+    meta = path.meta
+    return _finished_path(p, path.manoeuvre().segments, meta.get("candidate", ""), meta.get("goal_extension_ft", 0.0))
+
+
+def _detour_sweep(p: SiteProblem, bld: _Builder, step_deg: float) -> list[tuple[str, list[Segment]]]:
+    """Every detour (first turn of ``step_deg`` .. 360 deg either way, then each CSC word) whose
+    fix altitude falls in the final-glide window of :func:`_detours`, unbisected: the detours as
+    a family of timings and positions, not one per word."""
+    ex, ey, _, eh = bld.end
+    d = max(p.final_distance_ft(ex, ey), 1.0)
+    h_top = p.zt_ft + d * _tan(tables_for(p.glide).fe(p.chiN_deg)) - DETOUR_WINDOW_MARGIN_FT
+    lo_err, hi_err = -(max(h_top, eh) - eh), ALT_MATCH_FT
+    found: list[tuple[str, list[Segment]]] = []
+    for side in (-1.0, 1.0):
+        for w in range(4):
+            for k in range(1, int(360.0 / step_deg) + 1):
+                segs = _detour_segments(p, bld, side * k * step_deg, w)
+                if segs is not None and lo_err <= _loss(segs) - bld.target_loss <= hi_err:
+                    found.append((f"{'L' if side < 0 else 'R'}{k * step_deg:.0f}+{WORDS[w]} detour", segs))
+    return found
+
+
+def dubins_variants(p: SiteProblem, extensions: tuple[float, ...] = (0.0, *EXTENSION_FRACTIONS),
+                    detour_step_deg: float = 20.0, sketch: bool = True) -> list[tuple[str, FlightPath]]:
+    """The whole family the baseline chooses from, every member as the full path it would fly.
+
+    Every CSC word with its altitude-matching variants (S-turns, steepen, loiter, slope
+    reduction) to the approach fix moved out by each of ``extensions`` (x R; 0 = the fix
+    itself), and the detours of :func:`_detour_sweep` every ``detour_step_deg`` (0: none). No
+    risk ranking: where :func:`min_risk_dubins` keeps the one of least risk (and tries the
+    extensions and detours only when nothing else exists), this lists them all, for a choice by
+    another criterion (separation from live traffic). Members differ in where and when the
+    aircraft is: a loiter or an extended final arrives later, a steepened straight earlier.
+    ``sketch``: finals sketched (see :func:`_finished_path`; :func:`finish_dubins` makes a member
+    flyable) - the family is for ranking.
+    """
+    out: list[tuple[str, FlightPath]] = []
+    for frac in extensions:
+        bld = _Builder(p, extra_ft=frac * p.turn_radius_ft)
+        tag = f" +{bld.moved_ft:.0f} ft final" if frac > 0 else ""
+        cands, _ = _candidates(p, bld, lambda segs: 0.0, label=tag.strip())
+        out += [(lab, _finished_path(p, segs, lab, bld.moved_ft, sketch)) for lab, _, segs in cands]
+    if detour_step_deg > 0:
+        bld = _Builder(p)
+        out += [(lab, _finished_path(p, segs, lab, bld.moved_ft, sketch))
+                for lab, segs in _detour_sweep(p, bld, detour_step_deg)]
+    return out

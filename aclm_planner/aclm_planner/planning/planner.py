@@ -48,6 +48,7 @@ from aclm_planner.glide.model import GlideModel, GlideModelError, Wind
 from aclm_planner.paths import FlightPath
 from aclm_planner.planning.build import build_problem, runway_geometry, to_local
 from aclm_planner.planning.result import CandidatePath, PlanResult, TrafficVerdict, path_waypoints, traffic_verdict
+from aclm_planner.planning.traffic_choice import separating_candidates
 from aclm_planner.risk.metrics import RiskEvaluator
 from aclm_planner.risk.traffic import TrafficCost
 from aclm_planner.search.completion import completion_nodes
@@ -70,6 +71,9 @@ SELECT_STEP_FT = 200.0
 #: seconds of the deadline kept for the tree completion when no tree reached a goal (24
 #: completions take ~0.1 s on an idle core)
 COMPLETION_RESERVE_S = 0.3
+#: share of the deadline the traffic-aware Dubins family may take (sites enumerated in rank
+#: order until then; planning/traffic_choice.py), the rest is the search's
+FAMILY_SHARE = 0.3
 
 
 @dataclass(frozen=True)
@@ -232,7 +236,9 @@ class Planner:
         sep = path_separation(res.chosen.path.segments, traffic, self.glide(wind).ground_speed_kt)
         res.traffic = TrafficVerdict(sep, False, "separation not achievable: no path keeps the hard minimum "
                                                  f"({refused.message[:300]}); plan made without the traffic: "
-                                                 + sep.describe())
+                                                 + sep.describe()
+                                     + (f"; {refused.traffic_family['summary']}" if refused.traffic_family else ""))
+        res.traffic_family = refused.traffic_family
         res.message = "traffic: no plan keeps the hard minimum, planned without it; " + res.message
         return res
 
@@ -287,6 +293,13 @@ class Planner:
         start = (lat, lon, alt, crs)
         best = ranking.ranked[0]
         baseline, base_k = self._first_dubins(ranking.ranked, start, glide, ev)
+        family = None
+        if traffic is not None and len(traffic):  # the Dubins family ranked by separation (traffic_choice)
+            family = separating_candidates(self, ranking.ranked, start, glide, ev, traffic, self.campaign,
+                                           deadline=t0 + FAMILY_SHARE * float(deadline_s))
+            if family.best is not None and _separation_key(family.best[0], self.campaign) < _separation_key(
+                    baseline, self.campaign):
+                baseline, base_k = family.best[0], ranking.ranked.index(family.best[1])
         callback_errors: list[str] = []
         on_provisional = _guarded(on_provisional, callback_errors)
         if baseline is not None and baseline.valid and on_provisional is not None:
@@ -362,9 +375,15 @@ class Planner:
             found = improve.invalid
         res = self._decide(ranking, baseline, base_k, found, found_k, statuses, expansions, stop_reason, start,
                            glide, ev)
+        if family is not None and family.best is not None:
+            res = _prefer_separation(res, *family.best, self.campaign)
         res.trace, res.dropped = improve.trace, dropped
         if traffic is not None:
             res.traffic = traffic_verdict(res, traffic)
+            if family is not None:
+                res.traffic_family = family.as_dict()
+                if not res.traffic.minima_kept:  # the family's count is part of the reason
+                    res.traffic = replace(res.traffic, reason=f"{res.traffic.reason}; {family.describe()}")
         if prior is not None:
             res.prior = prior.report(res)
         if callback_errors:  # reported, never silently dropped; the plan itself is unaffected
@@ -606,6 +625,29 @@ class _Improver:
                                                alternative=self.baseline, baseline=self.baseline, search=cand,
                                                site=site, method_reason=why,
                                                planning_time_s=time.perf_counter() - self.t0, wind=self.glide.wind))
+
+
+def _separation_key(cand: CandidatePath | None, campaign: str) -> tuple:
+    """Order of candidates under traffic: valid first, then minima kept, hard minimum kept, objective."""
+    if cand is None or not cand.valid:
+        return (1, 1, 1, math.inf)
+    sep = cand.validity.separation
+    kept, hard = (sep.minima_kept, sep.hard_kept) if sep is not None else (True, True)
+    return (0, int(not kept), int(not hard), cand.risk.objective(campaign))
+
+
+def _prefer_separation(res: PlanResult, family_best: CandidatePath, site, campaign: str) -> PlanResult:
+    """The traffic-aware Dubins candidate instead of the chosen plan when it keeps more separation
+    (minima kept where the chosen plan loses them, or the hard minimum): separation before
+    sigma_a; the chosen plan becomes the alternative."""
+    if res.error_code == PlanErrorCode.CANCELED or \
+            _separation_key(family_best, campaign)[:3] >= _separation_key(res.chosen, campaign)[:3]:
+        return res
+    why = (f"traffic-aware Dubins keeps more separation than the {res.chosen.method} plan "
+           f"({family_best.risk.objective(campaign):.2f} s vs {res.chosen.risk.objective(campaign):.2f} s)"
+           if res.chosen is not None else "traffic-aware Dubins: the only valid candidate")
+    return replace(res, outcome=_site_outcome(site), error_code=PlanErrorCode.NONE, message=f"{site.label}: {why}",
+                   chosen=family_best, alternative=res.chosen, baseline=family_best, site=site, method_reason=why)
 
 
 def _site_outcome(site) -> PlanOutcome:

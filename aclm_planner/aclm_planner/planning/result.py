@@ -167,6 +167,8 @@ class PlanResult:
     traffic: TrafficVerdict | None = None
     #: the site prior's report when one was given: site, reachable, live_best, agreed, chosen
     prior: dict | None = None
+    #: with traffic: the traffic-aware Dubins family's counts (planning/traffic_choice.py FamilyChoice.as_dict)
+    traffic_family: dict | None = None
 
     @property
     def valid(self) -> bool:
