@@ -3,5 +3,7 @@
 Modules: ``build`` (WGS84 -> local frame, the per-site ``aclm_planner.problem.SiteProblem``,
 kernel warm-up), ``planner``
 (``Planner``: site ranking, Dubins baseline first, then the anytime search within the
-deadline), ``result`` (``CandidatePath``, ``PlanResult``, the landing-plan message).
+deadline), ``traffic_choice`` (with live traffic: the Dubins family at every reachable site
+ranked by separation from the predicted traffic), ``result`` (``CandidatePath``,
+``PlanResult``, the landing-plan message).
 """
