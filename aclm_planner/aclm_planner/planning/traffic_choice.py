@@ -59,8 +59,9 @@ class FamilyChoice:
     def as_dict(self) -> dict:
         """The counts (for the plan result and the benchmark's rows)."""
         return {"sites": self.n_sites, "ranked_sites": self.n_ranked, "members": self.n_members,
-                "minima_kept": self.n_minima_kept, "hard_kept": self.n_hard_kept, "best_norm": self.best_norm, "elapsed_s": self.elapsed_s,
-                "chosen": self.best[0].site_label if self.best is not None else "", "summary": self.describe()}
+                "minima_kept": self.n_minima_kept, "hard_kept": self.n_hard_kept, "best_norm": self.best_norm,
+                "elapsed_s": self.elapsed_s, "chosen": self.best[0].site_label if self.best is not None else "",
+                "summary": self.describe()}
 
     def describe(self) -> str:
         of = f" of {self.n_ranked}" if self.n_ranked > self.n_sites else ""
