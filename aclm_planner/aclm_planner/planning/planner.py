@@ -293,6 +293,9 @@ class Planner:
         start = (lat, lon, alt, crs)
         best = ranking.ranked[0]
         baseline, base_k = self._first_dubins(ranking.ranked, start, glide, ev)
+        callback_errors: list[str] = []
+        on_provisional = _guarded(on_provisional, callback_errors)
+        self._provisional_baseline(on_provisional, baseline, ranking.ranked[base_k], t0, wind)
         family = None
         if traffic is not None and len(traffic):  # the Dubins family ranked by separation (traffic_choice)
             family = separating_candidates(self, ranking.ranked, start, glide, ev, traffic, self.campaign,
@@ -300,15 +303,7 @@ class Planner:
             if family.best is not None and _separation_key(family.best[0], self.campaign) < _separation_key(
                     baseline, self.campaign):
                 baseline, base_k = family.best[0], ranking.ranked.index(family.best[1])
-        callback_errors: list[str] = []
-        on_provisional = _guarded(on_provisional, callback_errors)
-        if baseline is not None and baseline.valid and on_provisional is not None:
-            base_site = ranking.ranked[base_k]
-            on_provisional(PlanResult(_site_outcome(base_site),
-                                      PlanErrorCode.NONE, "provisional Dubins baseline",
-                                      chosen=baseline, baseline=baseline, site=base_site,
-                                      method_reason="provisional: the Dubins baseline while the search runs",
-                                      planning_time_s=time.perf_counter() - t0, wind=wind))
+                self._provisional_baseline(on_provisional, baseline, family.best[1], t0, wind)
         improve = _Improver(self, start, glide, ev, t0, on_provisional, baseline)
         statuses, expansions, stop_reason = [], 0, ""
         found, found_k = None, -1
@@ -389,6 +384,15 @@ class Planner:
         if callback_errors:  # reported, never silently dropped; the plan itself is unaffected
             res.message += f"; {len(callback_errors)} on_provisional call(s) raised, first: {callback_errors[0]}"
         return res
+
+    @staticmethod
+    def _provisional_baseline(on_provisional, baseline, site, t0, wind) -> None:
+        """Hand a valid Dubins baseline to ``on_provisional`` (the plan to fly while the search runs)."""
+        if baseline is not None and baseline.valid and on_provisional is not None:
+            on_provisional(PlanResult(_site_outcome(site), PlanErrorCode.NONE, "provisional Dubins baseline",
+                                      chosen=baseline, baseline=baseline, site=site,
+                                      method_reason="provisional: the Dubins baseline while the search runs",
+                                      planning_time_s=time.perf_counter() - t0, wind=wind))
 
     def _first_dubins(self, ranked, start, glide, ev) -> tuple[CandidatePath | None, int]:
         """The Dubins baseline at the best site, or at the first ranked site where it is valid.
