@@ -100,3 +100,33 @@ def test_not_achievable_reason_gives_the_family_count(one_site):
 def test_empty_picture_runs_no_family(one_site):
     res = one_site.plan(SHIPPED, WIND, traffic=TrafficPicture.empty())
     assert res.valid and res.traffic_family is None and "traffic-aware" not in res.chosen.reason
+
+
+def _relaxed():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "traffic_oracle.py"
+    spec = importlib.util.spec_from_file_location("traffic_oracle", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_relaxed_bound_contains_every_family_member_and_refuses_a_blocked_start(one_site):
+    """The oracle's necessary condition: possible wherever a flyable member keeps the minima,
+    impossible when the aircraft starts inside a track's minima and cannot leave them."""
+    oracle = _relaxed()
+    glide = one_site.glide(WIND)
+    bounds = oracle.relaxed_bounds(glide)
+    clear = one_site.plan(SHIPPED, WIND)
+    p = build_problem(one_site.scenario.frame, SHIPPED, clear.site, glide)
+    runway = [(p.xt_ft, p.yt_ft, p.zt_ft)]
+    pic = one_site.traffic_picture([_meeting(clear.baseline.waypoints, "crossing", 0.8)], 0.0)
+    assert oracle.relaxed_keeps_minima(pic, p.x0_ft, p.y0_ft, p.h0_ft, runway, *bounds)[0]  # a member keeps them
+    assert oracle.relaxed_keeps_minima(TrafficPicture.empty(), p.x0_ft, p.y0_ft, p.h0_ft, runway, *bounds)[0]
+    # a track at the aircraft's position and height, its uncertainty already 40 NM wide
+    import numpy as np
+    wall = TrafficPicture(("0bad02",), np.array([[p.x0_ft, p.y0_ft, p.h0_ft, 0, 0, 0, 40 * 6076.0, 0, 9000.0, 0]]))
+    landed, steps = oracle.relaxed_keeps_minima(wall, p.x0_ft, p.y0_ft, p.h0_ft, runway, *bounds)
+    assert not landed and steps == 0
