@@ -5,7 +5,8 @@ For cases of ``scripts/bench_traffic.py`` (same scenario, seed and intruder plac
 without traffic is made again, then the intruders are placed on it with the case's seeded
 generator), the oracle enumerates the Dubins family at **every** reachable site
 (:func:`aclm_planner.dubins.baseline.dubins_variants`: every CSC word, S-turns, steepen, loiter,
-slope reduction, five end extensions, detours every 20 deg) and measures each member's
+slope reduction, five end extensions, detours every 30 deg; ``--via DEG``: also routes through
+a via pose on every bearing, at the distance the energy allows) and measures each member's
 closest predicted approach to the intruders over the whole path (the validator's clock). It also
 reports, per intruder, the uncertainty radius and half-height at the end of the glide, i.e. the
 distance the glider must keep from the intruder's predicted centre then. ``--relaxed`` adds a
@@ -127,6 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", default="")
     ap.add_argument("--relaxed", action="store_true", help="also the relaxed space-time bound (relaxed_keeps_minima)")
     ap.add_argument("--no-family", action="store_true", help="skip the Dubins family (relaxed bound only)")
+    ap.add_argument("--via", type=float, default=0.0,
+                    help="also energy-matched two-leg routes on every bearing this far apart (deg; 0: none)")
     args = ap.parse_args(argv)
     warnings.filterwarnings("ignore")
     from bench_traffic import place_intruders
@@ -168,7 +171,7 @@ def main(argv: list[str] | None = None) -> int:
         ev = RiskEvaluator(scn, glide.ground_speed_kt, traffic=TrafficCost(pic))
         t0 = time.perf_counter()
         fam = separating_candidates(planner, ranking.ranked if not args.no_family else [], state, glide, ev, pic,
-                                    planner.campaign)
+                                    planner.campaign, via_step_deg=args.via)
         dt = time.perf_counter() - t0
         relaxed = None
         if args.relaxed:

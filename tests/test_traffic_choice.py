@@ -11,7 +11,7 @@ from test_traffic_planning import SHIPPED, WIND
 
 from aclm_airspace.live.prediction import PredictionErrors, TrafficPicture
 from aclm_airspace.live.synthetic import intruder_meeting
-from aclm_planner.dubins.baseline import dubins_variants, finish_dubins, min_risk_dubins
+from aclm_planner.dubins.baseline import dubins_end, dubins_variants, finish_dubins, min_risk_dubins
 from aclm_planner.planning.build import build_problem
 from aclm_planner.planning.planner import SINGLE_SHOT, Planner
 from aclm_planner.planning.traffic_choice import separating_candidates
@@ -48,6 +48,12 @@ def test_variants_contain_the_min_risk_baseline_and_finish_to_its_path(one_site)
     assert fam[label].meta.get("sketch") is True  # ranked on a sketched final ...
     flown = finish_dubins(p, fam[label])  # ... flown on the energy-true one
     assert flown.segments == res.path.segments and "sketch" not in flown.meta
+    # the oracle's energy-matched routes: through a via pose on each bearing, the fix reached at its height
+    via = [(lab, path) for lab, path in dubins_variants(p, via_step_deg=45.0) if lab.startswith("via")]
+    assert via and all(lab not in fam for lab, _ in via)
+    for _, path in via:
+        man = path.manoeuvre().segments
+        assert man[0].h0_ft - man[-1].h1_ft == pytest.approx(p.h0_ft - dubins_end(p)[2], abs=5.0)
 
 
 def test_a_variant_at_the_same_site_lets_a_crossing_intruder_pass(one_site):

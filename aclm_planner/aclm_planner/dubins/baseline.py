@@ -482,8 +482,48 @@ def _detour_sweep(p: SiteProblem, bld: _Builder, step_deg: float) -> list[tuple[
     return found
 
 
+def _via_matched(p: SiteProblem, bld: _Builder, step_deg: float) -> list[tuple[str, list[Segment]]]:
+    """Two-leg routes through a via pose on each bearing (every ``step_deg`` from s_0, heading
+    along the bearing) at the distance whose route loses exactly the height to the end pose
+    (bracketed by doubling from R, then bisected, like :func:`_sturn`): a route of the length the
+    energy allows in every direction."""
+    r, tab = p.turn_radius_ft, tables_for(p.glide)
+    tab_s = tab.tab_bg if p.limited else tab.tab_ref
+    ex, ey, ec, _ = bld.end
+    target = bld.target_loss
+    found: list[tuple[str, list[Segment]]] = []
+    for k in range(int(360.0 / step_deg)):
+        brg = k * step_deg
+        sb, cb = math.sin(math.radians(brg)), math.cos(math.radians(brg))
+
+        def err(dist: float, sb: float = sb, cb: float = cb, brg: float = brg) -> float:
+            ok, loss = two_leg_loss(p.x0_ft, p.y0_ft, p.chi0_deg, p.h0_ft, p.x0_ft + dist * sb, p.y0_ft + dist * cb,
+                                    brg, ex, ey, ec, r, tab_s, tab.tg)
+            return loss - target if ok else math.nan
+
+        lo, hi = r, 2.0 * r
+        e_lo, e_hi = err(lo), err(hi)
+        while math.isfinite(e_hi) and e_hi < 0 and hi < X_MAX_FT:
+            lo, e_lo, hi = hi, e_hi, hi * 2.0
+            e_hi = err(hi)
+        if not (math.isfinite(e_lo) and math.isfinite(e_hi) and e_lo < 0 <= e_hi):
+            continue
+        for _ in range(40):
+            mid = 0.5 * (lo + hi)
+            e_mid = err(mid)
+            if not math.isfinite(e_mid) or abs(e_mid) <= ALT_MATCH_FT:
+                break
+            lo, hi = (mid, hi) if e_mid < 0 else (lo, mid)
+        if math.isfinite(e_mid) and abs(e_mid) <= STURN_ACCEPT_FT:
+            segs = bld.two_leg(p.x0_ft + mid * sb, p.y0_ft + mid * cb, brg)
+            if segs is not None:
+                found.append((f"via {mid / r:.1f}R@{brg:.0f}", segs))
+    return found
+
+
 def dubins_variants(p: SiteProblem, extensions: tuple[float, ...] = (0.0, *EXTENSION_FRACTIONS),
-                    detour_step_deg: float = 20.0, sketch: bool = True) -> list[tuple[str, FlightPath]]:
+                    detour_step_deg: float = 20.0, sketch: bool = True, via_step_deg: float = 0.0
+                    ) -> list[tuple[str, FlightPath]]:
     """The whole family the baseline chooses from, every member as the full path it would fly.
 
     Every CSC word with its altitude-matching variants (S-turns, steepen, loiter, slope
@@ -494,7 +534,9 @@ def dubins_variants(p: SiteProblem, extensions: tuple[float, ...] = (0.0, *EXTEN
     another criterion (separation from live traffic). Members differ in where and when the
     aircraft is: a loiter or an extended final arrives later, a steepened straight earlier.
     ``sketch``: finals sketched (see :func:`_finished_path`; :func:`finish_dubins` makes a member
-    flyable) - the family is for ranking.
+    flyable) - the family is for ranking. ``via_step_deg`` > 0: also the energy-matched two-leg
+    routes of :func:`_via_matched` on every bearing that far apart (none by default: on 8
+    failing benchmark cases they added no member that keeps the minima, docs/traffic.md).
     """
     out: list[tuple[str, FlightPath]] = []
     for frac in extensions:
@@ -506,4 +548,8 @@ def dubins_variants(p: SiteProblem, extensions: tuple[float, ...] = (0.0, *EXTEN
         bld = _Builder(p)
         out += [(lab, _finished_path(p, segs, lab, bld.moved_ft, sketch))
                 for lab, segs in _detour_sweep(p, bld, detour_step_deg)]
+    if via_step_deg > 0:
+        bld = _Builder(p)
+        out += [(lab, _finished_path(p, segs, lab, bld.moved_ft, sketch))
+                for lab, segs in _via_matched(p, bld, via_step_deg)]
     return out

@@ -80,7 +80,7 @@ def _norm(sep, picture: TrafficPicture) -> float:
 
 def separating_candidates(planner, ranked, start, glide, ev, picture: TrafficPicture, campaign: str,
                           deadline: float = math.inf, max_validated: int = MAX_VALIDATED,
-                          detour_step_deg: float = DETOUR_STEP_DEG) -> FamilyChoice:
+                          detour_step_deg: float = DETOUR_STEP_DEG, via_step_deg: float = 0.0) -> FamilyChoice:
     """The Dubins family at each of ``ranked`` (RankedSite list) ranked by separation from ``picture``.
 
     ``planner``: the :class:`~aclm_planner.planning.planner.Planner` (its ``_candidate`` builds
@@ -100,7 +100,7 @@ def separating_candidates(planner, ranked, start, glide, ev, picture: TrafficPic
             break
         problem = build_problem(planner.scenario.frame, start, site, glide)
         n_sites += 1
-        for label, path in dubins_variants(problem, detour_step_deg=detour_step_deg):
+        for label, path in dubins_variants(problem, detour_step_deg=detour_step_deg, via_step_deg=via_step_deg):
             sep = picture.separation(*coarse.profile(path.segments))  # compiled clock; validator's below
             scored.append((not sep.minima_kept, not sep.hard_kept, _norm(sep, picture), label, path, site, problem))
     n_kept = sum(not s[0] for s in scored)
