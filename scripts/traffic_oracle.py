@@ -120,6 +120,68 @@ def relaxed_keeps_minima(pic, x0_ft: float, y0_ft: float, h0_ft: float, runways_
     return False, k
 
 
+def relaxed_keeps_minima_3d(pic, x0_ft: float, y0_ft: float, h0_ft: float,
+                            runways_xyz: list[tuple[float, float, float]], v_max_kt: float, sink_min_fps: float,
+                            sink_max_fps: float, bin_ft: float = 50.0) -> tuple[bool, int]:
+    """:func:`relaxed_keeps_minima` with the height as a state: it never rises, and drops by
+    ``sink_min .. sink_max`` x the step at every step (bins of ``bin_ft``: drops of
+    floor(min / bin) .. ceil(max / bin) bins, and a bin blocked only if all of it is inside a
+    track's vertical keep-out). Still a superset of the flyable glides sampled every step, so
+    ``False`` still proves that no flyable path keeps the minima; tighter than the 2-D check,
+    whose height is chosen afresh at every step."""
+    from aclm_airspace.live.prediction import NM_FT
+
+    m = pic.minima
+    cell = RELAXED_CELL_NM * NM_FT
+    step_ft = v_max_kt * NM_FT / 3600.0 * RELAXED_DT_S
+    reach_nm = v_max_kt * (h0_ft / sink_min_fps) / 3600.0
+    n = int(2 * min(reach_nm, 45.0) / RELAXED_CELL_NM) + 3
+    off = (np.arange(n) - n // 2) * cell
+    gx, gy = np.meshgrid(x0_ft + off, y0_ft + off, indexing="xy")
+    half_diag = cell / math.sqrt(2.0)
+    cells_per_step = max(1, int(math.ceil(step_ft / cell)))
+    nb = int(math.ceil(h0_ft / bin_ft)) + 1
+    hb = np.arange(nb) * bin_ft  # bin b holds heights [hb, hb + bin_ft)
+    d_lo = int(math.floor(sink_min_fps * RELAXED_DT_S / bin_ft))
+    d_hi = int(math.ceil(sink_max_fps * RELAXED_DT_S / bin_ft))
+    reach = np.zeros((nb, n, n), dtype=bool)
+    reach[min(int(h0_ft // bin_ft), nb - 1), n // 2, n // 2] = True
+    rw = [(int(round((x - x0_ft) / cell)) + n // 2, int(round((y - y0_ft) / cell)) + n // 2, z)
+          for x, y, z in runways_xyz]
+    rw = [(i, j, min(int(z // bin_ft), nb - 1)) for i, j, z in rw if 0 <= i < n and 0 <= j < n and z >= 0]
+    k = 0
+    while reach.any() and k * RELAXED_DT_S <= h0_ft / sink_min_fps + RELAXED_DT_S:
+        t = k * RELAXED_DT_S
+        if k > 0:
+            moved = reach.copy()
+            for _ in range(cells_per_step):
+                moved[:, 1:, :] |= reach[:, :-1, :]
+                moved[:, :-1, :] |= reach[:, 1:, :]
+                moved[:, :, 1:] |= moved[:, :, :-1].copy()
+                moved[:, :, :-1] |= moved[:, :, 1:].copy()
+                reach = moved.copy()
+            dropped = np.zeros_like(reach)
+            for d in range(max(d_lo, 0), d_hi + 1):
+                if d == 0:
+                    dropped |= reach
+                elif d < nb:
+                    dropped[:-d] |= reach[d:]
+            reach = dropped  # below the lowest bin: on the ground away from a runway, gone
+        px, py, pz, r, zr = (a[0] for a in pic.at(np.array([t])))
+        for j in range(len(pic)):
+            v_lo, v_hi = pz[j] - zr[j] - m.vertical_ft, pz[j] + zr[j] + m.vertical_ft
+            bins_in = (hb >= v_lo) & (hb + bin_ft <= v_hi)  # every height of the bin inside the keep-out
+            if not bins_in.any():
+                continue
+            horiz = (np.hypot(gx - px[j], gy - py[j]) + half_diag - r[j]) < m.horizontal_nm * NM_FT
+            reach[bins_in] &= ~horiz
+        for i, jj, b in rw:
+            if reach[b, jj, i] or (b + 1 < nb and reach[b + 1, jj, i]):
+                return True, k
+        k += 1
+    return False, k
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases-csv", default="docs/benchmarks/traffic/cases.csv")
@@ -127,6 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--indices", default="")
     ap.add_argument("--out", default="")
     ap.add_argument("--relaxed", action="store_true", help="also the relaxed space-time bound (relaxed_keeps_minima)")
+    ap.add_argument("--relaxed-3d", action="store_true", help="with --relaxed: the height as a state (tighter)")
     ap.add_argument("--no-family", action="store_true", help="skip the Dubins family (relaxed bound only)")
     ap.add_argument("--via", type=float, default=0.0,
                     help="also energy-matched two-leg routes on every bearing this far apart (deg; 0: none)")
@@ -175,7 +238,8 @@ def main(argv: list[str] | None = None) -> int:
         dt = time.perf_counter() - t0
         relaxed = None
         if args.relaxed:
-            relaxed = relaxed_keeps_minima(pic, *to_local(scn.frame, st.lat_deg, st.lon_deg), st.alt_ft,
+            check = relaxed_keeps_minima_3d if args.relaxed_3d else relaxed_keeps_minima
+            relaxed = check(pic, *to_local(scn.frame, st.lat_deg, st.lon_deg), st.alt_ft,
                                            [(*to_local(scn.frame, rw.lat_deg, rw.lon_deg), rw.elevation_ft)
                                             for rw in planner.runways], *bounds)
         # the uncertainty at each intruder's meeting with the clear plan

@@ -129,10 +129,11 @@ def test_relaxed_bound_contains_every_family_member_and_refuses_a_blocked_start(
     p = build_problem(one_site.scenario.frame, SHIPPED, clear.site, glide)
     runway = [(p.xt_ft, p.yt_ft, p.zt_ft)]
     pic = one_site.traffic_picture([_meeting(clear.baseline.waypoints, "crossing", 0.8)], 0.0)
-    assert oracle.relaxed_keeps_minima(pic, p.x0_ft, p.y0_ft, p.h0_ft, runway, *bounds)[0]  # a member keeps them
-    assert oracle.relaxed_keeps_minima(TrafficPicture.empty(), p.x0_ft, p.y0_ft, p.h0_ft, runway, *bounds)[0]
     # a track at the aircraft's position and height, its uncertainty already 40 NM wide
     import numpy as np
     wall = TrafficPicture(("0bad02",), np.array([[p.x0_ft, p.y0_ft, p.h0_ft, 0, 0, 0, 40 * 6076.0, 0, 9000.0, 0]]))
-    landed, steps = oracle.relaxed_keeps_minima(wall, p.x0_ft, p.y0_ft, p.h0_ft, runway, *bounds)
-    assert not landed and steps == 0
+    for check in (oracle.relaxed_keeps_minima, oracle.relaxed_keeps_minima_3d):
+        assert check(pic, p.x0_ft, p.y0_ft, p.h0_ft, runway, *bounds)[0]  # a member keeps them
+        assert check(TrafficPicture.empty(), p.x0_ft, p.y0_ft, p.h0_ft, runway, *bounds)[0]
+        landed, steps = check(wall, p.x0_ft, p.y0_ft, p.h0_ft, runway, *bounds)
+        assert not landed and steps <= 1  # emptied at the first step
