@@ -23,9 +23,14 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from aclm_airspace.live.prediction import TrafficPicture
 from aclm_planner.planning.build import build_problem
+
+if TYPE_CHECKING:
+    from aclm_planner.planning.result import CandidatePath
+    from aclm_planner.sites.selection import RankedSite
 
 __all__ = ["FamilyChoice", "separating_candidates", "MAX_VALIDATED", "DETOUR_STEP_DEG"]
 
@@ -40,14 +45,14 @@ MAX_VALIDATED = 12
 class FamilyChoice:
     """Outcome of :func:`separating_candidates`.
 
-    ``best``: the first valid member in rank order (a CandidatePath, or None); ``n_members``,
+    ``best``: the first valid member in rank order and its site (or None); ``n_members``,
     ``n_sites``: the family's size; ``n_minima_kept`` / ``n_hard_kept``: members whose predicted
     separation keeps the minima / the hard minimum (before validation); ``best_norm``: the
     largest normalised closest approach max(dh / H, dv / V) of any member (>= 1: minima kept);
     ``elapsed_s``: wall-clock time of the whole evaluation.
     """
 
-    best: object | None
+    best: tuple[CandidatePath, RankedSite] | None
     n_members: int
     n_sites: int
     n_minima_kept: int
