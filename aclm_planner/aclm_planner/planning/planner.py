@@ -74,7 +74,7 @@ COMPLETION_RESERVE_S = 0.3
 #: share of the deadline the traffic-aware Dubins family may take (sites enumerated in rank
 #: order until then; planning/traffic_choice.py), the rest is the search's. 0.3 cut the
 #: enumeration short in 68 of 200 benchmark cases on a loaded machine, 6 of 18 failing ones then
-#: had a member keeping the minima at a later site; with traffic the search's plan kept the
+#: had a member keeping the minima at a later site; in that run the search's plan kept the
 #: minima in 17 of 200 (docs/traffic.md)
 FAMILY_SHARE = 0.5
 
