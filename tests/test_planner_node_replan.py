@@ -1,7 +1,9 @@
 """planner_node with replan_enabled on a real rclpy graph: a state that leaves the published plan's
-profile gives a replan from that state, with its reason on plan/status, and a new valid final plan."""
+profile gives a replan from that state, with its reason on plan/status, and a new valid final plan,
+planned with the sink margin of the ladder (replan_measured_sink, default on) the state stream fed."""
 from __future__ import annotations
 
+import re
 import time
 
 import pytest
@@ -43,6 +45,14 @@ def test_a_state_below_the_planned_profile_is_replanned_from_with_its_reason(har
     assert "replan 1:" in replan_status[0]["error_msg"] and "deviation" in replan_status[0]["error_msg"]
     final = next(p for p in h.plans if p["emergency_id"] == "eo-replan.replan.1" and not p["provisional"])
     assert final["validity"]["valid"]
+    assert h.node.get_parameter("replan_measured_sink").value is True
+    assert h.node._sink is not None and h.node._sink.estimate().model_ft > 0.0  # fed by aircraft/state
+    done = next(s for s in h.status if s.get("emergency_id") == "eo-replan.replan.1" and s["phase"] == "final")
+    used = re.search(r"sink margin (0\.\d\d) \(tried \[([^\]]*)\]\)", done["error_msg"])
+    assert used, done["error_msg"]  # the margin the replan was planned with, and the ladder above it
+    tried = [float(x) for x in used.group(2).split(",")]
+    assert tried[0] == 0.29 and float(used.group(1)) == tried[-1] and tried == sorted(tried, reverse=True)
+    assert "sink excess" in done["error_msg"]
     assert final["waypoints"][0]["alt_msl_m"] == pytest.approx(low["alt_msl_m"], abs=1.0)  # from the current state
     far = dict(low, alt_msl_m=low["alt_msl_m"] - 100.0)
     for _ in range(20):  # replan_max = 1: no second replan however far the states stay off

@@ -42,3 +42,6 @@
     replan_min_height_ft: 1000.0
     replan_max: 5
     replan_max_wind: 2
+    # Replans plan with the largest sink margin (measured since the emergency, ladder up to 0.29)
+    # with which a site is reachable, as aclm-fly does; false: the airframe's fixed margin.
+    replan_measured_sink: true

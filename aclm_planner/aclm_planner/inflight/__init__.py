@@ -5,7 +5,9 @@ velocity, a Kalman filter with its 1-sigma uncertainty), ``plan_monitor`` (``Pla
 cross-track, altitude and energy height against the planned profile, estimated against planned
 wind; says when and why to replan), ``plan_profile`` (``PlanProfile``: a published plan's
 track, altitude and airspeed at the aircraft's position), ``sink_excess``
-(``SinkExcessEstimator``: the energy height lost against the still-air polar, measured; the
-sink margin a replan plans with). Plain libraries, no ROS: the fly study
+(``SinkExcessEstimator``: the energy height lost against the still-air polar, measured, also
+from an ``aircraft/state`` stream (``StateSinkTracker``); the sink margins a replan tries),
+``margin_planner`` (``planner_with_sink_margin``: the flight's planner with a replan's sink
+margin). Plain libraries, no ROS: the fly study
 (:mod:`aclm_planner.sim.fly_case`) and the nodes use them alike.
 """

@@ -31,9 +31,10 @@ import math
 from dataclasses import dataclass
 
 from aclm_planner.glide.energy import kinetic_height_ft
-from aclm_planner.units import KT_TO_FT_S
+from aclm_planner.units import G0_MS2, KT_TO_FT_S, KT_TO_MS, RHO0_KG_M3, isa_density_kg_m3, wrap180
 
-__all__ = ["SinkExcess", "SinkExcessEstimator", "replan_sink_margin"]
+__all__ = ["SinkExcess", "SinkExcessEstimator", "StateSinkTracker", "replan_sink_margin", "replan_margin_ladder",
+           "MARGIN_LADDER"]
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,10 @@ class SinkExcessEstimator:
         self.measured_ft += last[1] - energy
         return self.estimate()
 
+    def restart(self) -> None:
+        """The next sample starts a new interval (nothing is attributed to the time before it)."""
+        self._last = None
+
     def estimate(self) -> SinkExcess:
         ready = self.model_ft >= self.min_model_ft
         fraction = self.measured_ft / self.model_ft - 1.0 if ready else 0.0
@@ -103,3 +108,62 @@ def replan_sink_margin(excess: SinkExcess, base: float, reserve: float = 0.05, c
     """
     margin = min(cap, max(base, max(base, excess.shrunk) + reserve))
     return float(min(cap, math.ceil(round(margin * 100.0, 6)) / 100.0))
+
+
+#: Planning sink margins a replan tries, largest first (fractions of the sink; the airframe limit is < 0.3).
+MARGIN_LADDER = (0.29, 0.22, 0.15, 0.10)
+
+
+def replan_margin_ladder(excess: SinkExcess, base: float, ladder: tuple[float, ...] = MARGIN_LADDER) -> list[float]:
+    """The planning sink margins a replan tries in turn, largest first: the ``ladder``, the measured
+    one (:func:`replan_sink_margin`), the airframe's ``base`` and 0.
+
+    The first margin with which a site is reachable wins, so a replan flies to the site it can reach
+    with the most height in hand (a nearer one when the margin is thin) and the guidance's flaps bleed
+    what the glide did not need. In JSBSim's moderate turbulence the sink of the glide still to fly is
+    not the sink flown so far (sinking air changes from minute to minute: its 60 s means spread
+    +-4 ft/s, a third of the C182's sink), so a margin sized from the measurement alone ran out
+    (docs/benchmarks/flyable/README.md, round 4).
+
+    >>> replan_margin_ladder(SinkExcess(0.3, 0.0, 0.0, 0.123, True), base=0.05)
+    [0.29, 0.22, 0.18, 0.15, 0.1, 0.05, 0.0]
+    """
+    return sorted({*ladder, replan_sink_margin(excess, base), float(base), 0.0}, reverse=True)
+
+
+class StateSinkTracker:
+    """A :class:`SinkExcessEstimator` fed from an ``aircraft/state`` stream, which carries true
+    airspeed and heading but neither calibrated airspeed, bank nor flaps (``planner_node``).
+
+    KCAS is taken as the ISA equivalent airspeed TAS x sqrt(rho(h) / rho0) (the polar is in EAS;
+    under 1 kt apart below 10,000 ft at glide speeds), bank as the coordinated-turn bank of the
+    heading rate between two samples, atan(TAS x dpsi/dt / g). Flaps are taken as up: drag the
+    autopilot commanded on purpose then counts as sink, which makes the replan margin larger,
+    never smaller. Samples more than ``max_gap_s`` apart restart the interval (no sink is
+    attributed across a gap in the stream).
+    """
+
+    def __init__(self, airframe, max_gap_s: float = 5.0, **estimator_kwargs) -> None:
+        self.estimator = SinkExcessEstimator(airframe, **estimator_kwargs)
+        self.max_gap_s = float(max_gap_s)
+        self._last: tuple[float, float] | None = None  # (t_s, heading_deg)
+
+    def update(self, t_s: float, alt_ft: float, tas_kt: float, heading_deg: float) -> SinkExcess:
+        """Fold in one state (s, ft MSL, kt TAS, deg true); a non-finite one is skipped."""
+        if not all(math.isfinite(v) for v in (t_s, alt_ft, tas_kt, heading_deg)):
+            return self.estimator.estimate()
+        last, self._last = self._last, (float(t_s), float(heading_deg))
+        if last is None or not 0.0 < t_s - last[0] <= self.max_gap_s:
+            self.estimator.restart()
+            bank_deg = 0.0
+        else:
+            rate = math.radians(float(wrap180(heading_deg - last[1]))) / (t_s - last[0])
+            bank_deg = math.degrees(math.atan(tas_kt * KT_TO_MS * rate / G0_MS2))
+        try:
+            cas_kt = tas_kt * math.sqrt(isa_density_kg_m3(alt_ft) / RHO0_KG_M3)
+        except ValueError:  # outside the ISA troposphere: no model
+            return self.estimator.estimate()
+        return self.estimator.update(t_s, alt_ft, tas_kt, cas_kt, bank_deg)
+
+    def estimate(self) -> SinkExcess:
+        return self.estimator.estimate()

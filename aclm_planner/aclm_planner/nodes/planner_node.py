@@ -39,6 +39,14 @@ Thin adapter around :class:`aclm_planner.planning.planner.Planner` (the algorith
   picture breaks the final plan being flown (hard minimum, or minima it had kept), the node
   replans from the newest state as ``<id>.traffic<n>``, at most every
   ``traffic_replan_interval_s`` (:mod:`aclm_planner.nodes.traffic_watch`).
+- With ``replan_enabled`` the published final plan is monitored against the state stream and
+  replanned from the current state on a deviation (``<id>.replan.<n>``). With
+  ``replan_measured_sink`` (default) the state stream also feeds a
+  :class:`~aclm_planner.inflight.sink_excess.StateSinkTracker` from the emergency on, and a replan
+  plans with the largest sink margin of
+  :func:`~aclm_planner.inflight.sink_excess.replan_margin_ladder` with which a site is reachable
+  (as ``aclm-fly`` does); without it, with the airframe's fixed margin. The final status of a
+  replan names the margin it was planned with.
 """
 from __future__ import annotations
 
@@ -53,8 +61,11 @@ from std_msgs.msg import String
 
 from aclm_msgs_json import AclmError, MessageError, PlanErrorCode, PlanPhase, decode, encode, make
 from aclm_msgs_json.choice import site_plan_id
+from aclm_msgs_json.convert import m_to_ft, mps_to_kt
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_planner.inflight.margin_planner import planner_with_sink_margin
+from aclm_planner.inflight.sink_excess import replan_margin_ladder
 from aclm_planner.nodes.inputs import choose_wind, planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 from aclm_planner.nodes.traffic_watch import FlownPlan, TrafficWatch
@@ -82,6 +93,7 @@ class _Job:
         self.prefer_site: str | None = None  # a replan keeps its site while it is reachable
         self.root_id = emergency_id  # the emergency a replan belongs to
         self.replans = 0  # replans of that emergency before this job
+        self.sink_margins: list[float] = []  # a replan: planning sink margins to try, largest first
         self.provisional_count = 0  # provisional plans published: the Dubins baseline, then each better one
 
 
@@ -161,6 +173,7 @@ class PlannerNode(LifecycleNode):
         # wind from the flight and in-flight replanning (issue 13)
         self._wind_estimate: dict | None = None  # newest wind/estimate payload
         self._watch: _Watch | None = None  # the published final plan being monitored (replan_enabled)
+        self._sink: Any = None  # StateSinkTracker of the emergency being watched (replan_measured_sink)
         self.create_subscription(String, "wind/estimate", self._on_wind_estimate, LATCHED_QOS)
         self._publish_status(PlanPhase.UNCONFIGURED, PlanErrorCode.NOT_READY, "node created, not configured")
         self._worker = threading.Thread(target=self._work, daemon=True, name="planner-worker")
@@ -250,6 +263,10 @@ class PlannerNode(LifecycleNode):
         if payload is not None and self._stream_warning:
             self._clear_stream_warning()
         if payload is not None and self._watch is not None:
+            if self._sink is not None:
+                self._sink.update(float(payload["stamp_s"]), m_to_ft(float(payload["alt_msl_m"])),
+                                  mps_to_kt(float(payload["airspeed_mps"])),
+                                  float(payload.get("heading_deg", payload["course_deg"])))
             self._monitor_state(payload)
 
     def _check_state_stream(self) -> None:
@@ -459,12 +476,19 @@ class PlannerNode(LifecycleNode):
         if self.coverage_prior is not None:
             st = inputs.state
             prior = self.coverage_prior.nearest(st.lat_deg, st.lon_deg, st.alt_ft)
+        margin_note = ""
         try:
-            result = self.planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
-                                       should_cancel=job.cancel.is_set, runways=job.runways,
-                                       on_provisional=on_provisional if job.runways is None else None,
-                                       traffic=picture, site_prior=prior.site_label if prior is not None else None,
-                                       prefer_site=job.prefer_site)
+            for k, margin in enumerate(job.sink_margins or [None]):
+                planner = self.planner if margin is None else planner_with_sink_margin(self.planner, margin)
+                result = planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
+                                      should_cancel=job.cancel.is_set, runways=job.runways,
+                                      on_provisional=on_provisional if job.runways is None else None,
+                                      traffic=picture, site_prior=prior.site_label if prior is not None else None,
+                                      prefer_site=job.prefer_site)
+                if margin is not None:
+                    margin_note = f"; sink margin {margin:.2f} (tried {job.sink_margins[:k + 1]})"
+                if result.chosen is not None or job.cancel.is_set():
+                    break
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
             if self._finish_job(job):
@@ -477,14 +501,15 @@ class PlannerNode(LifecycleNode):
             extra["site_prior"] = _prior_status(prior, result, self.coverage_prior_max_nm)
         if result.chosen is None:
             if self._finish_job(job):
-                self._publish_status(PlanPhase.FAILED, PlanErrorCode(int(result.error_code)), result.message,
-                                     emergency_id, elapsed_s=elapsed, plan_id=job.final_id, **extra)
+                self._publish_status(PlanPhase.FAILED, PlanErrorCode(int(result.error_code)),
+                                     result.message + margin_note, emergency_id, elapsed_s=elapsed,
+                                     plan_id=job.final_id, **extra)
                 self._set_diag("warn", f"last emergency failed: {result.message}")
             return
         if self._publish_plan_if_current(job, result, provisional=False, finish=True):
             traffic_text = f"; traffic: {result.traffic.reason}" if result.traffic is not None else \
                 f"; {traffic_note}"
-            wind_text = f"; {job.wind_note}" if job.wind_note else ""
+            wind_text = (f"; {job.wind_note}" if job.wind_note else "") + margin_note
             self._publish_status(PlanPhase.FINAL, PlanErrorCode.NONE, result.message + traffic_text + wind_text,
                                  emergency_id, progress=1.0, plan_id=job.final_id, elapsed_s=elapsed, **extra)
             self._flown = FlownPlan(result.chosen.path, inputs.stamp_s,
@@ -574,14 +599,16 @@ class PlannerNode(LifecycleNode):
 
         monitor = PlanMonitor(self._replan.thresholds)
         monitor.replans = job.replans
+        if self._replan.measured_sink and (job.replans == 0 or self._sink is None):
+            from aclm_planner.inflight.sink_excess import StateSinkTracker
+
+            self._sink = StateSinkTracker(self.planner.airframe)  # measured from this emergency's first plan on
         monitor.plan_started(time.time(), inputs.wind)
         profile = PlanProfile(result.to_message(f"{job.emergency_id}.final"), self.scenario.frame)
         self._watch = _Watch(job.root_id, result.site.label, profile, monitor)
 
     def _monitor_state(self, state: dict) -> None:
         """Compare one state with the watched plan; a deviation past its threshold starts a replan."""
-        from aclm_msgs_json.convert import m_to_ft, mps_to_kt
-
         watch = self._watch
         if watch is None:  # the plan stopped being watched (a new emergency) since the caller looked
             return
@@ -608,6 +635,11 @@ class PlannerNode(LifecycleNode):
         job = _Job(replan_id)
         job.wind_note, job.prefer_site, job.root_id, job.replans = (f"replan {n}: {dev.detail}; {wind_note}",
                                                                     watch.site, watch.root_id, n)
+        if self._replan.measured_sink and self._sink is not None:
+            excess = self._sink.estimate()
+            job.sink_margins = replan_margin_ladder(excess, self.planner.airframe.planning_sink_margin)
+            job.wind_note += f"; sink excess {excess.fraction:+.2f} measured" if excess.ready else \
+                "; sink excess not measured yet"
         with self._wake:
             if self._job is not None:  # an emergency is being planned: it wins, no replan now
                 return
@@ -644,8 +676,8 @@ class _Watch:
 
 
 class _ReplanParameters:
-    def __init__(self, enabled: bool, thresholds: Any) -> None:
-        self.enabled, self.thresholds = enabled, thresholds
+    def __init__(self, enabled: bool, thresholds: Any, measured_sink: bool = True) -> None:
+        self.enabled, self.thresholds, self.measured_sink = enabled, thresholds, measured_sink
 
 
 def _declare_replan_parameters(node: Any) -> _ReplanParameters:
@@ -681,7 +713,10 @@ def _declare_replan_parameters(node: Any) -> _ReplanParameters:
         max_wind_replans=d(node, "replan_max_wind", t.max_wind_replans,
                            "Most of them for a wind deviation (an energy deficit keeps the rest)", min_value=0,
                            max_value=100))
-    return _ReplanParameters(enabled, th)
+    measured = d(node, "replan_measured_sink", True,
+                 "Replans plan with the largest sink margin (from the sink measured since the emergency on, "
+                 "up to 0.29) with which a site is reachable, not the airframe's fixed margin")
+    return _ReplanParameters(enabled, th, measured)
 
 
 def _estimate_of(payload: dict | None) -> Any:

@@ -39,8 +39,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from aclm_planner.glide.aircraft import load_airframe
+from aclm_planner.inflight.margin_planner import planner_with_sink_margin
 from aclm_planner.inflight.plan_monitor import MonitorThresholds, PlanMonitor
-from aclm_planner.inflight.sink_excess import SinkExcessEstimator, replan_sink_margin
+from aclm_planner.inflight.sink_excess import SinkExcessEstimator, replan_margin_ladder, replan_sink_margin
 from aclm_planner.inflight.wind_estimator import WindEstimator
 from aclm_planner.sim.flight_log import TOUCHDOWN_HEIGHT_FT
 from aclm_planner.sim.mission_adapter import FlownRoute, plan_to_route
@@ -74,6 +75,7 @@ class FlyConfig:
     sink_margin: float | None = None  #: planning_sink_margin the planner uses (None: the airframe's)
     measured_sink: bool = True  #: replans plan with the measured sink excess (module docstring)
     flaps: bool = True  #: the guidance lowers flaps above the profile
+    margin_ladder: bool = True  #: replans try the largest margin of the ladder first (module docstring)
 
     @property
     def true_wind(self) -> SimWind:
@@ -181,11 +183,15 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
         wind = estimate.wind() if estimate.converged else planned
         t0 = time.perf_counter()
         base = planner.airframe.planning_sink_margin
-        margins = [replan_sink_margin(excess, base)] if config.measured_sink else []
-        margins += [m for m in (base, 0.0) if not margins or m < margins[-1]]
+        if config.margin_ladder and config.measured_sink:
+            margins = replan_margin_ladder(excess, base)
+        else:
+            margins = [replan_sink_margin(excess, base)] if config.measured_sink else []
+            margins += [m for m in (base, 0.0) if not margins or m < margins[-1]]
         for margin in margins:
-            res = _with_sink_margin(planner, margin).plan((st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg), wind,
-                                                          deadline_s=config.deadline_s, prefer_site=site)
+            res = planner_with_sink_margin(planner, margin).plan(
+                (st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg), wind, deadline_s=config.deadline_s,
+                prefer_site=site)
             if res.valid:
                 break
         took = time.perf_counter() - t0
@@ -209,31 +215,8 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
     return {"route": route, "replans": replans, "monitor_worst": dict(monitor.worst),
             "sink_excess": {"fraction": final.fraction, "measured_ft": final.measured_ft, "model_ft": final.model_ft},
             "wind_estimate": {"speed_kt": estimate.speed_kt, "from_deg": estimate.from_deg,
-                              "std_kt": estimate.std_kt, "converged": estimate.converged}}
-
-
-def _with_sink_margin(planner: Any, margin: float) -> Any:
-    """``planner`` itself if it plans with ``margin`` already, else a planner like it whose airframe
-    plans with that ``planning_sink_margin`` (cached; it shares the process's compiled kernels, so
-    it is built in ~0.2 s and needs no warm-up)."""
-    from dataclasses import replace
-
-    from aclm_planner.planning.planner import Planner
-
-    if abs(planner.airframe.planning_sink_margin - margin) < 1e-9:
-        return planner
-    key = (id(planner), round(float(margin), 4))
-    if key not in _MARGIN_PLANNERS:
-        _MARGIN_PLANNERS[key] = Planner(planner.scenario, airframe=replace(planner.airframe,
-                                                                           planning_sink_margin=float(margin)),
-                                        campaign=planner.campaign, runways=planner.runways,
-                                        search_options=planner.search.options,
-                                        selection_options=planner.selection_options, anytime=planner.anytime,
-                                        warm=False)
-    return _MARGIN_PLANNERS[key]
-
-
-_MARGIN_PLANNERS: dict[tuple[int, float], Any] = {}
+                              "std_kt": estimate.std_kt, "converged": estimate.converged,
+                              "sample_std_kt": estimate.sample_std_kt}}
 
 
 def planning_airframe(config: FlyConfig):
