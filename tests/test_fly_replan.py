@@ -48,7 +48,8 @@ def test_row3_case_replans_in_flight_and_reaches_the_threshold(row3_flights, k):
     done = [r for r in flight.replans if r["ok"]]
     assert done, flight.replans
     assert done[0]["wind_source"] == "estimate" and flight.wind_estimate["converged"]
-    assert all(0.0 <= r["sink_margin"] <= 0.25 for r in done)  # the replan's margin, from the measured sink
+    assert all(0.0 <= r["sink_margin"] <= 0.29 for r in done)  # the replan's margin, from the ladder
+    assert all(r["margins_tried"][0] == 0.29 and r["margins_tried"][-1] == r["sink_margin"] for r in flight.replans)
     assert flight.sink_excess["model_ft"] > 1000.0  # the sink excess was measured over the glide
     assert flight.metrics["reached_threshold"], (flight.metrics, flight.replans)
     assert 0.0 <= flight.metrics["height_over_threshold_ft"] <= 200.0

@@ -29,3 +29,22 @@ def test_final_reference_rises_to_the_aim_height_at_the_threshold():
     for lat, raise_ft in ((38.90, 0.0), (38.925, 25.0), (38.9499, 50.0)):
         a, b = aimed.update(lat, -77.0, 500.0, 0.0, 80.0), ground.update(lat, -77.0, 500.0, 0.0, 80.0)
         assert a.alt_planned_ft - b.alt_planned_ft == pytest.approx(raise_ft, abs=0.5)
+
+
+def test_the_reserve_is_bled_with_the_tight_band_on_the_final_and_below_the_bleed_height():
+    """Above the bleed height the wide band keeps a reserve above the profile; on the final leg or
+    below it, flaps are full 30 ft above the reference."""
+    route = [Waypoint(38.80, -77.0, 4000.0, airspeed_kt=90.0), Waypoint(38.90, -77.0, 600.0),
+             Waypoint(38.95, -77.0, 0.0, course_deg=0.0)]
+    g = WaypointGuidance(route)
+    early = g.update(38.82, -77.0, 0.0, 0.0, 80.0)  # first leg, high above the threshold
+    high = g.update(38.82, -77.0, early.alt_planned_ft + 60.0, 0.0, 80.0)
+    assert high.leg == 0 and high.flap_norm == pytest.approx(0.1)  # wide band: (60 - 40) / 200
+    low = g.update(38.89, -77.0, 0.0, 0.0, 80.0)
+    assert low.leg == 0 and low.alt_planned_ft < 1000.0 - 15.0
+    low = g.update(38.89, -77.0, low.alt_planned_ft + 15.0, 0.0, 80.0)  # below 1000 ft: tight band
+    assert low.flap_norm == pytest.approx(0.5)
+    final = g.update(38.93, -77.0, 0.0, 0.0, 80.0)
+    final = g.update(38.93, -77.0, final.alt_planned_ft + 30.0, 0.0, 80.0)
+    assert final.leg == 1 and final.flap_norm == 1.0
+    assert WaypointGuidance(route, flap_full_ft=0.0).flap_command(30.0, final=True) == 0.0  # flaps off

@@ -130,3 +130,35 @@ def test_monitor_wind_replans_have_their_own_cap_and_leave_the_rest_to_energy():
     low = _check(mon, 26.0, alt_ft=4500.0, wind=off)  # 500 ft below the profile: still replans
     low = low or _check(mon, 31.0, alt_ft=4500.0, wind=off)
     assert low is not None and low.reason in ("energy", "altitude") and mon.replans == 1
+
+
+def test_wind_estimator_measures_its_sample_noise_and_detects_a_shift_in_smooth_air():
+    """Samples scattered 0.3 kt (smooth air): the assumed per-sample noise drops below the 15 kt
+    ceiling, and a 12 kt shift is detected and followed within ~20 s (the ceiling alone: ~50 s)."""
+    rng = np.random.default_rng(1)
+    est = WindEstimator()
+    for k in range(100):
+        e = est.update(float(k), *_sample(Wind(7.0, 290.0), 0.0, 90.0, *rng.normal(0.0, 0.3, 2)), 90.0, 0.0)
+    assert e.converged and e.sample_std_kt < 15.0 and est.shifts == 0
+    for k in range(100, 120):
+        e = est.update(float(k), *_sample(Wind(10.0, 200.0), 0.0, 90.0, *rng.normal(0.0, 0.3, 2)), 90.0, 0.0)
+    assert est.shifts == 1 and wind_difference_kt(e.wind(), Wind(10.0, 200.0)) < 2.0
+    slow = WindEstimator(min_sample_std_kt=15.0)  # the fixed 15 kt filter of round 3
+    for k in range(120):
+        w = Wind(7.0, 290.0) if k < 100 else Wind(10.0, 200.0)
+        s = slow.update(float(k), *_sample(w, 0.0, 90.0, *rng.normal(0.0, 0.3, 2)), 90.0, 0.0)
+    assert wind_difference_kt(s.wind(), Wind(10.0, 200.0)) > 5.0
+
+
+def test_wind_estimator_keeps_the_ceiling_and_no_shift_in_correlated_gusts():
+    """Gusts of ~5 kt correlated over ~10 s (moderate turbulence): the sample noise stays at the
+    15 kt ceiling and no shift is declared."""
+    rng = np.random.default_rng(2)
+    est = WindEstimator()
+    gust = np.zeros(2)
+    for k in range(400):
+        gust = 0.9 * gust + rng.normal(0.0, 5.0 * math.sqrt(1 - 0.81), 2)
+        e = est.update(float(k), *_sample(Wind(15.0, 250.0), (2.0 * k) % 360.0, 90.0, *gust), 90.0,
+                       (2.0 * k) % 360.0)
+    assert est.shifts == 0 and e.sample_std_kt > 10.0
+    assert wind_difference_kt(e.wind(), Wind(15.0, 250.0)) < 3.0

@@ -109,6 +109,11 @@ def summarise(flights: list[CaseFlight], config: FlyConfig, v_bg_kt: float, v_fe
         "alt_error_at_fix_ft_max_abs": _stat([abs(x) for x in dh if x is not None], np.max),
         "max_path_error_m_max": _stat([f.metrics.get("max_path_error_m") for f in flown], np.max),
         "methods": {m: sum(f.method == m for f in flights) for m in sorted({f.method for f in flights if f.method})},
+        "first_plan_sigma_a_s_mean": _stat([f.sigma_a_s for f in flights], np.mean),
+        "first_plan_sigma_a_s_median": _stat([f.sigma_a_s for f in flights], np.median),
+        "planning_time_s_median": _stat([f.planning_time_s for f in flights], np.median),
+        "first_plan_sink_margins": {f"{m:.2f}": sum(f.first_sink_margin == m for f in flights)
+                                    for m in sorted({f.first_sink_margin for f in flights if f.method})},
         **_inflight_figures(flown),
         "wind_kt": config.wind_kt, "wind_from_deg": config.wind_from_deg, "scenario": config.scenario,
         "airframe": AIRFRAME, "v_bg_kt": v_bg_kt, "v_fe_kt": v_fe_kt, "settle_s": config.settle_s,
@@ -221,7 +226,9 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
                        deadline_s=args.deadline_s, max_time_s=args.max_time_s, actual_wind=args.actual_wind,
                        wind_shift=args.wind_shift, turbulence=args.turbulence, replan=args.replan == "on",
                        sink_margin=args.sink_margin, measured_sink=args.measured_sink == "on",
-                       flaps=args.flaps == "on", thresholds=MonitorThresholds(max_replans=args.max_replans))
+                       flaps=args.flaps == "on", margin_ladder=args.margin_ladder == "on",
+                       first_plan_ladder=args.first_plan_margin == "ladder",
+                       thresholds=MonitorThresholds(max_replans=args.max_replans))
     scenario = load_scenario(config.scenario)
     inline = args.workers <= 1
     planner = Planner(scenario, airframe=planning_airframe(config), campaign=config.campaign, warm=inline)
@@ -249,7 +256,8 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
     truth += f", turbulence {config.turbulence}"
     summary.update(sampler=sampler, seed=args.seed, truth=truth, replan=config.replan,
                    sink_margin=planning_airframe(config).planning_sink_margin,
-                   measured_sink=config.measured_sink, flaps=config.flaps,
+                   measured_sink=config.measured_sink, flaps=config.flaps, margin_ladder=config.margin_ladder,
+                   first_plan_margin="ladder" if config.first_plan_ladder else "airframe",
                    actual_wind=config.actual_wind, wind_shift=config.wind_shift, turbulence=config.turbulence,
                    flights=[f.summary() for f in flights])
     return summary, flights
@@ -278,6 +286,13 @@ def main(argv: list[str] | None = None) -> int:
                    help=f"most replans per flight (default {MonitorThresholds().max_replans})")
     p.add_argument("--measured-sink", choices=("on", "off"), default="on",
                    help="replans plan with the sink excess measured in flight (default on)")
+    p.add_argument("--margin-ladder", choices=("on", "off"), default="on",
+                   help="replans try the largest sink margin first, 0.29 down to 0 (default on); off: the "
+                        "measured margin, the airframe's, 0")
+    p.add_argument("--first-plan-margin", choices=("airframe", "ladder"), default="airframe",
+                   help="sink margin of the first plan: the airframe's (default), or the largest of the replan "
+                        "ladder (0.29 ... down to the airframe's) with which a site is reachable: plan high, "
+                        "bleed with flaps")
     p.add_argument("--flaps", choices=("on", "off"), default="on",
                    help="the guidance lowers flaps when high on the profile (default on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")

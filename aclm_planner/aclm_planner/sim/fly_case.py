@@ -28,6 +28,9 @@ with the still-air polar, and the replan's planning sink margin is
 :func:`~aclm_planner.inflight.sink_excess.replan_sink_margin` of it (measured excess shrunk, +5 %
 reserve, 25 % at most). When no site is reachable with it, the replan tries again with the
 airframe's own margin, then with none: the reserve is given up before the landing is.
+With ``margin_ladder`` (default) the margins tried are
+:func:`~aclm_planner.inflight.sink_excess.replan_margin_ladder`'s instead: 0.29 first, down to 0,
+so a replan keeps the most height in hand it can reach a site with.
 With ``flaps`` the guidance lowers the flaps when the aircraft is high on the profile
 (:class:`~aclm_planner.sim.guidance.WaypointGuidance`), which is what lets a plan with margin
 arrive on profile instead of high.
@@ -41,7 +44,12 @@ from typing import Any
 from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.inflight.margin_planner import planner_with_sink_margin
 from aclm_planner.inflight.plan_monitor import MonitorThresholds, PlanMonitor
-from aclm_planner.inflight.sink_excess import SinkExcessEstimator, replan_margin_ladder, replan_sink_margin
+from aclm_planner.inflight.sink_excess import (
+    MARGIN_LADDER,
+    SinkExcessEstimator,
+    replan_margin_ladder,
+    replan_sink_margin,
+)
 from aclm_planner.inflight.wind_estimator import WindEstimator
 from aclm_planner.sim.flight_log import TOUCHDOWN_HEIGHT_FT
 from aclm_planner.sim.mission_adapter import FlownRoute, plan_to_route
@@ -76,6 +84,7 @@ class FlyConfig:
     measured_sink: bool = True  #: replans plan with the measured sink excess (module docstring)
     flaps: bool = True  #: the guidance lowers flaps above the profile
     margin_ladder: bool = True  #: replans try the largest margin of the ladder first (module docstring)
+    first_plan_ladder: bool = False  #: the first plan, too (largest ladder margin first, the airframe's last)
 
     @property
     def true_wind(self) -> SimWind:
@@ -108,12 +117,15 @@ class CaseFlight:
     monitor_worst: dict[str, float] = field(default_factory=dict)
     wind_estimate: dict[str, Any] = field(default_factory=dict)
     sink_excess: dict[str, float] = field(default_factory=dict)  #: measured vs polar energy loss, flight
+    first_sink_margin: float = float("nan")  #: planning sink margin of the first plan
+    sigma_a_s: float = float("nan")  #: the first plan's sigma_a (s)
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready record without the airspeed samples."""
         out = {k: v for k, v in self.__dict__.items() if k != "airspeed_kt"}
-        if out["planning_time_s"] != out["planning_time_s"]:
-            out["planning_time_s"] = None
+        for key in ("planning_time_s", "first_sink_margin", "sigma_a_s"):
+            if out[key] != out[key]:
+                out[key] = None
         return out
 
 
@@ -216,7 +228,7 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
             "sink_excess": {"fraction": final.fraction, "measured_ft": final.measured_ft, "model_ft": final.model_ft},
             "wind_estimate": {"speed_kt": estimate.speed_kt, "from_deg": estimate.from_deg,
                               "std_kt": estimate.std_kt, "converged": estimate.converged,
-                              "sample_std_kt": estimate.sample_std_kt}}
+                              "sample_std_kt": estimate.sample_std_kt, "shifts": estimator.shifts}}
 
 
 def planning_airframe(config: FlyConfig):
@@ -253,9 +265,20 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
     out = CaseFlight(index, lat, lon, alt, crs)
     config: FlyConfig = _PLANNER["config"]
     try:
-        res = _PLANNER["planner"].plan((lat, lon, alt, crs), Wind(config.wind_kt, config.wind_from_deg),
-                                       deadline_s=config.deadline_s)
-        out.planning_time_s = float(res.planning_time_s)
+        planner, margins = _PLANNER["planner"], [None]
+        if config.first_plan_ladder:
+            margins = [m for m in MARGIN_LADDER if m > planner.airframe.planning_sink_margin] + [None]
+        out.planning_time_s = 0.0  # every margin tried, together
+        for margin in margins:
+            chosen = planner if margin is None else planner_with_sink_margin(planner, margin)
+            res = chosen.plan((lat, lon, alt, crs), Wind(config.wind_kt, config.wind_from_deg),
+                              deadline_s=config.deadline_s)
+            out.planning_time_s += float(res.planning_time_s)
+            if res.valid:
+                break
+        out.first_sink_margin = float(chosen.airframe.planning_sink_margin)
+        if res.valid:
+            out.sigma_a_s = float(res.chosen.risk.sigma_a_s)
         if not res.valid:
             out.error = f"no plan: {res.error_code.name}: {res.message}"
             return out

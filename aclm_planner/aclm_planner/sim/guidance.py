@@ -98,10 +98,9 @@ class WaypointGuidance:
         can only steepen the glide ~8 % (v* to v_FE); full flaps at v_FE steepen it ~45 % in
         the JSBSim C182 (L/D 9.9 -> 6.8 at 95 KCAS), so a plan that arrives high - a planning
         margin against sinking air that did not come - is flown down to the profile. Flaps are
-        only ever commanded below v_FE, the commanded speeds' upper limit. The band is narrow
-        (20-120 ft) because in smooth air a plan made with sink margin m needs flaps ~m / 0.46 just
-        to follow its profile: with the replans' 29 % the old 40-240 ft band held the aircraft
-        ~170 ft above it, and that height arrived at the threshold (aclm-fly round 4).
+        only ever commanded below v_FE, the commanded speeds' upper limit. The band is wide: the
+        height it leaves above the profile is the reserve against sinking air while a replan can
+        still use it.
     final_aim_ft : float
         Height (ft) above the last waypoint the final aims to cross it at: the planned altitude
         on the final leg is raised by it in proportion to the leg flown (0 at its start). The
@@ -110,18 +109,26 @@ class WaypointGuidance:
         within seconds below 500 ft) then puts a glide that tracks it on the ground short of
         the threshold. 50 ft is the search's own crossing height (``sites.approach``).
     final_flap_from_ft, final_flap_full_ft : float
-        The flap band on the final leg (ft above its reference, which ends ``final_aim_ft`` over
-        the threshold): tighter than the band before it, because height carried past the
-        threshold is a crossing above 100 ft (aclm-fly round 3: median 105 ft after replans made
-        with 10-25 % margin, the band 40-240 ft left it in the air). Disabled with the other band.
+        The flap band on the final leg and below ``bleed_below_ft`` above the threshold (ft above
+        the reference, which ends ``final_aim_ft`` over the threshold): the reserve is bled there,
+        because height carried past the threshold is a crossing above 100 ft. In smooth air a plan
+        made with sink margin m needs flaps ~m / 0.46 just to follow its profile (full flaps
+        steepen the glide ~46 %), so with the replans' margins of up to 29 % the wide band held
+        the aircraft ~170 ft above the profile at the approach fix (aclm-fly round 4; round 3:
+        crossings at a median 105 ft). Disabled with the other band.
+    bleed_below_ft : float
+        Height above the threshold (ft) below which the final band applies: 1000 ft, where the
+        plan monitor stops replanning (``MonitorThresholds.min_height_ft``), so the reserve can no
+        longer buy a replan.
     """
 
     def __init__(self, waypoints: list[Waypoint], turn_radius_m: float = 914.4,
                  bank_limit_deg: float = 30.0, v_bg_kt: float = 80.0, v_fe_kt: float = 100.0,
                  k_alt_kt_per_ft: float = 0.08, xtk_gain_per_m: float = 1.0 / 150.0,
                  chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0,
-                 flap_from_ft: float = 20.0, flap_full_ft: float = 120.0, final_aim_ft: float = 50.0,
-                 final_flap_from_ft: float = 0.0, final_flap_full_ft: float = 30.0) -> None:
+                 flap_from_ft: float = 40.0, flap_full_ft: float = 240.0, final_aim_ft: float = 50.0,
+                 final_flap_from_ft: float = 0.0, final_flap_full_ft: float = 30.0,
+                 bleed_below_ft: float = 1000.0) -> None:
         if len(waypoints) < 2:
             raise ValueError("guidance needs at least two waypoints")
         self.wps = list(waypoints)
@@ -134,6 +141,7 @@ class WaypointGuidance:
         self.flap_from_ft, self.flap_full_ft = flap_from_ft, flap_full_ft
         self.final_aim_ft = final_aim_ft
         self.final_flap_from_ft, self.final_flap_full_ft = final_flap_from_ft, final_flap_full_ft
+        self.bleed_below_ft = bleed_below_ft
         self.k_xt = xtk_gain_per_m
         self.chi_inf = math.radians(chi_intercept_deg)
         self.tau = tau_chi_s
@@ -237,12 +245,13 @@ class WaypointGuidance:
         v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_plan)
         v_cmd = max(self.v_bg, min(self.v_fe, v_cmd))
         passed = i == len(self.legs) - 1 and to_go <= 0.0
-        flaps = self.flap_command(alt_ft - h_plan, final=i == len(self.legs) - 1)
+        bleed = i == len(self.legs) - 1 or alt_ft - self.alts[-1] < self.bleed_below_ft
+        flaps = self.flap_command(alt_ft - h_plan, final=bleed)
         return GuidanceCommand(bank, v_cmd, i, xt, to_go, h_plan, passed, flaps)
 
     def flap_command(self, above_profile_ft: float, final: bool = False) -> float:
         """Flap command 0..1 for a height ``above_profile_ft`` (ft, + above the planned profile);
-        ``final``: on the final leg (its own band)."""
+        ``final``: on the final leg or below ``bleed_below_ft`` (the final band)."""
         if self.flap_full_ft <= self.flap_from_ft:
             return 0.0
         lo, hi = (self.final_flap_from_ft, self.final_flap_full_ft) if final else (self.flap_from_ft,
