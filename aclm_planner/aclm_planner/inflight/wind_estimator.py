@@ -105,7 +105,8 @@ class WindEstimator:
                              f"got {min_sample_std_kt!r}, {sample_std_kt!r}, {spread_window!r}")
         self.r_max, self.r_min = sample_std_kt ** 2, min_sample_std_kt ** 2
         self.gust_corr_s = float(gust_corr_s)
-        self._changes: deque[float] = deque(maxlen=2 * int(spread_window))  # |dz| of both components, kt
+        self._window = 2 * int(spread_window)
+        self._changes: deque[float] = deque(maxlen=self._window)  # |dz| of both components, kt
         self._last_z: tuple[float, float] | None = None
         self.r = self.r_max
         self.shift_window_s, self.shift_factor = float(shift_window_s), float(shift_factor)
@@ -165,7 +166,7 @@ class WindEstimator:
         if self._last_z is not None:
             self._changes.extend((abs(z_e - self._last_z[0]), abs(z_n - self._last_z[1])))
         self._last_z = (z_e, z_n)
-        if len(self._changes) < max(6, self._changes.maxlen // 3):
+        if len(self._changes) < max(6, self._window // 3):
             return
         ordered = sorted(self._changes)
         spread = 1.4826 * ordered[len(ordered) // 2]
