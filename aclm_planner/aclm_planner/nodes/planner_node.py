@@ -65,7 +65,7 @@ from aclm_msgs_json.convert import m_to_ft, mps_to_kt
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.inflight.margin_planner import planner_with_sink_margin
-from aclm_planner.inflight.sink_excess import replan_margin_ladder
+from aclm_planner.inflight.sink_excess import StateSinkTracker, replan_margin_ladder
 from aclm_planner.nodes.inputs import choose_wind, planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 from aclm_planner.nodes.traffic_watch import FlownPlan, TrafficWatch
@@ -480,7 +480,9 @@ class PlannerNode(LifecycleNode):
         try:
             for k, margin in enumerate(job.sink_margins or [None]):
                 planner = self.planner if margin is None else planner_with_sink_margin(self.planner, margin)
-                result = planner.plan(inputs.state, inputs.wind, deadline_s=self.deadline_s,
+                # the margins share the deadline (a margin with no reachable site fails in ~0.05 s)
+                left_s = max(0.2, self.deadline_s - (time.monotonic() - t0)) if k else self.deadline_s
+                result = planner.plan(inputs.state, inputs.wind, deadline_s=left_s,
                                       should_cancel=job.cancel.is_set, runways=job.runways,
                                       on_provisional=on_provisional if job.runways is None else None,
                                       traffic=picture, site_prior=prior.site_label if prior is not None else None,
@@ -600,8 +602,6 @@ class PlannerNode(LifecycleNode):
         monitor = PlanMonitor(self._replan.thresholds)
         monitor.replans = job.replans
         if self._replan.measured_sink and (job.replans == 0 or self._sink is None):
-            from aclm_planner.inflight.sink_excess import StateSinkTracker
-
             self._sink = StateSinkTracker(self.planner.airframe)  # measured from this emergency's first plan on
         monitor.plan_started(time.time(), inputs.wind)
         profile = PlanProfile(result.to_message(f"{job.emergency_id}.final"), self.scenario.frame)
