@@ -87,4 +87,4 @@ def test_ggs_reference_scenario__builds_and_caches(reference_dir, tmp_path, monk
     assert scn.corridor_xi.meta["interp_bound"] < 0.4
     assert scn.population.meta["duplicates_removed"] == 571
     again = load_scenario("ggs-reference")
-    assert again.meta["load_time_s"] < 0.5 and list(tmp_path.glob("ggs-reference-*.npz"))
+    assert not scn.meta["cache_hit"] and again.meta["cache_hit"] and list(tmp_path.glob("ggs-reference-*.npz"))

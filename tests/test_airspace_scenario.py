@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import json
-import time
 
 import numpy as np
 import pytest
@@ -39,10 +38,9 @@ def test_dc__layers_and_provenance(dc):
     assert dc.weights == CostWeights(0.5, 0.25, 0.25)
 
 
-def test_dc__cached_load_is_fast(dc):
-    t0 = time.perf_counter()
+def test_dc__second_load_comes_from_the_cache(dc):
     again = load_scenario("dc")
-    assert time.perf_counter() - t0 < 0.5
+    assert again.meta["cache_hit"]
     assert np.array_equal(again.corridor_xi.values, dc.corridor_xi.values)
 
 

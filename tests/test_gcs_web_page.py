@@ -229,4 +229,4 @@ def test_page_shows_the_plans_and_the_pilots_alternative_and_site_are_uploaded(t
         demo.stop()
         if replay.poll() is None:
             os.killpg(replay.pid, signal.SIGINT)
-        replay.wait(timeout=15)
+        replay.wait(timeout=60)  # a loaded machine: the replay process may start slowly

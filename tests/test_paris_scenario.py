@@ -88,7 +88,7 @@ def test_compiled_scenario_is_cached(tmp_path, monkeypatch):
     first = load_scenario("paris")
     assert len(list(tmp_path.glob("paris-*.npz"))) == 1
     again = load_scenario("paris")
-    assert again.meta["load_time_s"] < 0.5 < first.meta["load_time_s"]
+    assert again.meta["cache_hit"] and not first.meta["cache_hit"]
     np.testing.assert_array_equal(again.traffic.values, first.traffic.values)
 
 

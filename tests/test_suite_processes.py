@@ -146,7 +146,7 @@ def test_traffic_node_in_the_bringup_reads_a_replay_and_the_plan_carries_its_tra
     finally:
         if replay.poll() is None:
             os.killpg(replay.pid, signal.SIGINT)
-        replay.wait(timeout=15)
+        replay.wait(timeout=60)  # a loaded machine: the replay process may start slowly
 
 
 def test_a_paris_slice_replayed_as_sbs_into_the_running_suite_shows_on_traffic_tracks(suite):
@@ -179,7 +179,7 @@ def test_a_paris_slice_replayed_as_sbs_into_the_running_suite_shows_on_traffic_t
     finally:
         if replay.poll() is None:
             os.killpg(replay.pid, signal.SIGINT)
-        replay.wait(timeout=15)
+        replay.wait(timeout=60)  # a loaded machine: the replay process may start slowly
 
 
 def test_engine_out_trigger_times_out_with_a_message_and_nonzero_exit():

@@ -62,10 +62,13 @@ def _compile_cached(tag: str, manifest: dict, base_dir: Path, progress: bool) ->
     path = cache_dir() / f"{tag}-{_cache_key(None, manifest, sources)}.npz"
     if path.is_file():
         try:
-            return Scenario.load(path)
+            scn = Scenario.load(path)
+            scn.meta["cache_hit"] = True
+            return scn
         except ScenarioError:
             pass  # stale or truncated: rebuild
     scn = build_scenario(manifest, base_dir, progress=progress)
+    scn.meta["cache_hit"] = False
     try:
         scn.save(path)
     except OSError:
