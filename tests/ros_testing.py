@@ -107,19 +107,28 @@ def start_bringup(namespace: str, *extra: str):
     return proc, log
 
 
-def stop_bringup(proc, timeout_s: float = 40.0) -> None:
-    """SIGINT the bring-up's process group (it stops every node), SIGKILL if it hangs."""
+def stop_process_group(proc, timeout_s: float = 20.0, sig: int | None = None) -> None:
+    """Signal a subprocess started with ``start_new_session=True`` (its whole group), SIGKILL if it
+    hangs. Default SIGTERM, not SIGINT: a test run started in the background by a non-interactive
+    shell passes SIGINT on ignored, and a Python process then never sees Ctrl-C."""
     import os
     import signal
     import subprocess
 
     if proc.poll() is None:
-        os.killpg(proc.pid, signal.SIGINT)
-        try:
-            proc.wait(timeout=timeout_s)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+        os.killpg(proc.pid, signal.SIGTERM if sig is None else sig)
+    try:
+        proc.wait(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.wait()
+
+
+def stop_bringup(proc, timeout_s: float = 40.0) -> None:
+    """SIGINT the bring-up's process group (it stops every node), SIGKILL if it hangs."""
+    import signal
+
+    stop_process_group(proc, timeout_s, signal.SIGINT)
 
 
 #: the shipped case as an aircraft_state payload body (SI, no stamp): KDCA area, 7404 ft, 7 kt @ 290

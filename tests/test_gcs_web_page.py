@@ -25,6 +25,7 @@ import time
 from pathlib import Path
 
 import pytest
+from ros_testing import stop_process_group
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 REPO = Path(__file__).resolve().parents[1]
@@ -142,9 +143,10 @@ def test_page_shows_the_plans_and_the_pilots_alternative_and_site_are_uploaded(t
         marker_d = _until(lambda: js("var m = document.querySelector('path.aircraft-marker');"
                                      "return m && m.getAttribute('d')"), 10, "the aircraft marker")
         updates = js("return window.gcs.stats.aircraftUpdates")
-        _until(lambda: js("return document.querySelector('path.aircraft-marker').getAttribute('d')") != marker_d,
+        # an update may land between reading the marker and the count: wait for a later one that moves it
+        _until(lambda: js("return window.gcs.stats.aircraftUpdates") > updates and
+               js("return document.querySelector('path.aircraft-marker').getAttribute('d')") != marker_d,
                15, "the aircraft marker to move")
-        assert js("return window.gcs.stats.aircraftUpdates") > updates
         final_id = js("return window.gcs.finalId")
         assert final_id.endswith(".final")
         assert js("return window.gcs.plans[arguments[0]].alternative !== null", final_id), "no alternative to choose"
@@ -227,6 +229,4 @@ def test_page_shows_the_plans_and_the_pilots_alternative_and_site_are_uploaded(t
         if driver is not None:
             driver.quit()
         demo.stop()
-        if replay.poll() is None:
-            os.killpg(replay.pid, signal.SIGINT)
-        replay.wait(timeout=60)  # a loaded machine: the replay process may start slowly
+        stop_process_group(replay)

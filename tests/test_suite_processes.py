@@ -19,7 +19,7 @@ import uuid
 from pathlib import Path
 
 import pytest
-from ros_testing import RosHarness, current_domain_env
+from ros_testing import RosHarness, current_domain_env, stop_process_group
 
 from aclm_msgs_json import encode, make
 from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, LATCHED_QOS, NODE_STATE_QOS, RELIABLE_QOS
@@ -144,9 +144,7 @@ def test_traffic_node_in_the_bringup_reads_a_replay_and_the_plan_carries_its_tra
         status = lambda: [s for s in h.status if s.get("emergency_id") == "eo-mp-traffic" and s["phase"] == "final"]  # noqa: E731
         assert h.spin_until(lambda: bool(status()), 10) and "; traffic: " in status()[-1]["error_msg"], status()
     finally:
-        if replay.poll() is None:
-            os.killpg(replay.pid, signal.SIGINT)
-        replay.wait(timeout=60)  # a loaded machine: the replay process may start slowly
+        stop_process_group(replay)
 
 
 def test_a_paris_slice_replayed_as_sbs_into_the_running_suite_shows_on_traffic_tracks(suite):
@@ -177,9 +175,7 @@ def test_a_paris_slice_replayed_as_sbs_into_the_running_suite_shows_on_traffic_t
         paris = [t for m in h.tracks[n_before:] for t in m["tracks"] if t["icao24"] in expected]
         assert all(t["source"] == "sbs" and 48.0 < t["lat_deg"] < 49.8 and 1.4 < t["lon_deg"] < 3.6 for t in paris)
     finally:
-        if replay.poll() is None:
-            os.killpg(replay.pid, signal.SIGINT)
-        replay.wait(timeout=60)  # a loaded machine: the replay process may start slowly
+        stop_process_group(replay)
 
 
 def test_engine_out_trigger_times_out_with_a_message_and_nonzero_exit():

@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import gzip
 import json
+import signal
 import socket
 import sys
 import threading
@@ -229,8 +230,16 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    # SIGTERM (launchers, test harnesses, systemd) stops the replay like Ctrl-C: sockets closed,
+    # the count printed. It also works where SIGINT is ignored (a job started in the background
+    # by a non-interactive shell inherits SIGINT ignored)
+    signal.signal(signal.SIGTERM, _interrupt)
     if not args.speed > 0:
         print("aclm-adsb-replay: --speed must be > 0", file=sys.stderr)
         return 2
@@ -250,7 +259,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"aclm-adsb-replay: cannot listen on 127.0.0.1:{port}: {exc}", file=sys.stderr)
             return 2
         print(f"aclm-adsb-replay: {len(events)} {args.format} events on 127.0.0.1:{server.port}", flush=True)
-        if not server.first_client.wait(args.wait_s):
+        try:
+            connected = server.first_client.wait(args.wait_s)
+        except KeyboardInterrupt:
+            server.close()
+            print("aclm-adsb-replay: stopped before a client connected", flush=True)
+            return 0
+        if not connected:
             print("aclm-adsb-replay: no client connected", file=sys.stderr)
             server.close()
             return 1

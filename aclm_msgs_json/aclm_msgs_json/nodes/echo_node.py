@@ -10,13 +10,12 @@ from __future__ import annotations
 
 import json
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from std_msgs.msg import String
 
 from aclm_msgs_json.codec import MessageError, decode
+from aclm_msgs_json.ros.node_support import run_node
 from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
 
 DEFAULT_TOPICS = ["plan", "plan/status", "sites/ranked", "handoff/status", "emergency"]
@@ -56,15 +55,9 @@ class JsonEchoNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = JsonEchoNode()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    # run_node: SIGINT/SIGTERM while the node is still being built end the process cleanly
+    # (a bare rclpy.init + constructor exited 1 when the signal came during construction)
+    run_node(JsonEchoNode, args, threads=1)
 
 
 if __name__ == "__main__":

@@ -298,6 +298,7 @@ def _sturn(p: SiteProblem, bld: _Builder, base: list[Segment], side: float) -> l
         e_hi = err(hi)
     if e_hi < 0 or math.isinf(e_hi):
         return None
+    best: float | None
     if abs(e_hi) <= ALT_MATCH_FT:
         best = hi
     else:
