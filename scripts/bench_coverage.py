@@ -191,8 +191,8 @@ side by side on the same states: in this process (one warmed planner, no Ray), o
 planner actor, and with 2 (chunks of {doc['chunk']}). Scenario `{doc['job']['scenario']}`, `{doc['job']['airframe']}`,
 {doc['job']['campaign']} campaign, 7 kt from 290, one search to its first goal (the method as published). The
 clock starts once every actor is warm and has planned one chunk off the clock; warm-up is reported apart in
-`results.json`. Machine: {doc['cpus']} cores, **shared with about six other sessions** - the load average is
-recorded before and after every measurement. Timings are inflated by that load; the plans are not (every Ray
+`results.json`. Machine: {doc['cpus']} cores, possibly shared with other sessions - the load average is
+recorded before and after every measurement; a load above the cores inflates timings, not the plans (every Ray
 table equals the in-process one in every column but planning time).
 
 {HEADER}
