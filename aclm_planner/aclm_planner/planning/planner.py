@@ -331,7 +331,6 @@ class Planner:
             # portfolio's trees (improvement only: a site without a plan costs at most 1 + rescues trees)
             queue = [("", primary)] + [("rescue", o) for o in rescues]
             n_tree, runs = 0, []
-            late_pops = self.anytime.budget_pops // (1 + len(self._portfolio))
             while queue:
                 kind, opts = queue.pop(0)
                 if kind == "rescue" and improve.search is not None:
@@ -340,7 +339,7 @@ class Planner:
                 if kind == "variant" and improve.spent(budget_end):
                     if not self.anytime.late_trees or time.perf_counter() >= budget_end:
                         break
-                    kind, cap = "late", late_pops  # a tree the shared budget never reached: one share of its own
+                    kind, cap = "late", self._tree_share_pops  # a tree the budget never reached: one share
                 run = self.search.start(problem, opts, traffic=ev.traffic)
                 runs.append(run)
                 status, reason = self._drive(run, improve, site, problem, search_deadline, budget_end,
@@ -424,6 +423,11 @@ class Planner:
                 return cand, k
         return first, 0
 
+    @property
+    def _tree_share_pops(self) -> int:
+        """One tree's share of the improvement budget: budget_pops / (1 + len(portfolio))."""
+        return self.anytime.budget_pops // (1 + len(self._portfolio))
+
     def _drive(self, run, improve, site, problem, deadline, budget_end, should_cancel,
                cap_pops: int | None = None) -> tuple[str, str]:
         """Run one search to completion, the budget or the deadline; hand every goal to ``improve``.
@@ -435,7 +439,7 @@ class Planner:
         """
         chunk, goals_left = self.search.options.chunk_pops, self.anytime.max_goals_per_run
         done_before = improve.pops
-        share = self.anytime.budget_pops // (1 + len(self._portfolio))
+        share = self._tree_share_pops
 
         def spent() -> bool:
             if cap_pops is None:
