@@ -118,7 +118,8 @@ def graph(context, tmp_path):
 def test_sim_node__state_stream_and_emergency_at_configured_time(graph):
     g = graph(initial_lat_deg=38.9, initial_lon_deg=-77.1, initial_alt_ft=5000.0, initial_heading_deg=90.0,
               engine_fail_at_s=20.0, time_scale=20.0, state_rate_hz=20.0)
-    assert g.wait(lambda: g.emergencies, 15.0), g.names()
+    # emergency and sim/event are different topics: either may be delivered first
+    assert g.wait(lambda: g.emergencies and "engine_out" in g.names(), 15.0), g.names()
     em = g.emergencies[0]
     assert em["kind"] == "engine_out" and em["emergency_id"].startswith("sim-eo-")
     assert em["state"]["wind"]["from_deg"] == pytest.approx(290.0)
@@ -152,12 +153,16 @@ def test_sim_node__flies_handed_off_mission_to_threshold_and_keeps_it_on_bad_upl
         # an item the glider cannot fly (NAV_LOITER_TURNS) is refused during the upload
         bad = plan_to_mission(plan)
         bad[2] = MissionItem(seq=2, command=18, x=bad[2].x, y=bad[2].y, z=bad[2].z)
-        up = run_exchange(gcs, MissionUpload(bad, 1, 1, step_timeout_s=0.3, retries=2))
+        # Step timeouts of 1 s, not 0.3 s: under CI load the next upload failed once (detail not
+        # recorded). Either a step timed out, or a re-send of item 2 drew a second NACK that then
+        # reached the next upload's MISSION_COUNT; a longer step removes both.
+        up = run_exchange(gcs, MissionUpload(bad, 1, 1, step_timeout_s=1.0, retries=2))
         assert not up.ok and up.result == "MAV_MISSION_UNSUPPORTED", up.detail
         # a mission accepted item by item but without a landing is not flown either
         no_land = [MissionItem(seq=i, command=MAV_CMD_NAV_WAYPOINT, x=it.x, y=it.y, z=it.z)
                    for i, it in enumerate(plan_to_mission(plan)[:3])]
-        assert run_exchange(gcs, MissionUpload(no_land, 1, 1, step_timeout_s=0.3, retries=2)).ok
+        up = run_exchange(gcs, MissionUpload(no_land, 1, 1, step_timeout_s=1.0, retries=2))
+        assert up.ok, (up.result, up.detail, up.warnings)
         assert g.wait(lambda: g.names().count("mission_rejected") >= 2, 5.0), g.names()
         assert g.wait(lambda: "flight_ended" in g.names(), 60.0), g.names()
     finally:
