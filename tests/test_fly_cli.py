@@ -37,6 +37,19 @@ def test_fly_cli__two_cases_json_reach_the_runway_inside_the_envelope(capsys):
     assert s["cross_track_at_fix_m_max"] < 150.0 and s["alt_error_at_fix_ft_max_abs"] < 300.0
     assert s["paper"]["airspeed_mean_kt"] == 91.7
     assert [f["index"] for f in s["flights"]] == [0, 1]
+    assert s["crashed"] == 0
+
+
+def test_fly_cli__first_plan_ladder_plans_with_a_ladder_margin_and_stays_under_v_fe(capsys):
+    assert main(["--cases", "1", "--wind", "7@290", "--workers", "1", "--json", "--quiet",
+                 "--first-plan-margin", "ladder"]) == 0
+    s = json.loads(capsys.readouterr().out.strip().splitlines()[0])
+    assert s["crashed"] == 0 and s["first_plan_margin"] == "ladder"
+    f = s["flights"][0]
+    assert f["first_sink_margin"] in (0.29, 0.22, 0.15, 0.1, 0.05), f
+    assert s["reached"] == 1, f
+    # the excess height is bled with flaps at the commanded top speed, v_FE - 3 kt
+    assert s["airspeed_max_kt"] <= s["v_fe_kt"], s["airspeed_max_kt"]
 
 
 def test_fly_cli__rejects_a_malformed_wind(capsys):

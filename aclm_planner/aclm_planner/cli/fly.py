@@ -20,7 +20,8 @@ in-flight replans. ``--wind`` is the wind the planner is told; ``--actual-wind``
 (default: the same), ``--wind-shift T:KT@DEG`` changes the true wind at flight time T s,
 ``--turbulence`` switches on JSBSim's MIL-F-8785C turbulence, ``--replan on`` lets the plan
 monitor replan (:mod:`aclm_planner.sim.fly_case`). ``--json`` prints one JSON object.
-Progress goes to stderr. Exit status 0 when at least one case was flown, 1 otherwise.
+Progress goes to stderr. Exit status 0 when at least one case was flown and no case raised
+(``crashed``: an exception in the planning or flying code, a bug), 1 otherwise.
 """
 from __future__ import annotations
 
@@ -101,6 +102,7 @@ def summarise(flights: list[CaseFlight], config: FlyConfig, v_bg_kt: float, v_fe
     out: dict[str, Any] = {
         "cases": len(flights), "planned": sum(bool(f.method) for f in flights), "flown": len(flown),
         "reached": sum(bool(f.metrics.get("reached_threshold")) for f in flown),
+        "crashed": sum(f.crashed for f in flights),
         "airspeed_min_kt": float(v.min()) if v.size else None, "airspeed_max_kt": float(v.max()) if v.size else None,
         "airspeed_mean_kt": float(v.mean()) if v.size else None, "airspeed_std_kt": float(v.std()) if v.size else None,
         "inside_envelope_fraction": float(inside.mean()) if v.size else None,
@@ -312,6 +314,11 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(summary, allow_nan=False, default=str))
     else:
         print(render(summary, flights))
+    if summary["crashed"]:
+        first = next(f for f in flights if f.crashed)
+        print(f"aclm-fly: {summary['crashed']} of {summary['cases']} cases raised (a bug, not an outcome); "
+              f"first, case {first.index}: {first.error[:300]}", file=sys.stderr)
+        return 1
     return 0 if summary["flown"] > 0 else 1
 
 

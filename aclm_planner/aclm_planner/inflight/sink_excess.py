@@ -34,7 +34,7 @@ from aclm_planner.glide.energy import kinetic_height_ft
 from aclm_planner.units import G0_MS2, KT_TO_FT_S, KT_TO_MS, RHO0_KG_M3, isa_density_kg_m3, wrap180
 
 __all__ = ["SinkExcess", "SinkExcessEstimator", "StateSinkTracker", "replan_sink_margin", "replan_margin_ladder",
-           "MARGIN_LADDER"]
+           "first_plan_margin_ladder", "MARGIN_LADDER"]
 
 
 @dataclass(frozen=True)
@@ -112,6 +112,17 @@ def replan_sink_margin(excess: SinkExcess, base: float, reserve: float = 0.05, c
 
 #: Planning sink margins a replan tries, largest first (fractions of the sink; the airframe limit is < 0.3).
 MARGIN_LADDER = (0.29, 0.22, 0.15, 0.10)
+
+
+def first_plan_margin_ladder(base: float, ladder: tuple[float, ...] = MARGIN_LADDER) -> list[float]:
+    """The planning sink margins a first plan tries in turn, largest first: the ``ladder`` margins
+    above the airframe's ``base``, then ``base`` itself (never less: before any sink is measured the
+    airframe's margin is the floor).
+
+    >>> first_plan_margin_ladder(0.05)
+    [0.29, 0.22, 0.15, 0.1, 0.05]
+    """
+    return [m for m in sorted(ladder, reverse=True) if m > base] + [float(base)]
 
 
 def replan_margin_ladder(excess: SinkExcess, base: float, ladder: tuple[float, ...] = MARGIN_LADDER) -> list[float]:

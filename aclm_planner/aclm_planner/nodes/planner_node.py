@@ -65,7 +65,7 @@ from aclm_msgs_json.convert import m_to_ft, mps_to_kt
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.inflight.margin_planner import planner_with_sink_margin
-from aclm_planner.inflight.sink_excess import StateSinkTracker, replan_margin_ladder
+from aclm_planner.inflight.sink_excess import StateSinkTracker, first_plan_margin_ladder, replan_margin_ladder
 from aclm_planner.nodes.inputs import choose_wind, planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 from aclm_planner.nodes.traffic_watch import FlownPlan, TrafficWatch
@@ -73,6 +73,8 @@ from aclm_planner.nodes.traffic_watch import FlownPlan, TrafficWatch
 #: Emergency ids remembered to plan each one once (a latched emergency is re-delivered to a
 #: restarted planner; DDS may duplicate it).
 SEEN_EMERGENCIES = 256
+#: ``first_plan_sink_margin``'s default (docs/benchmarks/flyable/README.md, round 5).
+FIRST_PLAN_MARGIN_DEFAULT = "airframe"
 
 
 def _provisional_id(job: "_Job") -> str:
@@ -351,6 +353,8 @@ class PlannerNode(LifecycleNode):
             self._seen.popitem(last=False)
         job = _Job(emergency_id)
         job.wind_note = wind_note
+        if self._replan.first_plan_ladder:
+            job.sink_margins = first_plan_margin_ladder(self.planner.airframe.planning_sink_margin)
         self._watch = None  # a new emergency: the old plan is no longer watched
         self._submit(job, inputs)
 
@@ -696,8 +700,10 @@ class _Watch:
 
 
 class _ReplanParameters:
-    def __init__(self, enabled: bool, thresholds: Any, measured_sink: bool = True) -> None:
+    def __init__(self, enabled: bool, thresholds: Any, measured_sink: bool = True,
+                 first_plan_ladder: bool = False) -> None:
         self.enabled, self.thresholds, self.measured_sink = enabled, thresholds, measured_sink
+        self.first_plan_ladder = first_plan_ladder
 
 
 def _declare_replan_parameters(node: Any) -> _ReplanParameters:
@@ -736,7 +742,13 @@ def _declare_replan_parameters(node: Any) -> _ReplanParameters:
     measured = d(node, "replan_measured_sink", True,
                  "Replans plan with the largest sink margin (from the sink measured since the emergency on, "
                  "up to 0.29) with which a site is reachable, not the airframe's fixed margin")
-    return _ReplanParameters(enabled, th, measured)
+    first = d(node, "first_plan_sink_margin", FIRST_PLAN_MARGIN_DEFAULT,
+              "Sink margin of an emergency's first final plan: 'airframe' (the airframe's fixed margin) or "
+              "'ladder' (the largest margin of 0.29, 0.22, 0.15, 0.10 with which a site is reachable, then the "
+              "airframe's; the guidance bleeds what the glide did not need)")
+    if first not in ("airframe", "ladder"):
+        raise ValueError(f"parameter first_plan_sink_margin must be one of ('airframe', 'ladder'), got {first!r}")
+    return _ReplanParameters(enabled, th, measured, first == "ladder")
 
 
 def _estimate_of(payload: dict | None) -> Any:

@@ -45,8 +45,8 @@ from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.inflight.margin_planner import planner_with_sink_margin
 from aclm_planner.inflight.plan_monitor import MonitorThresholds, PlanMonitor
 from aclm_planner.inflight.sink_excess import (
-    MARGIN_LADDER,
     SinkExcessEstimator,
+    first_plan_margin_ladder,
     replan_margin_ladder,
     replan_sink_margin,
 )
@@ -97,7 +97,8 @@ class FlyConfig:
 class CaseFlight:
     """One case: its state, the plan (site, method, planning time) and the flight figures.
 
-    ``error`` is non-empty when no plan was made or it could not be flown; ``metrics`` is
+    ``error`` is non-empty when no plan was made or it could not be flown (``crashed``: the code
+    raised, a bug, not an outcome of the case); ``metrics`` is
     :meth:`FlightMetrics.to_dict`; ``airspeed_kt`` the settled engine-out KCAS samples.
     """
 
@@ -107,6 +108,7 @@ class CaseFlight:
     alt_ft: float
     course_deg: float
     error: str = ""
+    crashed: bool = False
     site: str = ""
     method: str = ""
     planning_time_s: float = float("nan")
@@ -267,7 +269,7 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
     try:
         planner, margins = _PLANNER["planner"], [None]
         if config.first_plan_ladder:
-            margins = [m for m in MARGIN_LADDER if m > planner.airframe.planning_sink_margin] + [None]
+            margins = [*first_plan_margin_ladder(planner.airframe.planning_sink_margin)[:-1], None]
         out.planning_time_s = 0.0  # every margin tried, together
         for margin in margins:
             chosen = planner if margin is None else planner_with_sink_margin(planner, margin)
@@ -295,4 +297,5 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
         out.sink_excess = record["sink_excess"]
     except Exception as exc:  # noqa: BLE001 - one bad case must not end a campaign; it is reported
         out.error = f"{type(exc).__name__}: {exc}"
+        out.crashed = True
     return out
