@@ -56,7 +56,8 @@ class C182SimNode(Node):
         self.sim = Simulator(self.wind, InitState(p["lat_deg"], p["lon_deg"], p["alt_ft"], p["heading_deg"] % 360.0,
                                                   p["airspeed_kt"]),
                              engine_fail_at_s=fail_at, terrain_ft=p["terrain_ft"], turn_radius_ft=af.turn_radius_ft,
-                             bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt)
+                             bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt,
+                             best_glide_deg=af.gamma_air_deg(af.v_bg_kt))
         self.conn = open_link(p["mavlink_url"], source_system=p["system_id"], source_component=p["component_id"],
                               loopback_only=True)
         self.mavlink_port = local_port(self.conn)

@@ -148,7 +148,8 @@ def fly_route(route: FlownRoute, start: tuple[float, float, float, float], wind:
     lat, lon, alt, crs = start
     sim = Simulator(wind, InitState(lat, lon, alt, crs % 360.0, first_speed), engine_fail_at_s=0.0,
                     terrain_ft=route.threshold.alt_ft, turn_radius_ft=af.turn_radius_ft,
-                    bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt)
+                    bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt,
+                    best_glide_deg=af.gamma_air_deg(af.v_bg_kt))
     sim.fdm.set_turbulence(config.turbulence, seed=case_index + 1)
     if not config.flaps:
         sim.params["flap_full_ft"] = 0.0  # WaypointGuidance: full <= from disables the flaps

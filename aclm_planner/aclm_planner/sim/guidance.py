@@ -24,7 +24,7 @@ import bisect
 import math
 from dataclasses import dataclass
 
-from aclm_planner.units import G0_MS2, KT_TO_MS
+from aclm_planner.units import G0_MS2, KT_TO_MS, M_TO_FT
 
 __all__ = ["Waypoint", "LocalTangentPlane", "GuidanceCommand", "WaypointGuidance"]
 
@@ -125,6 +125,15 @@ class WaypointGuidance:
         Height above the threshold (ft) below which the final band applies: 1000 ft, where the
         plan monitor stops replanning (``MonitorThresholds.min_height_ft``), so the reserve can no
         longer buy a replan.
+    best_glide_deg : float
+        Air-mass glide angle (deg) at v_bg, the planning margin included (0 disables). Speed and
+        flaps then work against the higher of the planned profile and the *best-glide floor*: the
+        height from which a glide at this angle (made good over the ground at the measured
+        TAS / ground speed) still reaches ``final_aim_ft`` over the last waypoint. A plan whose
+        final lies at the shallow edge of the glide window ends at the runway's elevation; the
+        bands had bled the height above its profile before the final, and such flights touched
+        down short (``aclm-fly`` row 1, 200 cases: 3 of 200, each 0-35 ft above the profile at the
+        approach fix). Height above the profile but below the floor is kept, not bled.
     """
 
     def __init__(self, waypoints: list[Waypoint], turn_radius_m: float = 914.4,
@@ -133,7 +142,7 @@ class WaypointGuidance:
                  chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0,
                  flap_from_ft: float = 40.0, flap_full_ft: float = 240.0, final_aim_ft: float = 50.0,
                  final_flap_from_ft: float = 0.0, final_flap_full_ft: float = 30.0,
-                 bleed_below_ft: float = 1000.0) -> None:
+                 bleed_below_ft: float = 1000.0, best_glide_deg: float = 0.0) -> None:
         if len(waypoints) < 2:
             raise ValueError("guidance needs at least two waypoints")
         self.wps = list(waypoints)
@@ -148,6 +157,7 @@ class WaypointGuidance:
         self.final_aim_ft = final_aim_ft
         self.final_flap_from_ft, self.final_flap_full_ft = final_flap_from_ft, final_flap_full_ft
         self.bleed_below_ft = bleed_below_ft
+        self.tan_best_glide = math.tan(math.radians(best_glide_deg)) if best_glide_deg > 0.0 else 0.0
         self.k_xt = xtk_gain_per_m
         self.chi_inf = math.radians(chi_intercept_deg)
         self.tau = tau_chi_s
@@ -222,8 +232,9 @@ class WaypointGuidance:
         return length - along, xt
 
     def update(self, lat_deg: float, lon_deg: float, alt_ft: float, course_deg: float,
-               ground_speed_kt: float) -> GuidanceCommand:
-        """One guidance step from the current ground state."""
+               ground_speed_kt: float, tas_kt: float | None = None) -> GuidanceCommand:
+        """One guidance step from the current ground state (``tas_kt``: true airspeed, for the
+        best-glide floor; without it the floor takes the ground speed as the airspeed)."""
         e, n = self.ltp.to_local(lat_deg, lon_deg)
         to_go, xt = self.leg_position(self.leg, e, n)
         while self.leg + 1 < len(self.legs) and to_go <= self._switch_distance(self.leg):
@@ -248,12 +259,22 @@ class WaypointGuidance:
         h_plan = self.planned_alt_ft(self.flown[i] + from_mid)
         if i == len(self.legs) - 1 and length > 0.0:
             h_plan += self.final_aim_ft * min(1.0, max(0.0, 1.0 - to_go / length))
-        v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_plan)
+        h_ref = max(h_plan, self.best_glide_floor_ft(self.flown[-1] - (self.flown[i] + from_mid), ground_speed_kt,
+                                                     tas_kt))
+        v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_ref)
         v_cmd = max(self.v_bg, min(self.v_cmd_max, v_cmd))
         passed = i == len(self.legs) - 1 and to_go <= 0.0
         bleed = i == len(self.legs) - 1 or alt_ft - self.alts[-1] < self.bleed_below_ft
-        flaps = self.flap_command(alt_ft - h_plan, final=bleed)
+        flaps = self.flap_command(alt_ft - h_ref, final=bleed)
         return GuidanceCommand(bank, v_cmd, i, xt, to_go, h_plan, passed, flaps)
+
+    def best_glide_floor_ft(self, to_go_m: float, ground_speed_kt: float, tas_kt: float | None) -> float:
+        """Height (ft MSL) from which a best glide over the remaining ``to_go_m`` (m along the path)
+        crosses the last waypoint ``final_aim_ft`` above it; -inf when ``best_glide_deg`` is 0."""
+        if self.tan_best_glide <= 0.0:
+            return -math.inf
+        ratio = (tas_kt / ground_speed_kt) if tas_kt is not None and ground_speed_kt > 1.0 else 1.0
+        return self.alts[-1] + self.final_aim_ft + max(0.0, to_go_m) * M_TO_FT * self.tan_best_glide * ratio
 
     def flap_command(self, above_profile_ft: float, final: bool = False) -> float:
         """Flap command 0..1 for a height ``above_profile_ft`` (ft, + above the planned profile);

@@ -64,8 +64,9 @@ class Simulator:
         Place-based trigger (e.g. "within 2 NM of DCA"), checked every step.
     terrain_ft : float
         Flat terrain elevation, ft MSL (set it to the threshold elevation).
-    turn_radius_ft, bank_limit_deg, v_bg_kt, v_fe_kt : float
-        Guidance parameters (from the airframe file normally).
+    turn_radius_ft, bank_limit_deg, v_bg_kt, v_fe_kt, best_glide_deg : float
+        Guidance parameters (from the airframe file normally; ``best_glide_deg``: the planning
+        glide angle at v_bg, see :class:`WaypointGuidance`, 0 = no best-glide floor).
     log_dt_s : float
         Log interval, s.
     """
@@ -74,7 +75,7 @@ class Simulator:
                  engine_fail_when: Callable[[FdmState], bool] | None = None,
                  terrain_ft: float = 0.0, turn_radius_ft: float = 3000.0,
                  bank_limit_deg: float = 30.0, v_bg_kt: float = 80.0, v_fe_kt: float = 100.0,
-                 log_dt_s: float = 0.5) -> None:
+                 log_dt_s: float = 0.5, best_glide_deg: float = 0.0) -> None:
         self.wind = wind
         self.init = init_state
         self.fdm = C182Fdm(init_state.lat_deg, init_state.lon_deg, init_state.alt_ft,
@@ -87,7 +88,7 @@ class Simulator:
         self.ap = Autopilot.default()
         self.ap.pitch.theta_ff_rad = 0.0
         self.params = dict(turn_radius_m=turn_radius_ft * FT_TO_M, bank_limit_deg=bank_limit_deg,
-                           v_bg_kt=v_bg_kt, v_fe_kt=v_fe_kt)
+                           v_bg_kt=v_bg_kt, v_fe_kt=v_fe_kt, best_glide_deg=best_glide_deg)
         self.guidance: WaypointGuidance | None = None
         self.log = FlightLog()
         self.log_dt = log_dt_s
@@ -155,7 +156,7 @@ class Simulator:
         crs = math.degrees(math.atan2(ve, vn)) % 360.0
         cmd = None
         if self.guidance is not None and self.failure_time_s is not None:
-            cmd = self.guidance.update(lat, lon, alt, crs, gs_kt)
+            cmd = self.guidance.update(lat, lon, alt, crs, gs_kt, f["velocities/vtrue-kts"])
             bank, v_cmd = cmd.bank_rad, cmd.airspeed_kt
             self.passed_threshold = cmd.passed_threshold
             f.set_flaps(cmd.flap_norm if self.failure_time_s is not None else 0.0)
