@@ -90,11 +90,13 @@ class WaypointGuidance:
         Bank limit.
     v_bg_kt, v_fe_kt : float
         Airspeed limits of the altitude-tracking modulation (KCAS).
-    overspeed_margin_kt : float
-        The commanded airspeed stays this far below ``v_fe_kt`` (kt). The airspeed follows a
-        command at v_FE with an overshoot: up to 0.9 / 2.0 kt above it in ``aclm-fly`` rows 1-2
-        flown with the first-plan margin ladder, whose aircraft bleed their excess height at the
-        top speed with the flaps out (99.3-99.5 % of the time inside [v_bg, v_FE]).
+    overspeed_margin_kt, underspeed_margin_kt : float
+        The commanded airspeed stays this far inside [``v_bg_kt``, ``v_fe_kt``] (kt). The airspeed
+        follows a command at an edge with an overshoot: up to 0.9 / 2.0 kt above v_FE in
+        ``aclm-fly`` rows 1-2 flown with the first-plan margin ladder, whose aircraft bleed their
+        excess height at the top speed with the flaps out (99.3-99.5 % of the time inside
+        [v_bg, v_FE]), and down to 1.4 kt below v_bg (row 1, 200 cases). Near v_bg the polar is
+        flat: 1.5 kt above it costs under 0.1 % of the glide ratio.
     k_alt_kt_per_ft : float
         Airspeed increment per foot above the planned profile (0 disables).
     flap_from_ft, flap_full_ft : float
@@ -138,7 +140,8 @@ class WaypointGuidance:
 
     def __init__(self, waypoints: list[Waypoint], turn_radius_m: float = 914.4,
                  bank_limit_deg: float = 30.0, v_bg_kt: float = 80.0, v_fe_kt: float = 100.0,
-                 overspeed_margin_kt: float = 3.0, k_alt_kt_per_ft: float = 0.08, xtk_gain_per_m: float = 1.0 / 150.0,
+                 overspeed_margin_kt: float = 3.0, underspeed_margin_kt: float = 1.5,
+                 k_alt_kt_per_ft: float = 0.08, xtk_gain_per_m: float = 1.0 / 150.0,
                  chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0,
                  flap_from_ft: float = 40.0, flap_full_ft: float = 240.0, final_aim_ft: float = 50.0,
                  final_flap_from_ft: float = 0.0, final_flap_full_ft: float = 30.0,
@@ -151,7 +154,8 @@ class WaypointGuidance:
         self.R = turn_radius_m
         self.bank_limit = math.radians(bank_limit_deg)
         self.v_bg, self.v_fe = v_bg_kt, v_fe_kt
-        self.v_cmd_max = max(v_bg_kt, v_fe_kt - overspeed_margin_kt)
+        self.v_cmd_min = min(v_bg_kt + underspeed_margin_kt, v_fe_kt)
+        self.v_cmd_max = max(self.v_cmd_min, v_fe_kt - overspeed_margin_kt)
         self.k_alt = k_alt_kt_per_ft
         self.flap_from_ft, self.flap_full_ft = flap_from_ft, flap_full_ft
         self.final_aim_ft = final_aim_ft
@@ -262,7 +266,7 @@ class WaypointGuidance:
         h_ref = max(h_plan, self.best_glide_floor_ft(self.flown[-1] - (self.flown[i] + from_mid), ground_speed_kt,
                                                      tas_kt))
         v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_ref)
-        v_cmd = max(self.v_bg, min(self.v_cmd_max, v_cmd))
+        v_cmd = max(self.v_cmd_min, min(self.v_cmd_max, v_cmd))
         passed = i == len(self.legs) - 1 and to_go <= 0.0
         bleed = i == len(self.legs) - 1 or alt_ft - self.alts[-1] < self.bleed_below_ft
         flaps = self.flap_command(alt_ft - h_ref, final=bleed)
