@@ -48,3 +48,40 @@ def test_the_reserve_is_bled_with_the_tight_band_on_the_final_and_below_the_blee
     final = g.update(38.93, -77.0, final.alt_planned_ft + 30.0, 0.0, 80.0)
     assert final.leg == 1 and final.flap_norm == 1.0
     assert WaypointGuidance(route, flap_full_ft=0.0).flap_command(30.0, final=True) == 0.0  # flaps off
+
+
+# a shallow final: 300 ft over ~5.6 km (0.93 deg), far shallower than any glide of the C182
+SHALLOW = [Waypoint(38.90, -77.0, 300.0, airspeed_kt=90.0), Waypoint(38.95, -77.0, 0.0, course_deg=0.0)]
+
+
+def test_best_glide_floor__height_a_shallow_final_needs_is_kept_not_bled():
+    """Between the planned profile and the best-glide floor the flaps stay up and the speed goes
+    to its lowest command; above the floor the reserve is bled as before."""
+    g = WaypointGuidance(SHALLOW, best_glide_deg=5.7)
+    mid = g.update(38.925, -77.0, 0.0, 0.0, 80.0, tas_kt=80.0)
+    floor_ft = g.best_glide_floor_ft(g.flown[-1] * 0.5, 80.0, 80.0)
+    # half the final (~2.8 km) at 5.7 deg is ~920 ft, plus the 50 ft aim
+    assert floor_ft == pytest.approx(50.0 + 0.5 * g.flown[-1] / 0.3048 * 0.0998, rel=0.02)
+    kept = g.update(38.925, -77.0, mid.alt_planned_ft + 200.0, 0.0, 80.0, tas_kt=80.0)
+    assert kept.alt_planned_ft + 200.0 < floor_ft
+    assert kept.flap_norm == 0.0 and kept.airspeed_kt == pytest.approx(80.0 + 1.5)
+    bled = g.update(38.925, -77.0, floor_ft + 30.0, 0.0, 80.0, tas_kt=80.0)
+    assert bled.flap_norm == pytest.approx(1.0)  # 30 ft over the floor, on the final: the tight band is full
+    # without the floor the same 200 ft above the profile are bled at once
+    plain = WaypointGuidance(SHALLOW).update(38.925, -77.0, mid.alt_planned_ft + 200.0, 0.0, 80.0)
+    assert plain.flap_norm == 1.0
+
+
+def test_best_glide_floor__a_tailwind_lowers_it_by_the_airspeed_to_ground_speed_ratio():
+    g = WaypointGuidance(SHALLOW, best_glide_deg=5.7)
+    still, tail = g.best_glide_floor_ft(3000.0, 80.0, 80.0), g.best_glide_floor_ft(3000.0, 100.0, 80.0)
+    assert (tail - 50.0) == pytest.approx(0.8 * (still - 50.0))
+    assert WaypointGuidance(SHALLOW).best_glide_floor_ft(3000.0, 80.0, 80.0) == float("-inf")  # disabled
+
+
+@pytest.mark.parametrize("above_ft", [-2000.0, -100.0, 0.0, 100.0, 2000.0])
+def test_speed_commands_stay_inside_the_envelope_by_their_margins(above_ft):
+    g = WaypointGuidance(FINAL, v_bg_kt=80.1, v_fe_kt=100.0)
+    ref = g.update(38.925, -77.0, 0.0, 0.0, 80.0).alt_planned_ft
+    v = g.update(38.925, -77.0, ref + above_ft, 0.0, 80.0).airspeed_kt
+    assert 80.1 + 1.5 - 1e-9 <= v <= 100.0 - 3.0 + 1e-9
