@@ -64,7 +64,7 @@ def test_best_glide_floor__height_a_shallow_final_needs_is_kept_not_bled():
     assert floor_ft == pytest.approx(50.0 + 0.5 * g.flown[-1] / 0.3048 * 0.0998, rel=0.02)
     kept = g.update(38.925, -77.0, mid.alt_planned_ft + 200.0, 0.0, 80.0, tas_kt=80.0)
     assert kept.alt_planned_ft + 200.0 < floor_ft
-    assert kept.flap_norm == 0.0 and kept.airspeed_kt == pytest.approx(80.0 + 1.5)
+    assert kept.flap_norm == 0.0 and kept.airspeed_kt == pytest.approx(80.0 + 2.0)
     bled = g.update(38.925, -77.0, floor_ft + 30.0, 0.0, 80.0, tas_kt=80.0)
     assert bled.flap_norm == pytest.approx(1.0)  # 30 ft over the floor, on the final: the tight band is full
     # without the floor the same 200 ft above the profile are bled at once
@@ -84,4 +84,4 @@ def test_speed_commands_stay_inside_the_envelope_by_their_margins(above_ft):
     g = WaypointGuidance(FINAL, v_bg_kt=80.1, v_fe_kt=100.0)
     ref = g.update(38.925, -77.0, 0.0, 0.0, 80.0).alt_planned_ft
     v = g.update(38.925, -77.0, ref + above_ft, 0.0, 80.0).airspeed_kt
-    assert 80.1 + 1.5 - 1e-9 <= v <= 100.0 - 3.0 + 1e-9
+    assert 80.1 + 2.0 - 1e-9 <= v <= 100.0 - 3.0 + 1e-9

@@ -95,8 +95,9 @@ class WaypointGuidance:
         follows a command at an edge with an overshoot: up to 0.9 / 2.0 kt above v_FE in
         ``aclm-fly`` rows 1-2 flown with the first-plan margin ladder, whose aircraft bleed their
         excess height at the top speed with the flaps out (99.3-99.5 % of the time inside
-        [v_bg, v_FE]), and down to 1.4 kt below v_bg (row 1, 200 cases). Near v_bg the polar is
-        flat: 1.5 kt above it costs under 0.1 % of the glide ratio.
+        [v_bg, v_FE]), and down to 1.4 kt below v_bg (row 1, 200 cases; 2.6 kt below a command
+        1.5 kt above it while rolling into a turn). Near v_bg the polar is flat: 2 kt above it
+        costs 0.12 % of the glide ratio.
     k_alt_kt_per_ft : float
         Airspeed increment per foot above the planned profile (0 disables).
     flap_from_ft, flap_full_ft : float
@@ -128,19 +129,23 @@ class WaypointGuidance:
         plan monitor stops replanning (``MonitorThresholds.min_height_ft``), so the reserve can no
         longer buy a replan.
     best_glide_deg : float
-        Air-mass glide angle (deg) at v_bg, the planning margin included (0 disables). Speed and
-        flaps then work against the higher of the planned profile and the *best-glide floor*: the
+        Air-mass glide angle (deg) at v_bg, the planning margin included (0 disables). On the final
+        leg and below ``bleed_below_ft``, speed and flaps then work against the higher of the
+        planned profile and the *best-glide floor*: the
         height from which a glide at this angle (made good over the ground at the measured
         TAS / ground speed) still reaches ``final_aim_ft`` over the last waypoint. A plan whose
         final lies at the shallow edge of the glide window ends at the runway's elevation; the
         bands had bled the height above its profile before the final, and such flights touched
         down short (``aclm-fly`` row 1, 200 cases: 3 of 200, each 0-35 ft above the profile at the
-        approach fix). Height above the profile but below the floor is kept, not bled.
+        approach fix). Height above the profile but below the floor is kept, not bled. Higher up
+        the floor is not used: it takes the present TAS / ground speed ratio for the whole rest of
+        the path, which on a headwind leg before turns overstates it (a first version held flights
+        at the lowest speed command 130 ft above their profile, row 2).
     """
 
     def __init__(self, waypoints: list[Waypoint], turn_radius_m: float = 914.4,
                  bank_limit_deg: float = 30.0, v_bg_kt: float = 80.0, v_fe_kt: float = 100.0,
-                 overspeed_margin_kt: float = 3.0, underspeed_margin_kt: float = 1.5,
+                 overspeed_margin_kt: float = 3.0, underspeed_margin_kt: float = 2.0,
                  k_alt_kt_per_ft: float = 0.08, xtk_gain_per_m: float = 1.0 / 150.0,
                  chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0,
                  flap_from_ft: float = 40.0, flap_full_ft: float = 240.0, final_aim_ft: float = 50.0,
@@ -263,12 +268,14 @@ class WaypointGuidance:
         h_plan = self.planned_alt_ft(self.flown[i] + from_mid)
         if i == len(self.legs) - 1 and length > 0.0:
             h_plan += self.final_aim_ft * min(1.0, max(0.0, 1.0 - to_go / length))
-        h_ref = max(h_plan, self.best_glide_floor_ft(self.flown[-1] - (self.flown[i] + from_mid), ground_speed_kt,
-                                                     tas_kt))
-        v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_ref)
-        v_cmd = max(self.v_cmd_min, min(self.v_cmd_max, v_cmd))
         passed = i == len(self.legs) - 1 and to_go <= 0.0
         bleed = i == len(self.legs) - 1 or alt_ft - self.alts[-1] < self.bleed_below_ft
+        h_ref = h_plan
+        if bleed:  # the floor takes today's TAS / ground speed for the rest of the path: the final's
+            h_ref = max(h_plan, self.best_glide_floor_ft(self.flown[-1] - (self.flown[i] + from_mid),
+                                                         ground_speed_kt, tas_kt))
+        v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_ref)
+        v_cmd = max(self.v_cmd_min, min(self.v_cmd_max, v_cmd))
         flaps = self.flap_command(alt_ft - h_ref, final=bleed)
         return GuidanceCommand(bank, v_cmd, i, xt, to_go, h_plan, passed, flaps)
 
