@@ -45,3 +45,10 @@
     # Replans plan with the largest sink margin (measured since the emergency, ladder up to 0.29)
     # with which a site is reachable, as aclm-fly does; false: the airframe's fixed margin.
     replan_measured_sink: true
+    # Sink margin of an emergency's first final plan: 'airframe' (its fixed 5 %) or 'ladder' (the
+    # largest of 0.29, 0.22, 0.15, 0.10 with which a site is reachable, then the airframe's; the
+    # guidance bleeds what the glide did not need). aclm-fly (docs/benchmarks/flyable/README.md):
+    # both land all 200 cases of rows 1-2 (smooth air, wind as planned), the airframe's margin with
+    # the lower sigma_a; without replanning the ladder lands far more flights that meet another wind
+    # (round 3 -> 4: wrong wind + turbulence 17/60 -> 56/60, wind shift 45/60 -> 60/60).
+    first_plan_sink_margin: airframe
