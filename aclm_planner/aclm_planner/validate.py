@@ -181,7 +181,8 @@ def _energy_closure(segs: tuple[Segment, ...], start_airspeed_kt: float | None) 
 def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float], runway: RunwayGeometry,
                   turn_radius_ft: float, v_bg_kt: float, v_fe_kt: float, gamma_bg_deg, gamma_fe_deg,
                   scenario=None, d_final_ft: float = D_FINAL_FT, traffic: TrafficPicture | None = None,
-                  ground_speed_kt=None, start_airspeed_kt: float | None = None) -> ValidationReport:
+                  ground_speed_kt=None, start_airspeed_kt: float | None = None,
+                  gamma_ref_deg=None) -> ValidationReport:
     """Validate ``path`` against the aircraft, the runway and the prohibited airspace.
 
     Parameters
@@ -199,7 +200,14 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
         with ``traffic`` (without it the check fails: the path's clock is unknown).
     start_airspeed_kt : true airspeed at the start (kt) for the energy closure; None = the
         first segment's.
+    gamma_ref_deg : callable course_deg -> deg, the glide at v_ref (GlideModel method), or None.
+        Given, the lower edge of the glide window of a course is the shallower of the glides at
+        v_bg and at v_ref: into a headwind above ~16 kt (c182_jsbsim) the faster v_ref glides
+        shallower over the ground than v_bg (25 kt on course 290: 8.115 against 8.305 deg), and
+        every angle between the two is flown at a speed between them.
     """
+    gamma_lo_deg = gamma_bg_deg if gamma_ref_deg is None else \
+        (lambda c: np.minimum(gamma_bg_deg(c), gamma_ref_deg(c)))
     checks: list[Check] = []
     segs = path.segments
     nums = [v for s in segs for v in (s.x0_ft, s.y0_ft, s.course0_deg, s.length_ft, s.turn_deg, s.h0_ft,
@@ -259,7 +267,7 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     # steady glide: the height the final's speed change at E spends (or gives back) is not glide
     final_energy = sum(s.energy_ft for s in segs[path.approach_index:])
     gam = math.degrees(math.atan2(eh - max(lh, runway.elevation_ft) - final_energy, max(along, 1e-6)))
-    g_lo, g_hi = float(gamma_bg_deg(hdg)), float(gamma_fe_deg(hdg))
+    g_lo, g_hi = float(gamma_lo_deg(hdg)), float(gamma_fe_deg(hdg))
     ok = (xtrack <= XTRACK_TOL_FT and FIX_MIN_FT <= along <= d_final_ft + 2 * turn_radius_ft + FIX_EXTRA_FT
           and _angle_diff(ec, hdg) <= COURSE_TOL_DEG + 0.5
           and g_lo - GAMMA_TOL_DEG <= gam <= g_hi + GAMMA_TOL_DEG)
@@ -280,7 +288,7 @@ def validate_plan(path: FlightPath, *, start: tuple[float, float, float, float],
     ok = True
     if idx:
         courses = np.array([segs[i].course0_deg % 360.0 for i in idx])
-        lo_all = np.atleast_1d(np.asarray(gamma_bg_deg(courses), dtype=float))
+        lo_all = np.atleast_1d(np.asarray(gamma_lo_deg(courses), dtype=float))
         hi_all = np.atleast_1d(np.asarray(gamma_fe_deg(courses), dtype=float))
         for i, lo, hi in zip(idx, lo_all, hi_all):
             steady = _steady_gamma_deg(segs[i])

@@ -92,9 +92,16 @@ class GlideTables:
         (v_bg or v_FE): the validator accepts glide angles that close to the band (the same
         0.05 deg), and such an angle is flown at the edge speed with a height error of at most
         5 ft per NM, which the guidance absorbs. Farther outside, the extrapolated speed leaves
-        [v_bg, v_FE] so that the validator rejects the segment.
+        [v_bg, v_FE] so that the validator rejects the segment. Where gamma_ref < gamma_bg (a
+        headwind above ~16 kt for c182_jsbsim), angles from gamma_ref to gamma_bg map linearly to
+        v_ref .. v_bg.
         """
         g_bg, g_ref, g_fe = self.bg(chi), self.ref(chi), self.fe(chi)
+        if g_ref < g_bg and g_ref - GAMMA_EDGE_TOL_DEG <= gamma <= g_bg:
+            # into a strong headwind v_ref glides shallower than v_bg: between the two angles the
+            # speed runs from v_ref (shallowest) to v_bg (the validator's window starts at g_ref)
+            u = min(1.0, max(0.0, (gamma - g_ref) / (g_bg - g_ref)))
+            return float(self.v_ref_kt + (self.v_bg_kt - self.v_ref_kt) * u)
         if g_bg - GAMMA_EDGE_TOL_DEG <= gamma <= g_bg + 1e-9:
             return float(self.v_bg_kt)
         if g_fe - 1e-9 <= gamma <= g_fe + GAMMA_EDGE_TOL_DEG:

@@ -531,7 +531,8 @@ class Planner:
         report = validate_plan(path, start=(problem.x0_ft, problem.y0_ft, problem.chi0_deg, problem.h0_ft),
                                runway=runway_geometry(problem), turn_radius_ft=glide.turn_radius_ft,
                                v_bg_kt=glide.v_bg_kt, v_fe_kt=glide.v_fe_kt, gamma_bg_deg=glide.gamma_bg_deg,
-                               gamma_fe_deg=glide.gamma_fe_deg, scenario=self.scenario,
+                               gamma_fe_deg=glide.gamma_fe_deg, gamma_ref_deg=glide.gamma_ref_deg,
+                               scenario=self.scenario,
                                traffic=None if ev.traffic is None else ev.traffic.picture,
                                ground_speed_kt=glide.ground_speed_kt)
         wps = path_waypoints(path, self.scenario.frame, glide.ground_speed_kt)
