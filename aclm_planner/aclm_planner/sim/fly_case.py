@@ -268,12 +268,12 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
     out = CaseFlight(index, lat, lon, alt, crs)
     config: FlyConfig = _PLANNER["config"]
     try:
-        planner, margins = _PLANNER["planner"], [None]
-        if config.first_plan_ladder:
-            margins = [*first_plan_margin_ladder(planner.airframe.planning_sink_margin)[:-1], None]
+        planner = _PLANNER["planner"]
+        base = planner.airframe.planning_sink_margin
+        margins = first_plan_margin_ladder(base) if config.first_plan_ladder else [base]
         out.planning_time_s = 0.0  # every margin tried, together
         for margin in margins:
-            chosen = planner if margin is None else planner_with_sink_margin(planner, margin)
+            chosen = planner_with_sink_margin(planner, margin)  # the planner itself at its own margin
             res = chosen.plan((lat, lon, alt, crs), Wind(config.wind_kt, config.wind_from_deg),
                               deadline_s=config.deadline_s)
             out.planning_time_s += float(res.planning_time_s)
