@@ -153,3 +153,20 @@ def planner_harness(**params) -> RosHarness:
     h.add(h.node)
     assert h.spin_until(lambda: any(s["phase"] == "ready" for s in h.status), 60), h.status
     return h
+
+
+def engine_out_with_final_plan(h: RosHarness, emergency_id: str, state: dict | None = None, timeout_s: float = 30.0):
+    """Publish an engine-out ``emergency`` from ``state`` (default :data:`SHIPPED_STATE`) to the
+    harness's planner_node, wait for its final plan, and return an ``aircraft/state`` publisher
+    the node listens to (for the flight that follows)."""
+    from aclm_msgs_json import encode, make
+    from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, STATE_QOS
+
+    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
+    states = h.publisher("aircraft/state", STATE_QOS)
+    assert h.spin_until(lambda: pub.get_subscription_count() > 0 and states.get_subscription_count() > 0, 10)
+    pub.publish(encode(make("emergency", stamp_s=time.time(), emergency_id=emergency_id, kind="engine_out",
+                            state=dict(stamp_s=time.time(), **(state or SHIPPED_STATE)))))
+    assert h.spin_until(lambda: any(p["emergency_id"] == emergency_id and not p["provisional"] for p in h.plans),
+                        timeout_s), [s["error_msg"] for s in h.status][-5:]
+    return states

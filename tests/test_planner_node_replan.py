@@ -7,10 +7,9 @@ import re
 import time
 
 import pytest
-from ros_testing import SHIPPED_STATE, planner_harness
+from ros_testing import SHIPPED_STATE, engine_out_with_final_plan, planner_harness
 
 from aclm_msgs_json import encode, make
-from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, STATE_QOS
 
 pytestmark = pytest.mark.ros
 
@@ -27,12 +26,7 @@ def harness():
 
 def test_a_state_below_the_planned_profile_is_replanned_from_with_its_reason(harness):
     h = harness
-    pub = h.publisher("emergency", EMERGENCY_PUB_QOS)
-    states = h.publisher("aircraft/state", STATE_QOS)
-    assert h.spin_until(lambda: pub.get_subscription_count() > 0 and states.get_subscription_count() > 0, 10)
-    pub.publish(encode(make("emergency", stamp_s=time.time(), emergency_id="eo-replan", kind="engine_out",
-                            state=dict(stamp_s=time.time(), **STATE))))
-    assert h.spin_until(lambda: any(p["emergency_id"] == "eo-replan" and not p["provisional"] for p in h.plans), 30)
+    states = engine_out_with_final_plan(h, "eo-replan")
     low = dict(STATE, alt_msl_m=STATE["alt_msl_m"] - 100.0)  # 330 ft below the plan at its start
     t_end = time.monotonic() + 3.0
     while time.monotonic() < t_end and not any(s.get("emergency_id") == "eo-replan.replan.1" for s in h.status):

@@ -45,6 +45,12 @@
     # Replans plan with the largest sink margin (measured since the emergency, ladder up to 0.29)
     # with which a site is reachable, as aclm-fly does; false: the airframe's fixed margin.
     replan_measured_sink: true
+    # In rough air (spread of the energy-height rate over the last 60 s of aircraft/state above
+    # rough_air_fps) the sink-margin ladders (replans; the first plan with first_plan_sink_margin
+    # ladder) start at 0.45 instead of 0.29: moderate turbulence cost JSBSim glides a median +16 %
+    # and up to +55 % of the polar's sink (docs/benchmarks/flyable/README.md, round 6).
+    rough_air_margin_ladder: true
+    rough_air_fps: 8.0
     # Sink margin of an emergency's first final plan: 'airframe' (its fixed 5 %) or 'ladder' (the
     # largest of 0.29, 0.22, 0.15, 0.10 with which a site is reachable, then the airframe's; the
     # guidance bleeds what the glide did not need). aclm-fly (docs/benchmarks/flyable/README.md):

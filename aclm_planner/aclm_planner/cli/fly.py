@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from aclm_planner.glide.aircraft import MAX_PLANNING_SINK_MARGIN
 from aclm_planner.inflight.plan_monitor import MonitorThresholds
 from aclm_planner.sim.fly_case import AIRFRAME, CaseFlight, FlyConfig, init_planner, plan_and_fly, planning_airframe
 from aclm_planner.units import FT_TO_M
@@ -117,6 +118,8 @@ def summarise(flights: list[CaseFlight], config: FlyConfig, v_bg_kt: float, v_fe
         "first_plan_sink_margins": {f"{m:.2f}": sum(f.first_sink_margin == m for f in flights)
                                     for m in sorted({f.first_sink_margin for f in flights if f.method})},
         **_inflight_figures(flown),
+        "gust_spread_fps_median": _stat([f.gusts.get("spread_fps_median") for f in flown], np.median),
+        "rough_air_replans": sum(bool(r.get("rough_air")) for f in flown for r in f.replans),
         "wind_kt": config.wind_kt, "wind_from_deg": config.wind_from_deg, "scenario": config.scenario,
         "airframe": AIRFRAME, "v_bg_kt": v_bg_kt, "v_fe_kt": v_fe_kt, "settle_s": config.settle_s,
         "deadline_s": config.deadline_s, "airspeed": "KCAS",
@@ -230,6 +233,7 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
                        sink_margin=args.sink_margin, measured_sink=args.measured_sink == "on",
                        flaps=args.flaps == "on", margin_ladder=args.margin_ladder == "on",
                        first_plan_ladder=args.first_plan_margin == "ladder",
+                       rough_air_ladder=args.rough_air_ladder == "on",
                        thresholds=MonitorThresholds(max_replans=args.max_replans))
     scenario = load_scenario(config.scenario)
     inline = args.workers <= 1
@@ -260,7 +264,8 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
                    sink_margin=planning_airframe(config).planning_sink_margin,
                    measured_sink=config.measured_sink, flaps=config.flaps, margin_ladder=config.margin_ladder,
                    first_plan_margin="ladder" if config.first_plan_ladder else "airframe",
-                   actual_wind=config.actual_wind, wind_shift=config.wind_shift, turbulence=config.turbulence,
+                   rough_air_ladder=config.rough_air_ladder, actual_wind=config.actual_wind,
+                   wind_shift=config.wind_shift, turbulence=config.turbulence,
                    flights=[f.summary() for f in flights])
     return summary, flights
 
@@ -295,6 +300,9 @@ def main(argv: list[str] | None = None) -> int:
                    help="sink margin of the first plan: the airframe's (default), or the largest of the replan "
                         "ladder (0.29 ... down to the airframe's) with which a site is reachable: plan high, "
                         "bleed with flaps")
+    p.add_argument("--rough-air-ladder", choices=("on", "off"), default="on",
+                   help="with --margin-ladder: in rough air (the energy-rate spread of GustMeter) replans try "
+                        "0.45 first (default on)")
     p.add_argument("--flaps", choices=("on", "off"), default="on",
                    help="the guidance lowers flaps when high on the profile (default on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")
@@ -304,8 +312,8 @@ def main(argv: list[str] | None = None) -> int:
         p.error(f"--max-replans must be >= 0, got {args.max_replans}")
     if args.cases < 1 or args.seed < 0 or args.workers < 1 or not args.deadline_s > 0:
         p.error("--cases and --workers must be >= 1, --seed >= 0, --deadline-s > 0")
-    if args.sink_margin is not None and not 0.0 <= args.sink_margin < 0.3:
-        p.error(f"--sink-margin must be in [0, 0.3), got {args.sink_margin}")
+    if args.sink_margin is not None and not 0.0 <= args.sink_margin < MAX_PLANNING_SINK_MARGIN:
+        p.error(f"--sink-margin must be in [0, {MAX_PLANNING_SINK_MARGIN:g}), got {args.sink_margin}")
     from aclm_planner.sites.runways import SiteDataWarning
 
     warnings.simplefilter("ignore", SiteDataWarning)

@@ -30,7 +30,8 @@ key                               required  meaning
                                             planning (default 0): plans then assume a glide
                                             that much steeper than the model, so a guidance
                                             that can only bleed energy (fly faster, up to
-                                            v_FE) arrives on profile instead of short
+                                            v_FE) arrives on profile instead of short;
+                                            below MAX_PLANNING_SINK_MARGIN (0.5)
 ``glide_points``                  no        measured straight glides that replace the parabolic
                                             polar: list of ``{airspeed_kt, gamma_air_deg}``
                                             (air-referenced, positive down), at least 2,
@@ -57,7 +58,14 @@ import yaml
 from aclm_msgs_json.error_codes import AclmError
 from aclm_planner.units import FT_TO_M, G0_MS2, KT_TO_MS, isa_density_kg_m3
 
-__all__ = ["Airframe", "AirframeError", "load_airframe", "available_airframes", "AIRFRAME_DIR"]
+__all__ = ["Airframe", "AirframeError", "load_airframe", "available_airframes", "AIRFRAME_DIR",
+           "MAX_PLANNING_SINK_MARGIN"]
+
+#: Planning sink margins are below this (a fraction of the sink). Half as much sink again is what
+#: a glide in JSBSim's moderate turbulence has cost at its worst (docs/benchmarks/flyable/README.md:
+#: measured excess up to +55 % over a flight), and full flaps at 95 KCAS steepen the C182's glide by
+#: about as much, so a plan made with it can still be flown down in smooth air.
+MAX_PLANNING_SINK_MARGIN = 0.5
 
 AIRFRAME_DIR = Path(__file__).resolve().parents[1] / "data" / "airframes"
 
@@ -105,9 +113,10 @@ class Airframe:
         if not self.v_bg_kt <= self.v_ref_kt <= self.v_fe_kt:
             raise AirframeError(f"airframe {self.name!r}: need v_bg <= v_ref <= v_FE, got "
                                 f"{self.v_bg_kt}/{self.v_ref_kt}/{self.v_fe_kt} kt")
-        if not (math.isfinite(self.planning_sink_margin) and 0.0 <= self.planning_sink_margin < 0.3):
+        if not (math.isfinite(self.planning_sink_margin)
+                and 0.0 <= self.planning_sink_margin < MAX_PLANNING_SINK_MARGIN):
             raise AirframeError(f"airframe {self.name!r}: planning_sink_margin {self.planning_sink_margin} "
-                                "not in [0, 0.3)")
+                                f"not in [0, {MAX_PLANNING_SINK_MARGIN:g})")
         if not 0 < self.bank_limit_deg < 80:
             raise AirframeError(f"airframe {self.name!r}: bank_limit_deg {self.bank_limit_deg} not in (0, 80)")
         if self.max_wind_kt is not None and not 0 <= self.max_wind_kt < self.v_bg_kt:

@@ -22,7 +22,7 @@ def planner_with_sink_margin(planner: Any, margin: float) -> Any:
     """``planner`` itself if it plans with ``margin`` (fraction of the sink) already, else the cached
     planner like it whose airframe's ``planning_sink_margin`` is ``margin``.
 
-    Raises the airframe's ``AirframeError`` for a margin outside [0, 0.3).
+    Raises the airframe's ``AirframeError`` for a margin outside [0, MAX_PLANNING_SINK_MARGIN).
     """
     from aclm_planner.planning.planner import Planner
 

@@ -34,7 +34,7 @@ from aclm_planner.glide.energy import kinetic_height_ft
 from aclm_planner.units import G0_MS2, KT_TO_FT_S, KT_TO_MS, RHO0_KG_M3, isa_density_kg_m3, wrap180
 
 __all__ = ["SinkExcess", "SinkExcessEstimator", "StateSinkTracker", "replan_sink_margin", "replan_margin_ladder",
-           "first_plan_margin_ladder", "MARGIN_LADDER"]
+           "first_plan_margin_ladder", "MARGIN_LADDER", "ROUGH_AIR_MARGIN_LADDER", "margin_ladder_for"]
 
 
 @dataclass(frozen=True)
@@ -110,8 +110,43 @@ def replan_sink_margin(excess: SinkExcess, base: float, reserve: float = 0.05, c
     return float(min(cap, math.ceil(round(margin * 100.0, 6)) / 100.0))
 
 
-#: Planning sink margins a replan tries, largest first (fractions of the sink; the airframe limit is < 0.3).
+#: Planning sink margins a replan tries, largest first (fractions of the sink).
 MARGIN_LADDER = (0.29, 0.22, 0.15, 0.10)
+
+#: The ladder of a replan in rough air (:class:`~aclm_planner.inflight.gust_meter.GustMeter`): in
+#: JSBSim's moderate turbulence a whole glide lost +16 % more height than the polar (median; p90
+#: +32 %, the worst flights +40-55 %), so the first margin tried is near the airframe's limit
+#: (:data:`~aclm_planner.glide.aircraft.MAX_PLANNING_SINK_MARGIN`).
+ROUGH_AIR_MARGIN_LADDER = (0.45, 0.37, 0.29, 0.22, 0.15, 0.10)
+
+
+def margin_ladder_for(rough: bool, height_above_threshold_ft: float = math.inf,
+                      full_from_ft: float = 5000.0, smooth_below_ft: float = 2000.0) -> tuple[float, ...]:
+    """The ladder a plan starts from: :data:`MARGIN_LADDER` in smooth air; in rough air
+    :data:`ROUGH_AIR_MARGIN_LADDER` from ``full_from_ft`` above the threshold up, and below it a top
+    rung falling linearly to the smooth ladder's at ``smooth_below_ft``.
+
+    Why it falls: a plan made with more margin than the air takes arrives high, and close to the
+    field there is no path left to lose it on; a replan from 1500 ft too high over the fix finds
+    no site (the fix is behind it) and the flaps alone cross the threshold hundreds of feet up
+    (aclm-fly row 3 with 0.45 at every height: 40 % of crossings in 0-100 ft, up to 787 ft; README,
+    round 6).
+
+    >>> margin_ladder_for(False)
+    (0.29, 0.22, 0.15, 0.1)
+    >>> margin_ladder_for(True, 6000.0)
+    (0.45, 0.37, 0.29, 0.22, 0.15, 0.1)
+    >>> margin_ladder_for(True, 3500.0)
+    (0.37, 0.29, 0.22, 0.15, 0.1)
+    >>> margin_ladder_for(True, 1200.0) == MARGIN_LADDER
+    True
+    """
+    if not rough:
+        return MARGIN_LADDER
+    top_rough, top_smooth = max(ROUGH_AIR_MARGIN_LADDER), max(MARGIN_LADDER)
+    frac = min(1.0, max(0.0, (height_above_threshold_ft - smooth_below_ft) / (full_from_ft - smooth_below_ft)))
+    top = round(top_smooth + (top_rough - top_smooth) * frac, 2)
+    return (top, *(m for m in ROUGH_AIR_MARGIN_LADDER if m < top - 1e-9)) if top > top_smooth else MARGIN_LADDER
 
 
 def first_plan_margin_ladder(base: float, ladder: tuple[float, ...] = MARGIN_LADDER) -> list[float]:

@@ -45,8 +45,10 @@ Thin adapter around :class:`aclm_planner.planning.planner.Planner` (the algorith
   :class:`~aclm_planner.inflight.sink_excess.StateSinkTracker` from the emergency on, and a replan
   plans with the largest sink margin of
   :func:`~aclm_planner.inflight.sink_excess.replan_margin_ladder` with which a site is reachable
-  (as ``aclm-fly`` does); without it, with the airframe's fixed margin. The final status of a
-  replan names the margin it was planned with.
+  (as ``aclm-fly`` does); without it, with the airframe's fixed margin. In rough air (a
+  :class:`~aclm_planner.inflight.gust_meter.GustMeter` on the same stream, threshold
+  ``rough_air_fps``) that ladder starts at 0.45 (``rough_air_margin_ladder``). The final
+  status of a replan names the margin it was planned with.
 """
 from __future__ import annotations
 
@@ -64,8 +66,14 @@ from aclm_msgs_json.choice import site_plan_id
 from aclm_msgs_json.convert import m_to_ft, mps_to_kt
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_planner.inflight.gust_meter import ROUGH_AIR_FPS, GustMeter
 from aclm_planner.inflight.margin_planner import planner_with_sink_margin
-from aclm_planner.inflight.sink_excess import StateSinkTracker, first_plan_margin_ladder, replan_margin_ladder
+from aclm_planner.inflight.sink_excess import (
+    StateSinkTracker,
+    first_plan_margin_ladder,
+    margin_ladder_for,
+    replan_margin_ladder,
+)
 from aclm_planner.nodes.inputs import choose_wind, planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 from aclm_planner.nodes.traffic_watch import FlownPlan, TrafficWatch
@@ -177,6 +185,8 @@ class PlannerNode(LifecycleNode):
         self._wind_estimate: dict | None = None  # newest wind/estimate payload
         self._watch: _Watch | None = None  # the published final plan being monitored (replan_enabled)
         self._sink: Any = None  # StateSinkTracker of the emergency being watched (replan_measured_sink)
+        # roughness of the air, fed by every state (also before an emergency: the first plan's ladder)
+        self._gusts = GustMeter(rough_fps=self._replan.rough_air_fps) if self._replan.rough_air_ladder else None
         self.create_subscription(String, "wind/estimate", self._on_wind_estimate, LATCHED_QOS)
         self._publish_status(PlanPhase.UNCONFIGURED, PlanErrorCode.NOT_READY, "node created, not configured")
         self._worker = threading.Thread(target=self._work, daemon=True, name="planner-worker")
@@ -265,6 +275,9 @@ class PlannerNode(LifecycleNode):
         payload = self._states.accept(msg)
         if payload is not None and self._stream_warning:
             self._clear_stream_warning()
+        if payload is not None and self._gusts is not None:
+            self._gusts.update(float(payload["stamp_s"]), m_to_ft(float(payload["alt_msl_m"])),
+                               mps_to_kt(float(payload["airspeed_mps"])))
         if payload is not None and self._watch is not None:
             if self._sink is not None:
                 self._sink.update(float(payload["stamp_s"]), m_to_ft(float(payload["alt_msl_m"])),
@@ -354,7 +367,11 @@ class PlannerNode(LifecycleNode):
         job = _Job(emergency_id)
         job.wind_note = wind_note
         if self._replan.first_plan_ladder:
-            job.sink_margins = first_plan_margin_ladder(self.planner.airframe.planning_sink_margin)
+            rough = self._rough_air()
+            job.sink_margins = first_plan_margin_ladder(self.planner.airframe.planning_sink_margin,
+                                                        margin_ladder_for(rough is not None))
+            if rough:
+                job.wind_note += f"; rough air (energy-rate spread {rough.spread_fps:.1f} ft/s)"
         self._watch = None  # a new emergency: the old plan is no longer watched
         self._submit(job, inputs)
 
@@ -631,6 +648,11 @@ class PlannerNode(LifecycleNode):
         profile = PlanProfile(result.to_message(f"{job.emergency_id}.final"), self.scenario.frame)
         self._watch = _Watch(job.root_id, result.site.label, profile, monitor)
 
+    def _rough_air(self) -> Any:
+        """The GustMeter's reading when it says the air is rough (rough_air_margin_ladder), else None."""
+        reading = self._gusts.reading() if self._gusts is not None else None
+        return reading if reading is not None and reading.rough else None
+
     def _monitor_state(self, state: dict) -> None:
         """Compare one state with the watched plan; a deviation past its threshold starts a replan."""
         watch = self._watch
@@ -661,9 +683,14 @@ class PlannerNode(LifecycleNode):
                                                                     watch.site, watch.root_id, n)
         if self._replan.measured_sink and self._sink is not None:
             excess = self._sink.estimate()
-            job.sink_margins = replan_margin_ladder(excess, self.planner.airframe.planning_sink_margin)
+            rough = self._rough_air()
+            job.sink_margins = replan_margin_ladder(excess, self.planner.airframe.planning_sink_margin,
+                                                    margin_ladder_for(rough is not None,
+                                                                      alt_ft - watch.profile.threshold_ft))
             job.wind_note += f"; sink excess {excess.fraction:+.2f} measured" if excess.ready else \
                 "; sink excess not measured yet"
+            if rough:
+                job.wind_note += f"; rough air (energy-rate spread {rough.spread_fps:.1f} ft/s)"
         with self._wake:
             if self._job is not None:  # an emergency is being planned: it wins, no replan now
                 return
@@ -701,9 +728,11 @@ class _Watch:
 
 class _ReplanParameters:
     def __init__(self, enabled: bool, thresholds: Any, measured_sink: bool = True,
-                 first_plan_ladder: bool = False) -> None:
+                 first_plan_ladder: bool = False, rough_air_ladder: bool = True,
+                 rough_air_fps: float = ROUGH_AIR_FPS) -> None:
         self.enabled, self.thresholds, self.measured_sink = enabled, thresholds, measured_sink
         self.first_plan_ladder = first_plan_ladder
+        self.rough_air_ladder, self.rough_air_fps = rough_air_ladder, rough_air_fps
 
 
 def _declare_replan_parameters(node: Any) -> _ReplanParameters:
@@ -748,7 +777,15 @@ def _declare_replan_parameters(node: Any) -> _ReplanParameters:
               "airframe's; the guidance bleeds what the glide did not need)")
     if first not in ("airframe", "ladder"):
         raise ValueError(f"parameter first_plan_sink_margin must be one of ('airframe', 'ladder'), got {first!r}")
-    return _ReplanParameters(enabled, th, measured, first == "ladder")
+    rough = d(node, "rough_air_margin_ladder", True,
+              "In rough air the sink-margin ladders (a replan's with replan_measured_sink, the first plan's with "
+              "first_plan_sink_margin = ladder) start at 0.45 (0.45, 0.37, 0.29, ...): moderate turbulence cost "
+              "JSBSim glides up to +55 % of the polar's sink")
+    rough_fps = d(node, "rough_air_fps", ROUGH_AIR_FPS,
+                  "The air is rough above this spread of the energy-height rate over the last 60 s of "
+                  "aircraft/state, ft/s (smooth air <= 5.3, moderate turbulence >= 17 on the JSBSim C182)",
+                  min_value=0.1, max_value=100.0)
+    return _ReplanParameters(enabled, th, measured, first == "ladder", rough, rough_fps)
 
 
 def _estimate_of(payload: dict | None) -> Any:

@@ -30,7 +30,10 @@ reserve, 25 % at most). When no site is reachable with it, the replan tries agai
 airframe's own margin, then with none: the reserve is given up before the landing is.
 With ``margin_ladder`` (default) the margins tried are
 :func:`~aclm_planner.inflight.sink_excess.replan_margin_ladder`'s instead: 0.29 first, down to 0,
-so a replan keeps the most height in hand it can reach a site with.
+so a replan keeps the most height in hand it can reach a site with; with ``rough_air_ladder``
+(default) up to 0.45 first when a :class:`~aclm_planner.inflight.gust_meter.GustMeter` says the
+air is rough (turbulence costs a glide more height than smooth air's errors do; less close to the
+field: :func:`~aclm_planner.inflight.sink_excess.margin_ladder_for`).
 With ``flaps`` the guidance lowers the flaps when the aircraft is high on the profile
 (:class:`~aclm_planner.sim.guidance.WaypointGuidance`), which is what lets a plan with margin
 arrive on profile instead of high.
@@ -41,12 +44,16 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from aclm_planner.glide.aircraft import load_airframe
+from aclm_planner.inflight.gust_meter import GustMeter
 from aclm_planner.inflight.margin_planner import planner_with_sink_margin
 from aclm_planner.inflight.plan_monitor import MonitorThresholds, PlanMonitor
 from aclm_planner.inflight.sink_excess import (
     SinkExcessEstimator,
     first_plan_margin_ladder,
+    margin_ladder_for,
     replan_margin_ladder,
     replan_sink_margin,
 )
@@ -85,6 +92,7 @@ class FlyConfig:
     flaps: bool = True  #: the guidance lowers flaps above the profile
     margin_ladder: bool = True  #: replans try the largest margin of the ladder first (module docstring)
     first_plan_ladder: bool = False  #: the first plan, too (largest ladder margin first, the airframe's last)
+    rough_air_ladder: bool = True  #: in rough air (GustMeter) replans start higher (margin_ladder_for)
 
     @property
     def true_wind(self) -> SimWind:
@@ -119,6 +127,7 @@ class CaseFlight:
     monitor_worst: dict[str, float] = field(default_factory=dict)
     wind_estimate: dict[str, Any] = field(default_factory=dict)
     sink_excess: dict[str, float] = field(default_factory=dict)  #: measured vs polar energy loss, flight
+    gusts: dict[str, Any] = field(default_factory=dict)  #: energy-rate spread (GustMeter) over the flight
     first_sink_margin: float = float("nan")  #: planning sink margin of the first plan
     sigma_a_s: float = float("nan")  #: the first plan's sigma_a (s)
 
@@ -172,6 +181,7 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
 
     estimator, monitor = WindEstimator(), PlanMonitor(config.thresholds)
     sink = SinkExcessEstimator(load_airframe(AIRFRAME))
+    gusts, spreads = GustMeter(), []
     planned = Wind(config.wind_kt, config.wind_from_deg)
     monitor.plan_started(0.0, planned)
     threshold_ft = route.threshold.alt_ft
@@ -187,6 +197,9 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
         estimate = estimator.update(st.t_s, st.ground_speed_kt, st.course_deg, st.tas_kt, st.heading_deg)
         excess = sink.update(st.t_s, st.alt_ft, st.tas_kt, st.cas_kt, st.roll_deg,
                              flaps_up=cmd is None or cmd.flap_norm == 0.0)
+        gust = gusts.update(st.t_s, st.alt_ft, st.tas_kt)
+        if gust.ready:
+            spreads.append(gust.spread_fps)
         if cmd is None:
             continue
         leg_speed = sim.guidance.speeds[min(cmd.leg + 1, len(sim.guidance.speeds) - 1)]
@@ -199,7 +212,8 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
         t0 = time.perf_counter()
         base = planner.airframe.planning_sink_margin
         if config.margin_ladder and config.measured_sink:
-            margins = replan_margin_ladder(excess, base)
+            rough = config.rough_air_ladder and gust.rough
+            margins = replan_margin_ladder(excess, base, margin_ladder_for(rough, st.alt_ft - threshold_ft))
         else:
             margins = [replan_sink_margin(excess, base)] if config.measured_sink else []
             margins += [m for m in (base, 0.0) if not margins or m < margins[-1]]
@@ -214,7 +228,8 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
                  "wind": f"{wind.speed_kt:.1f}@{wind.from_deg:.0f}", "wind_source":
                  "estimate" if estimate.converged else "planned", "ok": bool(res.valid),
                  "sink_excess": round(excess.fraction, 3), "sink_excess_shrunk": round(excess.shrunk, 3),
-                 "sink_margin": margin, "margins_tried": margins[:margins.index(margin) + 1]}
+                 "sink_margin": margin, "margins_tried": margins[:margins.index(margin) + 1],
+                 "gust_spread_fps": round(gust.spread_fps, 2), "rough_air": gust.rough}
         monitor.plan_started(st.t_s, wind, replan=True, reason=dev.reason)  # counted even if it failed: no replan storm
         if res.valid:
             new_route = plan_to_route(res.to_message(f"replan-{len(replans)}"))
@@ -228,6 +243,8 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
         replans.append(entry)
     final = sink.estimate()
     return {"route": route, "replans": replans, "monitor_worst": dict(monitor.worst),
+            "gusts": {"spread_fps_median": float(np.median(spreads)) if spreads else None,
+                      "spread_fps_max": max(spreads, default=None), "readings": len(spreads)},
             "sink_excess": {"fraction": final.fraction, "measured_ft": final.measured_ft, "model_ft": final.model_ft},
             "wind_estimate": {"speed_kt": estimate.speed_kt, "from_deg": estimate.from_deg,
                               "std_kt": estimate.std_kt, "converged": estimate.converged,
@@ -295,7 +312,7 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
                                                          _PLANNER["planner"], index, res.site.label)
         out.replans, out.monitor_worst, out.wind_estimate = (record["replans"], record["monitor_worst"],
                                                              record["wind_estimate"])
-        out.sink_excess = record["sink_excess"]
+        out.sink_excess, out.gusts = record["sink_excess"], record["gusts"]
     except Exception as exc:  # noqa: BLE001 - one bad case must not end a campaign; it is reported
         out.error = f"{type(exc).__name__}: {exc}"
         out.crashed = True
