@@ -98,7 +98,7 @@ def test_every_rough_air_margin_is_one_the_airframe_accepts_and_the_limit_is_ref
 
 
 def test_the_rough_air_ladder_tops_out_high_above_the_field_and_falls_to_the_smooth_one_near_it():
-    heights = [800.0, 2000.0, 2600.0, 3500.0, 4400.0, 5000.0, 9000.0]
+    heights = [800.0, 3000.0, 3600.0, 4500.0, 5400.0, 6000.0, 9000.0]
     tops = [margin_ladder_for(True, h)[0] for h in heights]
     assert tops[0] == tops[1] == max(MARGIN_LADDER) and tops[-2] == tops[-1] == max(ROUGH_AIR_MARGIN_LADDER)
     assert tops == sorted(tops)  # more height above the threshold, more margin first

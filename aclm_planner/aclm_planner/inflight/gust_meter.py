@@ -8,10 +8,11 @@ model of the aircraft. Flaps count too: lowering them moves the mean sink once, 
 absolute deviation does not see.
 
 Measured on the JSBSim C182 at 1 s samples, 60 s window (docs/benchmarks/flyable/README.md,
-round 6): in smooth air (guidance and a wind shift alone) the median spread over a flight is
-0.7-1.5 ft/s and the largest 5.3; in JSBSim's moderate turbulence, where the vertical gust alone
-has a 1-sigma of ~10 ft/s, the medians are 18-27 ft/s and light turbulence is not far below; the
-default ``rough_fps`` (8 ft/s) sits between them.
+round 6): in smooth air (aclm-fly row 4, 200 flights with a wind shift) the median over the
+flights is 1.3 ft/s and the largest reading 6.2; in JSBSim's moderate turbulence (row 3, 200
+flights), where the vertical gust alone has a 1-sigma of ~10 ft/s, the flights' medians are
+16.5-33.1 ft/s, and 8 flights in light turbulence gave 12-27. The default ``rough_fps`` (8 ft/s)
+sits between smooth and rough.
 
 >>> meter = GustMeter()
 >>> for k in range(40):  # a steady 15 ft/s sink at 90 kt: smooth air
@@ -31,8 +32,8 @@ from aclm_planner.glide.energy import kinetic_height_ft
 
 __all__ = ["GustReading", "GustMeter", "ROUGH_AIR_FPS"]
 
-#: Energy-rate spread (ft/s) above which the air is called rough (smooth air: up to 5.3, moderate
-#: turbulence: 17 and more on the JSBSim C182, round 6).
+#: Energy-rate spread (ft/s) above which the air is called rough (JSBSim C182, round 6: smooth air
+#: up to 6.2, moderate turbulence's flight medians 16.5 and more).
 ROUGH_AIR_FPS = 8.0
 
 

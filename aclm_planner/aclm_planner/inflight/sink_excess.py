@@ -121,22 +121,24 @@ ROUGH_AIR_MARGIN_LADDER = (0.45, 0.37, 0.29, 0.22, 0.15, 0.10)
 
 
 def margin_ladder_for(rough: bool, height_above_threshold_ft: float = math.inf,
-                      full_from_ft: float = 5000.0, smooth_below_ft: float = 2000.0) -> tuple[float, ...]:
+                      full_from_ft: float = 6000.0, smooth_below_ft: float = 3000.0) -> tuple[float, ...]:
     """The ladder a plan starts from: :data:`MARGIN_LADDER` in smooth air; in rough air
     :data:`ROUGH_AIR_MARGIN_LADDER` from ``full_from_ft`` above the threshold up, and below it a top
     rung falling linearly to the smooth ladder's at ``smooth_below_ft``.
 
     Why it falls: a plan made with more margin than the air takes arrives high, and close to the
-    field there is no path left to lose it on; a replan from 1500 ft too high over the fix finds
-    no site (the fix is behind it) and the flaps alone cross the threshold hundreds of feet up
+    field there is no path left to lose it on: a replan there finds no site (too low for a circuit
+    back to the approach fix, too high for the clean final the planner knows), and the flaps alone
+    cross the threshold hundreds of feet up
     (aclm-fly row 3 with 0.45 at every height: 40 % of crossings in 0-100 ft, up to 787 ft; README,
-    round 6).
+    round 6; from 5000 / 2000 ft: 180 / 200 reached and 59 % of crossings in 0-100 ft, from these
+    6000 / 3000 ft: 178 and 70 %).
 
     >>> margin_ladder_for(False)
     (0.29, 0.22, 0.15, 0.1)
     >>> margin_ladder_for(True, 6000.0)
     (0.45, 0.37, 0.29, 0.22, 0.15, 0.1)
-    >>> margin_ladder_for(True, 3500.0)
+    >>> margin_ladder_for(True, 4500.0)
     (0.37, 0.29, 0.22, 0.15, 0.1)
     >>> margin_ladder_for(True, 1200.0) == MARGIN_LADDER
     True

@@ -783,7 +783,7 @@ def _declare_replan_parameters(node: Any) -> _ReplanParameters:
               "JSBSim glides up to +55 % of the polar's sink")
     rough_fps = d(node, "rough_air_fps", ROUGH_AIR_FPS,
                   "The air is rough above this spread of the energy-height rate over the last 60 s of "
-                  "aircraft/state, ft/s (smooth air <= 5.3, moderate turbulence >= 17 on the JSBSim C182)",
+                  "aircraft/state, ft/s (JSBSim C182: smooth air up to 6.2, moderate turbulence 16.5 and more)",
                   min_value=0.1, max_value=100.0)
     return _ReplanParameters(enabled, th, measured, first == "ladder", rough, rough_fps)
 
