@@ -2,7 +2,8 @@
 
 Three cases (Halton states 5, 35 and 45 of seed 0), flown with replanning on: the wind estimate
 converges, the monitor replans from the current state with the sink margin the flight has
-measured, and the aircraft crosses the runway threshold in the air (a touchdown short never
+measured (a ladder from up to 0.45: the air is rough), and the aircraft crosses the runway
+threshold in the air (a touchdown short never
 counts). The planner is single-shot (first search plan), which makes its plans independent of
 the machine's load. In the 60-case study (docs/benchmarks/flyable, flyable2) all three touch down
 short with replanning off and reach the threshold with it.
@@ -48,8 +49,12 @@ def test_row3_case_replans_in_flight_and_reaches_the_threshold(row3_flights, k):
     done = [r for r in flight.replans if r["ok"]]
     assert done, flight.replans
     assert done[0]["wind_source"] == "estimate" and flight.wind_estimate["converged"]
-    assert all(0.0 <= r["sink_margin"] <= 0.29 for r in done)  # the replan's margin, from the ladder
-    assert all(r["margins_tried"][0] == 0.29 and r["margins_tried"][-1] == r["sink_margin"] for r in flight.replans)
+    # moderate turbulence is rough air (GustMeter): every replan's ladder starts between the smooth
+    # ladder's 0.29 and the rough one's 0.45 (margin_ladder_for: by the height above the threshold)
+    assert all(r["rough_air"] and r["gust_spread_fps"] > 8.0 for r in flight.replans), flight.replans
+    assert all(0.0 <= r["sink_margin"] <= 0.45 for r in done)  # the replan's margin, from the ladder
+    assert all(0.29 <= r["margins_tried"][0] <= 0.45 and r["margins_tried"][-1] == r["sink_margin"]
+               and r["margins_tried"] == sorted(r["margins_tried"], reverse=True) for r in flight.replans)
     assert flight.sink_excess["model_ft"] > 1000.0  # the sink excess was measured over the glide
     assert flight.metrics["reached_threshold"], (flight.metrics, flight.replans)
     assert 0.0 <= flight.metrics["height_over_threshold_ft"] <= 200.0
