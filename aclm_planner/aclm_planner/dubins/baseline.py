@@ -51,7 +51,8 @@ from aclm_planner.problem import SiteProblem, airspeed_for_gamma_kt, turn_gamma_
 from aclm_planner.units import NM_TO_FT
 
 __all__ = ["DubinsResult", "min_risk_dubins", "dubins_variants", "finish_dubins", "csc_segments",
-           "append_final_approach", "dubins_end", "dubins_reach", "ALT_MATCH_FT"]
+           "append_final_approach", "dubins_end", "dubins_reach", "ALT_MATCH_FT", "HOLD_RADII_NM",
+           "HOLD_FIX_RADII_NM"]
 
 ALT_MATCH_FT = 3.0  #: |err| band of "as built"
 STURN_ACCEPT_FT = 5.0  #: S-turn acceptance band
@@ -332,10 +333,22 @@ def _loiter(p: SiteProblem, bld: _Builder, w: int, base: list[Segment], excess_f
     return None
 
 
-def _detour_segments(p: SiteProblem, bld: _Builder, turn_deg: float, w: int) -> list[Segment] | None:
-    """A first turn of ``turn_deg`` (signed, deg) from s_0, then CSC word ``w`` to the end pose."""
+def _continued(p: SiteProblem, segs: list[Segment] | tuple[Segment, ...]) -> PathBuilder:
+    """An energy-true builder at s_0 holding ``segs`` (energy-true already, from s_0), at their end."""
+    b = p.path_builder()
+    if segs:
+        b.segments.extend(segs)
+        b.x, b.y, b.c, b.h = segs[-1].end()
+        b.v = segs[-1].airspeed_kt
+    return b
+
+
+def _detour_segments(p: SiteProblem, bld: _Builder, turn_deg: float, w: int,
+                     prefix: list[Segment] | None = None) -> list[Segment] | None:
+    """A first turn of ``turn_deg`` (signed, deg) from s_0 (or from the end of ``prefix``, a
+    manoeuvre from s_0), then CSC word ``w`` to the end pose."""
     ex, ey, ec, _ = bld.end
-    b = bld.start()
+    b = bld.start() if not prefix else _continued(p, prefix)
     b.arc(p.turn_radius_ft, turn_deg, turn_gamma_deg(p.glide, b.c, turn_deg), p.glide.v_ref_kt, "turn")
     ok, d1, ls, d2, psi = csc_word(b.x, b.y, b.c, ex, ey, ec, p.turn_radius_ft, w)
     if not ok:
@@ -356,10 +369,7 @@ def _detours(p: SiteProblem, bld: _Builder) -> list[tuple[str, list[Segment]]]:
     :data:`DETOUR_STEP_DEG` are taken where they fall in the window, and brackets of a sign
     change are bisected into it. Built paths (speed-change heights included) are what is checked.
     """
-    ex, ey, _, eh = bld.end
-    d = max(p.final_distance_ft(ex, ey), 1.0)
-    h_top = p.zt_ft + d * _tan(tables_for(p.glide).fe(p.chiN_deg)) - DETOUR_WINDOW_MARGIN_FT
-    lo_err, hi_err = -(max(h_top, eh) - eh), ALT_MATCH_FT  # err = loss - target: < 0 arrives high
+    lo_err, hi_err = _fix_window(p, bld)
     found: list[tuple[str, list[Segment]]] = []
     for side in (-1.0, 1.0):
         for w in range(4):
@@ -367,22 +377,39 @@ def _detours(p: SiteProblem, bld: _Builder) -> list[tuple[str, list[Segment]]]:
                 segs = _detour_segments(p, bld, side * a, w)
                 return math.nan if segs is None else _loss(segs) - bld.target_loss
 
-            hit, prev_a, prev_e = None, 0.0, math.nan
-            for k in range(1, int(360.0 / DETOUR_STEP_DEG) + 1):
-                a = k * DETOUR_STEP_DEG
-                e = err(a)
-                if lo_err <= e <= hi_err:
-                    hit = a
-                elif prev_e < lo_err and e > hi_err:  # a bracket: bisect into the window
-                    hit = _bisect_into_band(err, prev_a, a, below=lambda e: e < lo_err,
-                                            accept=lambda e: lo_err <= e <= hi_err, iterations=40)
-                if hit is not None:
-                    segs = _detour_segments(p, bld, side * hit, w)
-                    if segs is not None:
-                        found.append((f"{'L' if side < 0 else 'R'}{hit:.0f}+{WORDS[w]} detour", segs))
-                    break  # one detour per (side, word)
-                prev_a, prev_e = a, e
+            steps = [k * DETOUR_STEP_DEG for k in range(1, int(360.0 / DETOUR_STEP_DEG) + 1)]
+            hit = _first_in_window(err, 0.0, steps, lo_err, hi_err)
+            if hit is not None:
+                segs = _detour_segments(p, bld, side * hit, w)
+                if segs is not None:
+                    found.append((f"{'L' if side < 0 else 'R'}{hit:.0f}+{WORDS[w]} detour", segs))
     return found
+
+
+def _fix_window(p: SiteProblem, bld: _Builder) -> tuple[float, float]:
+    """(lo, hi) of ``err = loss - target`` (ft; < 0 arrives high) that puts the fix inside its
+    final-glide window (:func:`_detours`)."""
+    ex, ey, _, eh = bld.end
+    d = max(p.final_distance_ft(ex, ey), 1.0)
+    h_top = p.zt_ft + d * _tan(tables_for(p.glide).fe(p.chiN_deg)) - DETOUR_WINDOW_MARGIN_FT
+    return -(max(h_top, eh) - eh), ALT_MATCH_FT
+
+
+def _first_in_window(err, a0: float, angles, lo_err: float, hi_err: float) -> float | None:
+    """The first of ``angles`` (increasing, after ``a0``) whose ``err`` falls in [lo_err, hi_err],
+    or the bisection into it of the first bracket (below the window, then above it); None if none."""
+    prev_a, prev_e = a0, math.nan
+    for a in angles:
+        e = err(a)
+        if lo_err <= e <= hi_err:
+            return a
+        if prev_e < lo_err and e > hi_err:  # a bracket: bisect into the window
+            hit = _bisect_into_band(err, prev_a, a, below=lambda e: e < lo_err,
+                                    accept=lambda e: lo_err <= e <= hi_err, iterations=40)
+            if hit is not None:
+                return hit
+        prev_a, prev_e = a, e
+    return None
 
 
 def _candidates(p: SiteProblem, bld: _Builder, risk_fn, label: str = "") -> tuple[list, list[str]]:
@@ -442,11 +469,7 @@ def min_risk_dubins(p: SiteProblem, risk_fn: Callable[[tuple[Segment, ...]], flo
         return DubinsResult(None, "every Dubins candidate crosses prohibited airspace",
                             [(lab, r) for lab, r, _ in cands])
     lab, risk, segs = min(finite, key=lambda c: c[1])
-    b = p.path_builder()
-    for s in segs:  # already energy-true (built by _Builder.start)
-        b.segments.append(s)
-    b.x, b.y, b.c, b.h = segs[-1].end()
-    b.v = segs[-1].airspeed_kt
+    b = _continued(p, segs)  # already energy-true (built by _Builder.start)
     append_final_approach(p, b)
     path = b.build("dubins", {"candidate": lab, "goal_extension_ft": bld.moved_ft})
     return DubinsResult(path, f"{lab} (lowest risk of {len(cands)} candidates)", [(la, r) for la, r, _ in cands])
@@ -459,10 +482,7 @@ def _finished_path(p: SiteProblem, segs: list[Segment] | tuple[Segment, ...], la
     ``sketch``: the final at the geometric angle to the threshold, without solving its speed
     change (~50 x cheaper; the manoeuvre is unchanged): for ranking many candidates only, never
     for a plan (:func:`finish_dubins` rebuilds the true final)."""
-    b = p.path_builder()
-    b.segments.extend(segs)
-    b.x, b.y, b.c, b.h = segs[-1].end()
-    b.v = segs[-1].airspeed_kt
+    b = _continued(p, segs)
     if sketch:
         b.speed_change = None
     append_final_approach(p, b)
@@ -480,10 +500,7 @@ def _detour_sweep(p: SiteProblem, bld: _Builder, step_deg: float) -> list[tuple[
     """Every detour (first turn of ``step_deg`` .. 360 deg either way, then each CSC word) whose
     fix altitude falls in the final-glide window of :func:`_detours`, unbisected: the detours as
     a family of timings and positions, not one per word."""
-    ex, ey, _, eh = bld.end
-    d = max(p.final_distance_ft(ex, ey), 1.0)
-    h_top = p.zt_ft + d * _tan(tables_for(p.glide).fe(p.chiN_deg)) - DETOUR_WINDOW_MARGIN_FT
-    lo_err, hi_err = -(max(h_top, eh) - eh), ALT_MATCH_FT
+    lo_err, hi_err = _fix_window(p, bld)
     found: list[tuple[str, list[Segment]]] = []
     for side in (-1.0, 1.0):
         for w in range(4):
@@ -529,9 +546,95 @@ def _via_matched(p: SiteProblem, bld: _Builder, step_deg: float) -> list[tuple[s
     return found
 
 
+#: rings of hold points around s_0 (NM) of :func:`_holds`: 1 NM = 2 turn radii (the hold circle
+#: clears the start's own turn circles), doubling to 4 NM, past the 3.7 NM keep-out of a track
+#: predicted 2 min ahead (3 NM + its uncertainty); further out the way there and back costs more
+#: height (8 NM at ~13:1, ~3700 ft) than the median failing benchmark case has to spare (~1700 ft)
+HOLD_RADII_NM = (1.0, 2.0, 4.0)
+#: rings of hold points around the approach fix (NM; 0: an orbit at the fix itself, just before the final)
+HOLD_FIX_RADII_NM = (0.0, 1.0, 2.0)
+HOLD_MAX_ORBITS = 8  #: the hold's turn is at most this many orbits (360 deg each)
+HOLD_SCAN_STEP_DEG = 30.0  #: step of the hold-turn scan around its energy estimate (:func:`_holds`)
+
+
+def _hold_poses(p: SiteProblem, bld: _Builder, step_deg: float, radii_nm: tuple[float, ...],
+                fix_radii_nm: tuple[float, ...]) -> list[tuple[str, float, float, float]]:
+    """Hold poses (tag, x, y, course): on each ring around s_0 every ``step_deg`` of bearing,
+    heading out along the bearing; on each ring around the approach fix, heading to it (radius
+    0: the fix pose itself, an orbit just before the final)."""
+    ex, ey, ec, _ = bld.end
+    n = max(1, int(round(360.0 / step_deg)))
+    poses = []
+    for rad in radii_nm:
+        for k in range(n):
+            b = k * step_deg
+            d = rad * NM_TO_FT
+            poses.append((f"{rad:g}NM@{b:.0f}", p.x0_ft + d * math.sin(math.radians(b)),
+                          p.y0_ft + d * math.cos(math.radians(b)), b))
+    for rad in fix_radii_nm:
+        if rad <= 0.0:
+            poses.append(("fix", ex, ey, ec))
+            continue
+        for k in range(n):
+            b = k * step_deg
+            d = rad * NM_TO_FT
+            poses.append((f"fix {rad:g}NM@{b:.0f}", ex + d * math.sin(math.radians(b)),
+                          ey + d * math.cos(math.radians(b)), (b + 180.0) % 360.0))
+    return poses
+
+
+def _holds(p: SiteProblem, bld: _Builder, step_deg: float, radii_nm: tuple[float, ...] = HOLD_RADII_NM,
+           fix_radii_nm: tuple[float, ...] = HOLD_FIX_RADII_NM, max_orbits: int = HOLD_MAX_ORBITS
+           ) -> list[tuple[str, list[Segment]]]:
+    """Hold-away routes: the shortest CSC from s_0 to a hold pose (:func:`_hold_poses`), a turn of
+    T deg there (k = T // 360 full orbits and the exit's part-orbit), then CSC word w to the end
+    pose - the detours of :func:`_detours` flown from the hold pose instead of s_0.
+
+    T is the energy's knob: the fix must fall inside its final-glide window (:func:`_fix_window`),
+    so T is scanned every :data:`HOLD_SCAN_STEP_DEG` from half an orbit below its estimate (the
+    height to spare after the hold pose and the shortest exit, over an orbit's loss per degree)
+    up to 1.5 orbits above it, and bisected into the window (:func:`_first_in_window`); one member
+    per (hold pose, orbit side, word). A glider's flight time is fixed by its height within the
+    glide window, so the members differ in *where* the height to spare is burnt: near the start
+    (waiting there while traffic passes ahead), or at the fix (letting a same-final intruder pass)."""
+    lo_err, hi_err = _fix_window(p, bld)
+    r, glide = p.turn_radius_ft, p.glide
+    found: list[tuple[str, list[Segment]]] = []
+    for tag, hx, hy, hc in _hold_poses(p, bld, step_deg, radii_nm, fix_radii_nm):
+        wh, _, d1, l1, e1, psi1 = shortest_csc(p.x0_ft, p.y0_ft, p.chi0_deg, hx, hy, hc, r)
+        if wh < 0:
+            continue
+        prefix = csc_segments(p, bld.start(), d1, l1, e1, psi1).segments
+        if not prefix or _loss(prefix) - bld.target_loss > hi_err:
+            continue  # the hold pose itself is out of reach
+        for side in (-1.0, 1.0):
+            per_deg = r * math.radians(1.0) * _tan(turn_gamma_deg(glide, hc, side * 360.0))
+            for w in range(4):
+                def err(a: float, w: int = w, side: float = side, prefix: list[Segment] = prefix) -> float:
+                    segs = _detour_segments(p, bld, side * a, w, prefix)
+                    return math.nan if segs is None else _loss(segs) - bld.target_loss
+
+                e0 = err(0.0)
+                if not math.isfinite(e0) or e0 > hi_err:
+                    continue
+                t_est = -e0 / per_deg if per_deg > 0 else 0.0
+                a0 = max(0.0, t_est - 180.0)
+                top = min(t_est + 540.0, 360.0 * max_orbits)
+                steps = [a0 + k * HOLD_SCAN_STEP_DEG for k in range(1, int((top - a0) / HOLD_SCAN_STEP_DEG) + 1)]
+                hit = _first_in_window(err, a0, steps, lo_err, hi_err)
+                if hit is None:
+                    continue
+                segs = _detour_segments(p, bld, side * hit, w, prefix)
+                if segs is not None:
+                    found.append((f"hold {tag} {'L' if side < 0 else 'R'}{hit:.0f} ({int(hit // 360)} orbits)"
+                                  f"+{WORDS[w]}", segs))
+    return found
+
+
 def dubins_variants(p: SiteProblem, extensions: tuple[float, ...] = (0.0, *EXTENSION_FRACTIONS),
-                    detour_step_deg: float = 20.0, sketch: bool = True, via_step_deg: float = 0.0
-                    ) -> list[tuple[str, FlightPath]]:
+                    detour_step_deg: float = 20.0, sketch: bool = True, via_step_deg: float = 0.0,
+                    hold_step_deg: float = 0.0, hold_radii_nm: tuple[float, ...] = HOLD_RADII_NM,
+                    hold_fix_radii_nm: tuple[float, ...] = HOLD_FIX_RADII_NM) -> list[tuple[str, FlightPath]]:
     """The whole family the baseline chooses from, every member as the full path it would fly.
 
     Every CSC word with its altitude-matching variants (S-turns, steepen, loiter, slope
@@ -545,6 +648,9 @@ def dubins_variants(p: SiteProblem, extensions: tuple[float, ...] = (0.0, *EXTEN
     flyable) - the family is for ranking. ``via_step_deg`` > 0: also the energy-matched two-leg
     routes of :func:`_via_matched` on every bearing that far apart (none by default: on 8
     failing benchmark cases they added no member that keeps the minima, docs/traffic.md).
+    ``hold_step_deg`` > 0: also the hold-away routes of :func:`_holds` (hold poses every that many
+    degrees on the rings ``hold_radii_nm`` around s_0 and ``hold_fix_radii_nm`` around the fix;
+    none by default), listed after every other member.
     """
     out: list[tuple[str, FlightPath]] = []
     for frac in extensions:
@@ -560,4 +666,8 @@ def dubins_variants(p: SiteProblem, extensions: tuple[float, ...] = (0.0, *EXTEN
         bld = _Builder(p)
         out += [(lab, _finished_path(p, segs, lab, bld.moved_ft, sketch))
                 for lab, segs in _via_matched(p, bld, via_step_deg)]
+    if hold_step_deg > 0:
+        bld = _Builder(p)
+        out += [(lab, _finished_path(p, segs, lab, bld.moved_ft, sketch))
+                for lab, segs in _holds(p, bld, hold_step_deg, hold_radii_nm, hold_fix_radii_nm)]
     return out

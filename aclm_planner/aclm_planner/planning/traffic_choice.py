@@ -60,17 +60,26 @@ class FamilyChoice:
     best_norm: float
     elapsed_s: float
     n_ranked: int = 0  #: reachable sites ranked (n_sites < n_ranked: the deadline cut the enumeration)
+    #: the hold-away members (:func:`aclm_planner.dubins.baseline._holds`), enumerated only when no
+    #: member of the standard family keeps the minima: sites covered, members, members keeping them
+    n_hold_sites: int = 0
+    n_hold_members: int = 0
+    n_hold_kept: int = 0
+    kept_labels: tuple[str, ...] = ()  #: the labels (site: member) of the members keeping the minima
 
     def as_dict(self) -> dict:
         """The counts (for the plan result and the benchmark's rows)."""
         return {"sites": self.n_sites, "ranked_sites": self.n_ranked, "members": self.n_members,
                 "minima_kept": self.n_minima_kept, "hard_kept": self.n_hard_kept, "best_norm": self.best_norm,
                 "elapsed_s": self.elapsed_s, "chosen": self.best[0].site_label if self.best is not None else "",
+                "hold_sites": self.n_hold_sites, "hold_members": self.n_hold_members, "hold_kept": self.n_hold_kept,
                 "summary": self.describe()}
 
     def describe(self) -> str:
         of = f" of {self.n_ranked}" if self.n_ranked > self.n_sites else ""
-        return (f"Dubins family over {self.n_sites}{of} reachable sites: {self.n_members} candidates, "
+        hold = ("" if not self.n_hold_sites else
+                f" (holds at {self.n_hold_sites} sites: {self.n_hold_members}, {self.n_hold_kept} keep the minima)")
+        return (f"Dubins family over {self.n_sites}{of} reachable sites: {self.n_members} candidates{hold}, "
                 f"{self.n_minima_kept} keep the minima by prediction, {self.n_hard_kept} the hard minimum; "
                 f"best closest approach {self.best_norm:.2f} of the minima")
 
@@ -85,7 +94,9 @@ def _norm(sep, picture: TrafficPicture) -> float:
 
 def separating_candidates(planner, ranked, start, glide, ev, picture: TrafficPicture, campaign: str,
                           deadline: float = math.inf, max_validated: int = MAX_VALIDATED,
-                          detour_step_deg: float = DETOUR_STEP_DEG, via_step_deg: float = 0.0) -> FamilyChoice:
+                          detour_step_deg: float = DETOUR_STEP_DEG, via_step_deg: float = 0.0,
+                          hold_step_deg: float = 0.0, hold_radii_nm: tuple[float, ...] | None = None,
+                          hold_fix_radii_nm: tuple[float, ...] | None = None) -> FamilyChoice:
     """The Dubins family at each of ``ranked`` (RankedSite list) ranked by separation from ``picture``.
 
     ``planner``: the :class:`~aclm_planner.planning.planner.Planner` (its ``_candidate`` builds
@@ -94,20 +105,38 @@ def separating_candidates(planner, ranked, start, glide, ev, picture: TrafficPic
     Rank key: (minima lost, hard minimum lost, objective); objective = campaign figure on the
     manoeuvre plus the traffic cost over the whole path.
     """
-    from aclm_planner.dubins.baseline import dubins_variants, finish_dubins
+    from aclm_planner.dubins.baseline import HOLD_FIX_RADII_NM, HOLD_RADII_NM, dubins_variants, finish_dubins
 
     t0 = time.perf_counter()
     coarse = ev.coarse(200.0)  # ranking only (as the baseline's own choice); the chosen one is validated in full
-    scored = []
+    scored: list = []
+
+    def score(members, site, problem) -> None:
+        for label, path in members:
+            sep = picture.separation(*coarse.profile(path.segments))  # compiled clock; validator's below
+            scored.append((not sep.minima_kept, not sep.hard_kept, _norm(sep, picture), label, path, site, problem))
+
     n_sites = 0
+    problems = []
     for site in ranked:
         if time.perf_counter() >= deadline:
             break
         problem = build_problem(planner.scenario.frame, start, site, glide)
+        problems.append((site, problem))
         n_sites += 1
-        for label, path in dubins_variants(problem, detour_step_deg=detour_step_deg, via_step_deg=via_step_deg):
-            sep = picture.separation(*coarse.profile(path.segments))  # compiled clock; validator's below
-            scored.append((not sep.minima_kept, not sep.hard_kept, _norm(sep, picture), label, path, site, problem))
+        score(dubins_variants(problem, detour_step_deg=detour_step_deg, via_step_deg=via_step_deg), site, problem)
+    n_std = len(scored)
+    n_hold_sites = 0
+    if hold_step_deg > 0 and not any(not s[0] for s in scored):
+        # no standard member keeps the minima: the hold-away routes, site by site in rank order
+        radii = HOLD_RADII_NM if hold_radii_nm is None else hold_radii_nm
+        fix_radii = HOLD_FIX_RADII_NM if hold_fix_radii_nm is None else hold_fix_radii_nm
+        for site, problem in problems:
+            if time.perf_counter() >= deadline:
+                break
+            n_hold_sites += 1
+            score(dubins_variants(problem, extensions=(), detour_step_deg=0.0, hold_step_deg=hold_step_deg,
+                                  hold_radii_nm=radii, hold_fix_radii_nm=fix_radii), site, problem)
     n_kept = sum(not s[0] for s in scored)
     n_hard = sum(not s[1] for s in scored)
     best_norm = max((s[2] for s in scored), default=0.0)
@@ -133,4 +162,6 @@ def separating_candidates(planner, ranked, start, glide, ev, picture: TrafficPic
         if cand.valid:
             best = (cand, site)
             break
-    return FamilyChoice(best, len(scored), n_sites, n_kept, n_hard, best_norm, time.perf_counter() - t0, len(ranked))
+    kept_labels = tuple(f"{s[5].label}: {s[3]}" for s in scored if not s[0])
+    return FamilyChoice(best, len(scored), n_sites, n_kept, n_hard, best_norm, time.perf_counter() - t0, len(ranked),
+                        n_hold_sites, len(scored) - n_std, sum(not s[0] for s in scored[n_std:]), kept_labels)
