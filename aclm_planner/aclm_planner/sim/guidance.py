@@ -125,9 +125,13 @@ class WaypointGuidance:
         the aircraft ~170 ft above the profile at the approach fix (aclm-fly round 4; round 3:
         crossings at a median 105 ft). Disabled with the other band.
     bleed_below_ft : float
-        Height above the threshold (ft) below which the final band applies: 1000 ft, where the
-        plan monitor stops replanning (``MonitorThresholds.min_height_ft``), so the reserve can no
-        longer buy a replan.
+        Height above the threshold (ft) below which the final band applies: 1500 ft, 500 ft above
+        where the plan monitor stops replanning (``MonitorThresholds.min_height_ft``), where the
+        reserve can no longer buy a replan. From 1000 ft the aircraft entered the final up to
+        ~150 ft above a final already planned at the flaps' limit and flew it parallel to its
+        profile (aclm-fly row 4, 200 cases: crossings 94.4 % in 0-100 ft, up to 189 ft; from
+        1500 ft: 97.5 %, up to 128 ft, the same 197 of 200 reached; row 3 177 against 178,
+        crossings 69.7 % -> 74.6 %; README round 6).
     best_glide_deg : float
         Air-mass glide angle (deg) at v_bg, the planning margin included (0 disables). On the final
         leg and below ``bleed_below_ft``, speed and flaps then work against the higher of the
@@ -150,7 +154,7 @@ class WaypointGuidance:
                  chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0,
                  flap_from_ft: float = 40.0, flap_full_ft: float = 240.0, final_aim_ft: float = 50.0,
                  final_flap_from_ft: float = 0.0, final_flap_full_ft: float = 30.0,
-                 bleed_below_ft: float = 1000.0, best_glide_deg: float = 0.0) -> None:
+                 bleed_below_ft: float = 1500.0, best_glide_deg: float = 0.0) -> None:
         if len(waypoints) < 2:
             raise ValueError("guidance needs at least two waypoints")
         self.wps = list(waypoints)
