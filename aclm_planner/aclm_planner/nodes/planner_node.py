@@ -368,8 +368,11 @@ class PlannerNode(LifecycleNode):
         job.wind_note = wind_note
         if self._replan.first_plan_ladder:
             rough = self._rough_air()
+            # no site chosen yet: the height above the lowest runway of the scenario (the most margin)
+            lowest_ft = min((rw.elevation_ft for rw in self.planner.runways), default=0.0)
             job.sink_margins = first_plan_margin_ladder(self.planner.airframe.planning_sink_margin,
-                                                        margin_ladder_for(rough is not None))
+                                                        margin_ladder_for(rough is not None,
+                                                                          inputs.state.alt_ft - lowest_ft))
             if rough:
                 job.wind_note += f"; rough air (energy-rate spread {rough.spread_fps:.1f} ft/s)"
         self._watch = None  # a new emergency: the old plan is no longer watched
