@@ -12,15 +12,7 @@ import json
 import multiprocessing as mp
 import sys
 
-from aclm_planner.inflight import sink_excess
-from aclm_planner.sim import fly_case
 from aclm_planner.sim.fly_case import FlyConfig, init_planner, plan_and_fly
-
-
-def _init(config: FlyConfig) -> None:
-    fly_case.first_plan_margin_ladder = lambda base: sink_excess.first_plan_margin_ladder(  # type: ignore[assignment]
-        base, sink_excess.ROUGH_AIR_MARGIN_LADDER)
-    init_planner(config)
 
 
 def main(argv: list[str]) -> int:
@@ -29,8 +21,9 @@ def main(argv: list[str]) -> int:
     if which == "misses":
         flights = [f for f in flights if not f["metrics"].get("reached_threshold")]
     states = [(f["index"], f["lat_deg"], f["lon_deg"], f["alt_ft"], f["course_deg"]) for f in flights]
-    config = FlyConfig(wind_kt=15.0, wind_from_deg=250.0, turbulence="moderate", replan=True, first_plan_ladder=True)
-    with mp.get_context("spawn").Pool(2, initializer=_init, initargs=(config,)) as pool:
+    config = FlyConfig(wind_kt=15.0, wind_from_deg=250.0, turbulence="moderate", replan=True, first_plan_ladder=True,
+                       first_plan_rough_air=True)
+    with mp.get_context("spawn").Pool(2, initializer=init_planner, initargs=(config,)) as pool:
         flown = list(pool.imap(plan_and_fly, states))
     with open(out_path, "w") as fh:
         json.dump([f.summary() for f in flown], fh, default=float)

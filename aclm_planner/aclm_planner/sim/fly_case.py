@@ -93,6 +93,7 @@ class FlyConfig:
     margin_ladder: bool = True  #: replans try the largest margin of the ladder first (module docstring)
     first_plan_ladder: bool = False  #: the first plan, too (largest ladder margin first, the airframe's last)
     rough_air_ladder: bool = True  #: in rough air (GustMeter) replans start higher (margin_ladder_for)
+    first_plan_rough_air: bool = False  #: the first plan's ladder as in rough air (told, not measured)
 
     @property
     def true_wind(self) -> SimWind:
@@ -287,7 +288,8 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
     try:
         planner = _PLANNER["planner"]
         base = planner.airframe.planning_sink_margin
-        margins = first_plan_margin_ladder(base) if config.first_plan_ladder else [base]
+        margins = (first_plan_margin_ladder(base, margin_ladder_for(config.first_plan_rough_air))
+                   if config.first_plan_ladder else [base])
         out.planning_time_s = 0.0  # every margin tried, together
         for margin in margins:
             chosen = planner_with_sink_margin(planner, margin)  # the planner itself at its own margin
