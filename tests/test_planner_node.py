@@ -91,7 +91,8 @@ def test_malformed_emergency_is_reported_and_the_node_keeps_planning(harness):
     for junk in ["", "{", json.dumps({"schema": "aclm/aircraft_state/v1", "lat_deg": 1e308 * 10})]:
         spub.publish(String(data=junk))
     pub.publish(_emergency("eo-after-bad"))
-    assert h.wait_final_plan("eo-after-bad", 30)
+    assert h.wait_final_plan("eo-after-bad", 30), [(s.get("emergency_id"), s["phase"], s["error_msg"][:160])
+                                                   for s in h.status[n_before:]]
 
 
 def _site_choice(choice_id, airport, runway, eid="eo-choice"):
