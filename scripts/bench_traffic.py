@@ -82,12 +82,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default="dc")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="docs/benchmarks/traffic")
+    ap.add_argument("--no-steeper", action="store_true",
+                    help="the planner without its steeper traffic-aware families (TRAFFIC_SINK_MARGINS = ()): the "
+                         "side-by-side baseline of that change")
     args = ap.parse_args(argv)
     warnings.filterwarnings("ignore")
     from aclm_planner.bench.runner import BenchConfig, build_planner, sample_for_config
     from aclm_planner.glide.model import Wind
     from aclm_planner.validate import path_separation
 
+    if args.no_steeper:
+        import aclm_planner.planning.planner as planner_module
+
+        planner_module.TRAFFIC_SINK_MARGINS = ()
     cfg = BenchConfig(scenario=args.scenario, seed=args.seed)
     scn, planner = build_planner(cfg)
     sampled, _ = sample_for_config(cfg, args.cases, scn, planner)
@@ -135,7 +142,8 @@ def main(argv: list[str] | None = None) -> int:
         })
         fam = r1.traffic_family or {}
         row.update({f"family_{k}": fam.get(k, "") for k in ("sites", "ranked_sites", "members", "minima_kept",
-                                                            "hard_kept", "best_norm", "elapsed_s")})
+                                                            "hard_kept", "best_norm", "elapsed_s", "sink_margin")})
+        row["family_steeper"] = ";".join(f"{m:.2f}:{n}/{kept}" for m, _, n, kept in fam.get("steeper", []))
         rows.append(row)
         print(f"{st.index:3d} {len(tracks)} {row['geometries']:40s} kept={row['minima_kept']} "
               f"valid={r1.valid} dsa={row['traffic_sigma_a'] - row['clear_sigma_a']:+.2f} "
@@ -206,6 +214,9 @@ def summarise(rows, cfg, args) -> dict:
         "first_plan_median_traffic_s": _med([r["traffic_first_plan_s"] for r in done]),
         "traffic_aware_dubins_chosen": sum(bool(r.get("traffic_aware_dubins")) for r in done),
         "family_keeps_minima_cases": sum(bool(r.get("family_minima_kept")) for r in done),
+        "steeper_family_chosen_kept": sum(r.get("family_sink_margin") not in (None, "") and bool(r["minima_kept"])
+                                          for r in done),
+        "steeper_family_tried": sum(bool(r.get("family_steeper")) for r in done),
         "family_all_sites_cases": sum(r.get("family_sites", "") != "" and r["family_sites"] == r["family_ranked_sites"]
                                       for r in done),
         "family_time_median_s": _med([r["family_elapsed_s"] for r in done if r.get("family_elapsed_s") != ""]),
@@ -250,6 +261,8 @@ def report(s: dict) -> str:
         f"| plan chosen from the traffic-aware Dubins family | {h['traffic_aware_dubins_chosen']} |",
         f"| cases where some family member keeps the minima (ranking's prediction) | "
         f"{h['family_keeps_minima_cases']} |",
+        f"| ... none at the airframe's sink margin: steeper families tried / their member kept the minima | "
+        f"{h['steeper_family_tried']} / {h['steeper_family_chosen_kept']} |",
         f"| cases whose family covered every reachable site | {h['family_all_sites_cases']} |",
         f"| family: members median, time median | {f(h['family_members_median'], 0)}, "
         f"{f(h['family_time_median_s'], 3)} s |",

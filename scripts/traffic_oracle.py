@@ -19,10 +19,14 @@ glider cannot keep the minima, no flyable path can. ``--relaxed-3d`` makes the h
 
 Usage: ``scripts/traffic_oracle.py [--cases-csv docs/benchmarks/traffic/cases.csv] [--n 20]
 [--indices 0,3,...] [--relaxed [--relaxed-3d]] [--band generous|model] [--energy-slack legacy|auto|FT]
-[--no-family] [--hold [--hold-step 45] [--hold-radii 1,2,4] [--hold-fix-radii 0,1,2]] [--out FILE.json]``
+[--no-family] [--hold [--hold-step 45] [--hold-radii 1,2,4] [--hold-fix-radii 0,1,2]]
+[--sink-margins 0.15,0.3] [--slow] [--out FILE.json]``
 
 ``--hold`` adds the hold-away routes (:func:`aclm_planner.dubins.baseline._holds`: an orbit on rings
 around the start or the approach fix, then the site) where no standard member keeps the minima.
+``--sink-margins`` adds the family planned with larger planning sink margins (a steeper glide, an
+earlier arrival; what ``planner.TRAFFIC_SINK_MARGINS`` does in the planner), ``--slow`` the family
+with every straight at best glide (a later arrival), each where the airframe's margin keeps none.
 """
 from __future__ import annotations
 
@@ -421,6 +425,13 @@ def main(argv: list[str] | None = None) -> int:
                     "comma-separated; default HOLD_RADII_NM)")
     ap.add_argument("--hold-fix-radii", default="", help="with --hold: rings of hold poses around the approach fix "
                     "(NM, comma-separated, 0: the fix itself; default HOLD_FIX_RADII_NM)")
+    ap.add_argument("--sink-margins", default="",
+                    help="also the family planned with these planning sink margins (comma-separated, each below "
+                         "MAX_PLANNING_SINK_MARGIN), where no member at the airframe's margin keeps the minima: a "
+                         "steeper planned glide arrives earlier (the guidance burns the extra sink with flaps)")
+    ap.add_argument("--slow", action="store_true",
+                    help="also the family with every straight at best glide (v_bg, as for limited reachability), "
+                         "where no member at the airframe's margin keeps the minima: a later arrival")
     args = ap.parse_args(argv)
     warnings.filterwarnings("ignore")
     from bench_traffic import place_intruders
@@ -479,6 +490,57 @@ def main(argv: list[str] | None = None) -> int:
                                     planner.campaign, via_step_deg=args.via,
                                     hold_step_deg=args.hold_step if args.hold else 0.0, hold_radii_nm=hold_radii,
                                     hold_fix_radii_nm=hold_fix_radii)
+        margin_rows = []
+        for m in (float(v) for v in args.sink_margins.split(",") if v.strip()):
+            if fam.n_minima_kept or args.no_family:
+                break
+            pm = planner.with_sink_margin(m)
+            gm = pm.glide(wind)
+            rk = rank_sites(st.lat_deg, st.lon_deg, st.alt_ft, gm, pm.runways, course_deg=st.course_deg,
+                            region=scn.region)
+            fm = separating_candidates(pm, rk.ranked, state, gm, RiskEvaluator(scn, gm.ground_speed_kt,
+                                                                                traffic=TrafficCost(pic)),
+                                       pic, pm.campaign)
+            bm = fm.best[0] if fm.best else None
+            sm = bm.validity.separation if bm is not None else None
+            margin_rows.append({"sink_margin": m, "n_sites": fm.n_sites, "n_members": fm.n_members,
+                                "n_minima_kept": fm.n_minima_kept, "n_hard_kept": fm.n_hard_kept,
+                                "best_norm": fm.best_norm, "chosen_site": bm.site_label if bm is not None else "",
+                                "chosen_kept": bool(sm and sm.minima_kept),
+                                "chosen_label": bm.path.meta.get("candidate", "") if bm is not None else "",
+                                "chosen_sigma_a": bm.risk.sigma_a_s if bm is not None else math.nan})
+            print(f"    margin {m:.2f}: sites {fm.n_sites:2d} members {fm.n_members:4d} kept {fm.n_minima_kept:4d} "
+                  f"hard {fm.n_hard_kept:4d} best {fm.best_norm:5.2f} -> {margin_rows[-1]['chosen_site']} "
+                  f"kept={margin_rows[-1]['chosen_kept']} {margin_rows[-1]['chosen_label']}", flush=True)
+            if fm.n_minima_kept:
+                break
+        slow_row = None
+        if args.slow and not fam.n_minima_kept and not args.no_family:
+            import aclm_planner.planning.traffic_choice as tc
+
+            orig_build = tc.build_problem
+
+            def slow_problem(*a):
+                sp = orig_build(*a)
+                sp.limited, sp.gamma_opt_site_deg = True, sp.gamma_bg_site_deg
+                return sp
+
+            tc.build_problem = slow_problem
+            try:
+                fs = separating_candidates(planner, ranking.ranked, state, glide, ev, pic, planner.campaign)
+            finally:
+                tc.build_problem = orig_build
+            bs = fs.best[0] if fs.best else None
+            ss = bs.validity.separation if bs is not None else None
+            slow_row = {"n_sites": fs.n_sites, "n_members": fs.n_members, "n_minima_kept": fs.n_minima_kept,
+                        "chosen_kept": bool(ss and ss.minima_kept),
+                        "chosen_site": bs.site_label if bs is not None else "",
+                        "chosen_label": bs.path.meta.get("candidate", "") if bs is not None else "",
+                        "glide_s": float(bs.path.waypoints[-1]["time_s"]) if bs is not None and
+                        getattr(bs.path, "waypoints", None) else None}
+            print(f"    slow: sites {fs.n_sites:2d} members {fs.n_members:4d} kept {fs.n_minima_kept:4d} "
+                  f"hard {fs.n_hard_kept:4d} best {fs.best_norm:5.2f} -> {slow_row['chosen_site']} "
+                  f"kept={slow_row['chosen_kept']} {slow_row['chosen_label']}", flush=True)
         dt = time.perf_counter() - t0
         relaxed = None
         t1 = time.perf_counter()
@@ -527,6 +589,8 @@ def main(argv: list[str] | None = None) -> int:
                                                    "fix_radii_nm": list(hold_fix_radii)},
                "start_inside_minima": not start_sep.minima_kept,
                "start_separation": [start_sep.horizontal_ft / NM_FT, start_sep.vertical_ft, start_sep.icao24],
+               "sink_margins": margin_rows, "slow": slow_row,
+               "margin_kept": next((r["sink_margin"] for r in margin_rows if r["chosen_kept"]), None),
                "relaxed_possible": None if relaxed is None else relaxed[0],
                "relaxed_steps": None if relaxed is None else relaxed[1], "relaxed_s": relaxed_s,
                "band": args.band, "relaxed_bounds": list(bounds), "band_terms": terms, "height_slack_ft": slack,
@@ -546,6 +610,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"cases {len(out)}: a family member keeps the minima in {n_possible}; chosen keeps them in "
           f"{sum(r['chosen_kept'] for r in out)}; relaxed bound possible in "
           f"{sum(bool(r['relaxed_possible']) for r in out)} (False = provably impossible)")
+    if args.slow:
+        print(f"kept by the slow family: {sum(bool(r['slow'] and r['slow']['chosen_kept']) for r in out)}")
+    if args.sink_margins:
+        print(f"kept by a family at a larger planning sink margin ({args.sink_margins}): "
+              f"{sum(r['margin_kept'] is not None for r in out)} of "
+              f"{sum(not r['n_minima_kept'] for r in out)} the airframe's margin leaves lost")
     if args.out:
         Path(args.out).write_text(json.dumps(out, indent=1, default=float) + "\n")
     return 0

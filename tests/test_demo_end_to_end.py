@@ -50,3 +50,12 @@ def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path, scenario):
     for marker in ("ENGINE OUT", "SITES RANKED", "FINAL PLAN", "MISSION UPLOADED",
                    "SIM AUTO ENGAGED", "APPROACH FIX REACHED", "THRESHOLD REACHED"):
         assert marker in timeline, f"timeline lacks {marker}:\n{timeline}"
+    # the scripted wind shift after AUTO (default 120:20@200): a replan, its upload in AUTO, the landing
+    order = ["SIM AUTO ENGAGED", "SIM WIND SHIFT", "REPLANNING", "REPLAN PLAN", "MISSION REPLACED",
+             "THRESHOLD REACHED"]
+    at = [timeline.find(marker) for marker in order]
+    assert all(k >= 0 for k in at) and at == sorted(at), f"replan markers out of order {at}:\n{timeline}"
+    assert "SIM TIME x1 FOR THE REPLAN" in timeline  # the replan races a real-time glide, as the first plan
+    assert result["wind_shift"] and "20 kt from 200" in result["wind_shift"]
+    assert result["replans"] and all(r["valid"] for r in result["replans"]), timeline
+    assert result["flown_plan_id"] == result["replans"][-1]["plan_id"], timeline

@@ -136,6 +136,37 @@ def test_sim_node__state_stream_and_emergency_at_configured_time(graph):
     assert 0.0 <= s["course_deg"] < 360.0
 
 
+@pytest.mark.parametrize("ramp_s", [0.0, 6.0])
+def test_sim_node__wind_shift_after_the_failure_changes_the_true_and_the_reported_wind(graph, ramp_s):
+    g = graph(initial_lat_deg=38.9, initial_lon_deg=-77.1, initial_alt_ft=5000.0, initial_heading_deg=90.0,
+              engine_fail_at_s=5.0, time_scale=20.0, glide_time_scale=20.0, state_rate_hz=20.0,
+              wind_shift_at_s=10.0, wind_shift_speed_kt=20.0, wind_shift_from_deg=200.0, wind_shift_ramp_s=ramp_s,
+              turbulence="light")
+    assert g.wait(lambda: "wind_shift" in g.names() and len(g.states) > 5 and
+                  g.states[-1]["wind"]["from_deg"] == pytest.approx(200.0), 20.0), g.names()
+    eo = next(e for e in g.events if e["event"] == "engine_out")
+    shift = next(e for e in g.events if e["event"] == "wind_shift")
+    assert 10.0 <= shift["sim_time_s"] - eo["sim_time_s"] <= 10.5
+    assert "7 kt from 290 -> 20 kt from 200 deg" in shift["detail"]
+    assert g.sim.sim.wind.speed_kt == 20.0 and g.sim.sim.wind.from_deg == 200.0
+    winds = [(round(s["wind"]["speed_mps"], 3), s["wind"]["from_deg"]) for s in g.states]
+    assert winds[0] == (round(kt_to_mps(7.0), 3), 290.0) and winds[-1] == (round(kt_to_mps(20.0), 3), 200.0)
+    distinct = sorted(set(winds), key=winds.index)
+    if ramp_s == 0.0:
+        assert distinct == [winds[0], winds[-1]]  # one step, never back
+    else:  # through the winds between, the direction turning monotonically from 290 to 200
+        assert len(distinct) > 3 and all(200.0 <= d <= 290.0 for _, d in distinct)
+        assert [d for _, d in distinct] == sorted((d for _, d in distinct), reverse=True)
+
+
+def test_sim_node__refuses_an_unknown_turbulence_level(context):
+    from rclpy.parameter import Parameter
+
+    with pytest.raises(ValueError, match="turbulence must be one of"):
+        C182SimNode(context=context, parameter_overrides=[Parameter("mavlink_url", value="udpin:127.0.0.1:0"),
+                                                          Parameter("turbulence", value="severe")])
+
+
 def test_sim_node__flies_handed_off_mission_to_threshold_and_keeps_it_on_bad_uploads(graph, tmp_path):
     plan = glide_plan(WIND)
     wps = glide_path(WIND)

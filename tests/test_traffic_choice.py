@@ -103,6 +103,28 @@ def test_not_achievable_reason_gives_the_family_count(one_site):
     assert res.traffic_family["minima_kept"] == 0 and res.traffic_family["members"] > 20
 
 
+def test_a_steeper_family_keeps_the_minima_where_the_airframes_margin_keeps_none(scenario):
+    """A crossing late on the glide: no member at the airframe's sink margin keeps the minima; the
+    family planned with sink margin 0.15 (a shorter path at the same airspeeds: earlier) does."""
+    from aclm_planner.planning.planner import TRAFFIC_SINK_MARGINS
+
+    planner = Planner(scenario, anytime=SINGLE_SHOT)
+    clear = planner.plan(SHIPPED, WIND)
+    pic = planner.traffic_picture([_meeting(clear.baseline.waypoints, "crossing", 0.9)], 0.0)
+    res = planner.plan(SHIPPED, WIND, traffic=pic)
+    fam = res.traffic_family
+    assert fam["minima_kept"] == 0 and fam["sink_margin"] == TRAFFIC_SINK_MARGINS[0] == 0.15
+    margin, sites, members, kept = fam["steeper"][0]
+    assert margin == 0.15 and kept > 0 and members > 20 and sites == 2
+    assert res.valid and res.chosen.validity.valid and res.traffic.minima_kept, res.traffic.reason
+    assert "planned with sink margin 0.15" in res.chosen.reason and "sink-margin 0.15 member" in res.traffic.reason
+    # validated on the steeper glide it was planned with, separation measured on the validator's clock
+    assert res.chosen.validity.separation.minima_kept
+    steep = planner.with_sink_margin(0.15)
+    assert steep is planner.with_sink_margin(0.15) and steep.airframe.planning_sink_margin == 0.15
+    assert planner.with_sink_margin(planner.airframe.planning_sink_margin) is planner
+
+
 def test_empty_picture_runs_no_family(one_site):
     res = one_site.plan(SHIPPED, WIND, traffic=TrafficPicture.empty())
     assert res.valid and res.traffic_family is None and "traffic-aware" not in res.chosen.reason

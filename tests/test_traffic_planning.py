@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 import pytest
-from test_planner_fixtures import synthetic_scenario
+from test_planner_fixtures import RUNWAY, synthetic_scenario
 
 from aclm_airspace.live.prediction import NM_FT, SeparationMinima, TrafficPicture
 from aclm_airspace.live.snapshot import read_snapshot, tracks_message
@@ -163,18 +163,20 @@ def test_validator_refuses_a_path_through_the_hard_minimum(planner, clear_plan):
 
 
 def test_unavoidable_conflict_is_reported_as_not_achievable(planner, clear_plan):
-    # intruders sitting over the runway's final approach at the aircraft's height bands: no plan can keep 3 NM
+    # intruders sitting over the runway's final approach at the aircraft's height bands: no plan to
+    # that runway can keep 3 NM (with KTSB 06 allowed, the family planned with sink margin 0.15 keeps
+    # them there: 3.09 NM, arriving while the intruders' uncertainty is still small)
     wps = clear_plan.chosen.waypoints
+    assert clear_plan.chosen.site_label == RUNWAY.label
     tracks = [intruder_meeting(f"00ff0{i}", "same_final", lat_deg=w["lat_deg"], lon_deg=w["lon_deg"],
                                alt_ft=w["alt_msl_m"] / 0.3048, path_course_deg=w["course_deg"], t_meet_s=w["time_s"],
                                speed_kt=0.0) for i, w in enumerate(wps[-3:])]
-    res = planner.plan(SHIPPED, WIND, traffic=planner.traffic_picture(tracks, 0.0))
+    res = planner.plan(SHIPPED, WIND, traffic=planner.traffic_picture(tracks, 0.0), runways=[RUNWAY])
     assert not res.traffic.minima_kept
-    assert res.traffic.reason.startswith("separation not achievable")
-    if res.valid:
-        assert res.chosen.validity.valid and res.traffic.separation.hard_kept
-    else:
-        assert res.error_code != 0 and res.message
+    assert res.traffic.reason.startswith("separation not achievable: no path keeps the hard minimum")
+    # planned without the traffic, said so, after the steeper families were tried and counted
+    assert res.valid and res.chosen.validity.valid and not res.traffic.separation.hard_kept
+    assert "planned with sink margin 0.30: " in res.traffic.reason and res.traffic_family["sink_margin"] is None
 
 
 def test_minima_must_be_consistent():

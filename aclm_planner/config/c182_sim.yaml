@@ -44,3 +44,18 @@
     # Put the simulator's true wind in aircraft/state (perfect knowledge); false leaves the wind to
     # wind_estimator_node (heading, airspeed and ground velocity are always published).
     report_true_wind: true
+    # A wind shift: this many simulated seconds after the engine failure the true wind becomes
+    # wind_shift_speed_kt from wind_shift_from_deg (negative = never; aclm-fly --wind-shift T:KT@DEG).
+    # With report_true_wind, aircraft/state carries the new wind from then on.
+    wind_shift_at_s: -1.0
+    wind_shift_speed_kt: 0.0
+    wind_shift_from_deg: 0.0
+    # ... reached linearly (as a vector) over this many simulated seconds (0 = a step, as aclm-fly's).
+    wind_shift_ramp_s: 20.0
+    # JSBSim MIL-F-8785C turbulence: none, light or moderate, and its seed (aclm-fly --turbulence).
+    turbulence: "none"
+    turbulence_seed: 1
+    # While ACLM replans this flight (a plan/status 'planning' of <emergency id>.<...>: an in-flight
+    # or a traffic replan) the simulation runs at glide_time_scale until the next mission arrives,
+    # at most this many wall seconds (0 = never), so the replan races a real-time glide as well.
+    replan_time_scale_hold_s: 30.0

@@ -8,7 +8,7 @@ track, altitude and airspeed at the aircraft's position), ``sink_excess``
 (``SinkExcessEstimator``: the energy height lost against the still-air polar, measured, also
 from an ``aircraft/state`` stream (``StateSinkTracker``); the sink margins a replan tries, and
 in rough air (``margin_ladder_for``)), ``gust_meter`` (``GustMeter``: how rough the air is, the
-spread of the energy-height rate), ``margin_planner`` (``planner_with_sink_margin``: the
-flight's planner with a replan's sink margin). Plain libraries, no ROS: the fly study
+spread of the energy-height rate). A replan's sink margin is planned with
+``Planner.with_sink_margin``. Plain libraries, no ROS: the fly study
 (:mod:`aclm_planner.sim.fly_case`) and the nodes use them alike.
 """

@@ -67,7 +67,6 @@ from aclm_msgs_json.convert import m_to_ft, mps_to_kt
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, WarnOnce, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_SUB_QOS, LATCHED_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.inflight.gust_meter import ROUGH_AIR_FPS, GustMeter
-from aclm_planner.inflight.margin_planner import planner_with_sink_margin
 from aclm_planner.inflight.sink_excess import (
     StateSinkTracker,
     first_plan_margin_ladder,
@@ -505,19 +504,14 @@ class PlannerNode(LifecycleNode):
             prior = self.coverage_prior.nearest(st.lat_deg, st.lon_deg, st.alt_ft)
         margin_note = ""
         try:
-            for k, margin in enumerate(job.sink_margins or [None]):
-                planner = self.planner if margin is None else planner_with_sink_margin(self.planner, margin)
-                # the margins share the deadline (a margin with no reachable site fails in ~0.05 s)
-                left_s = max(0.2, self.deadline_s - (time.monotonic() - t0)) if k else self.deadline_s
-                result = planner.plan(inputs.state, inputs.wind, deadline_s=left_s,
-                                      should_cancel=job.cancel.is_set, runways=job.runways,
-                                      on_provisional=on_provisional if job.runways is None else None,
-                                      traffic=picture, site_prior=prior.site_label if prior is not None else None,
-                                      prefer_site=job.prefer_site)
-                if margin is not None:
-                    margin_note = f"; sink margin {margin:.2f} (tried {job.sink_margins[:k + 1]})"
-                if result.chosen is not None or job.cancel.is_set():
-                    break
+            planned = self.planner.plan_with_margins(
+                inputs.state, inputs.wind, job.sink_margins, deadline_s=self.deadline_s,
+                should_cancel=job.cancel.is_set, runways=job.runways,
+                on_provisional=on_provisional if job.runways is None else None, traffic=picture,
+                site_prior=prior.site_label if prior is not None else None, prefer_site=job.prefer_site)
+            result = planned.result
+            if job.sink_margins:
+                margin_note = f"; sink margin {planned.margin:.2f} (tried {planned.tried})"
         except Exception as exc:  # noqa: BLE001 - a library bug must still end as a status, never silence
             self.get_logger().error(f"planner raised for {emergency_id}: {exc!r}")
             if self._finish_job(job):
@@ -656,6 +650,21 @@ class PlannerNode(LifecycleNode):
         reading = self._gusts.reading() if self._gusts is not None else None
         return reading if reading is not None and reading.rough else None
 
+    def _current_wind(self, state: dict) -> Any:
+        """The wind the monitor compares with the plan's, picked as :func:`choose_wind` picks the wind
+        to plan with: a converged ``wind/estimate`` at most ``wind_estimate_max_age_s`` old, else the
+        state's own wind (the autopilot's) as a converged reading, else the estimate as it is (or None)."""
+        est = _estimate_of(self._wind_estimate)
+        if est is not None and est.converged and time.time() - est.stamp_s <= self.wind_estimate_max_age_s:
+            return est
+        wind = state.get("wind")
+        if wind is None:
+            return est
+        from aclm_planner.inflight.wind_estimator import WindEstimate
+
+        return WindEstimate(float(state["stamp_s"]), mps_to_kt(float(wind["speed_mps"])), float(wind["from_deg"]),
+                            0.0, 1, True)
+
     def _monitor_state(self, state: dict) -> None:
         """Compare one state with the watched plan; a deviation past its threshold starts a replan."""
         watch = self._watch
@@ -668,7 +677,7 @@ class PlannerNode(LifecycleNode):
                                   airspeed_kt=mps_to_kt(float(state["airspeed_mps"])),
                                   airspeed_planned_kt=here.airspeed_planned_kt,
                                   height_above_threshold_ft=alt_ft - watch.profile.threshold_ft,
-                                  wind=_estimate_of(self._wind_estimate))
+                                  wind=self._current_wind(state))
         if dev is None:
             return
         n = watch.monitor.replans + 1

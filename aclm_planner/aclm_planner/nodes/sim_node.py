@@ -14,11 +14,19 @@ of the MAVLink mission protocol):
   (ArduPlane custom modes; AUTO = 10); AUTO flies the accepted mission (see ``sim_vehicle``);
 - ``sim/event`` (reliable): ``cruise``, ``engine_out``, ``mission_received``,
   ``mission_rejected``, ``auto_engaged``, ``waypoint_reached``, ``approach_fix_reached``,
-  ``threshold_reached``, ``flight_ended`` (with the flight metrics and the track CSV path).
+  ``threshold_reached``, ``flight_ended`` (with the flight metrics and the track CSV path),
+  ``wind_shift``, ``replan_slowdown``;
+- the truth can be harder than a steady wind (as ``aclm-fly``'s options): ``wind_shift_at_s``
+  (simulated s after the engine failure), ``wind_shift_speed_kt``, ``wind_shift_from_deg`` - the
+  true wind from then on, and the wind ``aircraft/state`` reports with ``report_true_wind``; and
+  ``turbulence`` (JSBSim's MIL-F-8785C none / light / moderate, ``turbulence_seed``).
 
 Time: the simulation runs ``time_scale`` times faster than the wall clock (default 10x),
 except between the engine failure and AUTO, where it runs at ``glide_time_scale`` (default
-1x) so that planning and hand-off take as much simulated time as they take real time.
+1x) so that planning and hand-off take as much simulated time as they take real time; likewise
+while this flight is replanned (``plan/status`` ``planning`` of an emergency id derived from the
+simulator's own, ``<id>.replan.<n>`` or ``<id>.traffic<n>``) until the next mission arrives, at
+most ``replan_time_scale_hold_s`` wall seconds.
 Stamps (``stamp_s``) are UNIX wall-clock time; ``sim_time_s`` is simulation time.
 """
 from __future__ import annotations
@@ -30,13 +38,14 @@ from typing import Any
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from aclm_msgs_json import encode, make
+from aclm_msgs_json import MessageError, decode, encode, make
 from aclm_msgs_json.convert import ft_to_m, kt_to_mps
 from aclm_msgs_json.ros.node_support import Diagnostics, declare, run_node
 from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.mavlink.link import local_port, open_link
 from aclm_planner.mavlink.vehicle import VehicleLink
+from aclm_planner.sim.fdm import TURBULENCE_LEVELS
 from aclm_planner.sim.sim_vehicle import SimEvent, SimVehicle
 from aclm_planner.sim.simulator import InitState, Simulator, SimWind
 
@@ -51,6 +60,8 @@ class C182SimNode(Node):
         p = self._declare_parameters()
         self.airframe = load_airframe(AIRFRAME)
         af = self.airframe
+        if p["turbulence"] not in TURBULENCE_LEVELS:
+            raise ValueError(f"parameter turbulence must be one of {TURBULENCE_LEVELS}, got {p['turbulence']!r}")
         self.wind = SimWind(p["wind_speed_kt"], p["wind_from_deg"] % 360.0)
         fail_at = p["engine_fail_at_s"] if p["engine_fail_at_s"] >= 0.0 else None
         self.sim = Simulator(self.wind, InitState(p["lat_deg"], p["lon_deg"], p["alt_ft"], p["heading_deg"] % 360.0,
@@ -58,19 +69,26 @@ class C182SimNode(Node):
                              engine_fail_at_s=fail_at, terrain_ft=p["terrain_ft"], turn_radius_ft=af.turn_radius_ft,
                              bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt,
                              best_glide_deg=af.gamma_air_deg(af.v_bg_kt))
+        self.sim.fdm.set_turbulence(p["turbulence"], seed=p["turbulence_seed"])
+        shift = ((p["wind_shift_at_s"], p["wind_shift_speed_kt"], p["wind_shift_from_deg"] % 360.0)
+                 if p["wind_shift_at_s"] >= 0.0 else None)
         self.conn = open_link(p["mavlink_url"], source_system=p["system_id"], source_component=p["component_id"],
                               loopback_only=True)
         self.mavlink_port = local_port(self.conn)
         self.link: VehicleLink | None = None
         self.vehicle = SimVehicle(self.sim, self._send_mavlink, system_id=p["system_id"],
                                   component_id=p["component_id"], v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt,
-                                  max_sim_time_s=p["max_sim_time_s"], track_file=p["track_file"])
+                                  max_sim_time_s=p["max_sim_time_s"], track_file=p["track_file"],
+                                  wind_shift=shift, wind_shift_ramp_s=p["wind_shift_ramp_s"])
         self.link = VehicleLink(self.vehicle.protocol, self.conn).start()
         self.params = p
         self.emergency_id = f"sim-eo-{uuid.uuid4().hex[:8]}"
         self.state_pub = self.create_publisher(String, "aircraft/state", STATE_QOS)
         self.emergency_pub = self.create_publisher(String, "emergency", EMERGENCY_PUB_QOS)
         self.event_pub = self.create_publisher(String, "sim/event", RELIABLE_QOS)
+        # a replan of this flight: the simulation slows to glide_time_scale until its mission arrives
+        self._replanning: tuple[str, float] | None = None  # (emergency id being replanned, wall deadline)
+        self.create_subscription(String, "plan/status", self._on_plan_status, RELIABLE_QOS)
         self.diag = Diagnostics(self)
         self.state_seq = 0
         self.events: list[dict] = []  # published sim_event payloads (for tests and the log)
@@ -142,6 +160,29 @@ class C182SimNode(Node):
                                   "Put the simulator's true wind in aircraft/state (perfect knowledge); false "
                                   "leaves the wind to wind_estimator_node (heading, airspeed and ground velocity "
                                   "are always published)"),
+            "wind_shift_at_s": d(self, "wind_shift_at_s", -1.0,
+                                 "The true wind becomes wind_shift_speed_kt from wind_shift_from_deg this many "
+                                 "simulated seconds after the engine failure (negative = never), as aclm-fly "
+                                 "--wind-shift T:KT@DEG", min_value=-1.0, max_value=36000.0),
+            "wind_shift_speed_kt": d(self, "wind_shift_speed_kt", 0.0, "Wind speed after the shift, knots",
+                                     min_value=0.0, max_value=40.0),
+            "wind_shift_from_deg": d(self, "wind_shift_from_deg", 0.0,
+                                     "Direction the wind blows FROM after the shift, degrees true",
+                                     min_value=0.0, max_value=360.0),
+            "wind_shift_ramp_s": d(self, "wind_shift_ramp_s", 20.0,
+                                   "The shift moves the wind linearly (as a vector) to the new one over this many "
+                                   "simulated seconds (0 = a step, as aclm-fly's; a step of 20 kt is a shear that "
+                                   "moves the airspeed by as much at once)", min_value=0.0, max_value=3600.0),
+            "turbulence": d(self, "turbulence", "none",
+                            "JSBSim MIL-F-8785C turbulence: none, light or moderate (as aclm-fly --turbulence)"),
+            "turbulence_seed": d(self, "turbulence_seed", 1, "Seed of the turbulence", min_value=0,
+                                 max_value=2**31 - 1),
+            "replan_time_scale_hold_s": d(self, "replan_time_scale_hold_s", 30.0,
+                                          "While ACLM replans this flight (plan/status 'planning' of an "
+                                          "emergency id derived from this one's: replan, traffic), the "
+                                          "simulation runs at glide_time_scale until the next mission arrives, "
+                                          "at most this many wall seconds (0 = never)", min_value=0.0,
+                                          max_value=600.0),
         }
 
     # ------------------------------------------------------------------ loop
@@ -161,8 +202,13 @@ class C182SimNode(Node):
         if self.vehicle.ended:
             return
         gliding_unguided = self.sim.failure_time_s is not None and self.vehicle.route is None
-        scale = self.params["glide_time_scale"] if gliding_unguided else self.params["time_scale"]
+        if self._replanning is not None and now >= self._replanning[1]:
+            self._replanning = None
+        slow = gliding_unguided or self._replanning is not None
+        scale = self.params["glide_time_scale"] if slow else self.params["time_scale"]
         for ev in self.vehicle.advance(dt_wall * scale):
+            if ev.event == "mission_received":
+                self._replanning = None
             self._publish_event(ev)
         if now >= self._next_state and not self.vehicle.ended:
             self._next_state = now + 1.0 / self.params["state_rate_hz"]
@@ -174,6 +220,27 @@ class C182SimNode(Node):
             for m in self.vehicle.telemetry():
                 self._send_mavlink(m)
 
+    def _on_plan_status(self, msg: String) -> None:
+        """A replan of this flight starts (``planning`` for ``<emergency id>.<...>``): plan and hand-off
+        race the glide at glide_time_scale, as the first plan does, until the next mission arrives."""
+        hold_s = self.params["replan_time_scale_hold_s"]
+        if hold_s <= 0.0 or self.sim.failure_time_s is None or self.vehicle.route is None or self.vehicle.ended:
+            return
+        try:
+            p = decode(msg, expect="plan_status")
+        except MessageError:
+            return  # the planner's own status topic; a bad message is not the simulator's to report
+        eid = str(p.get("emergency_id", ""))
+        if p["phase"] == "planning" and eid.startswith(self.emergency_id + ".") and self._replanning is None:
+            self._replanning = (eid, time.monotonic() + hold_s)
+            st = self.sim.state()
+            self._publish_event(SimEvent("replan_slowdown", f"{eid} is being planned: time x"
+                                         f"{self.params['glide_time_scale']:g} until its mission arrives (at most "
+                                         f"{hold_s:g} s)", self.sim.t_s, st.lat_deg, st.lon_deg, ft_to_m(st.alt_ft)))
+        elif self._replanning is not None and eid == self._replanning[0] and p["phase"] in (
+                "failed", "superseded", "canceled"):
+            self._replanning = None
+
     def state_fields(self) -> dict[str, Any]:
         """The current state as ``aircraft_state`` fields (SI, WGS84, course true in [0, 360))."""
         st = self.sim.state()
@@ -184,7 +251,8 @@ class C182SimNode(Node):
                    airspeed_mps=kt_to_mps(st.tas_kt), ground_speed_mps=kt_to_mps(st.ground_speed_kt),
                    vertical_speed_mps=ft_to_m(st.vs_fpm) / 60.0)
         if self.params["report_true_wind"]:
-            out["wind"] = {"speed_mps": kt_to_mps(self.wind.speed_kt), "from_deg": self.wind.from_deg}
+            wind = self.sim.wind  # the true wind now (after a shift: the new one)
+            out["wind"] = {"speed_mps": kt_to_mps(wind.speed_kt), "from_deg": wind.from_deg}
         return out
 
     def _publish_event(self, ev: SimEvent) -> None:

@@ -112,21 +112,34 @@ def write_kml(plan: dict, track: dict[str, np.ndarray], path: str | Path) -> Pat
     return path
 
 
+def _start_on_track_nm(plan_xy: dict[str, np.ndarray], track_lat: np.ndarray, track_lon: np.ndarray,
+                       flown_nm: np.ndarray) -> float:
+    """Distance flown (NM, ``flown_nm`` along the track) at the track point nearest the plan's start."""
+    coslat = math.cos(math.radians(float(plan_xy["lat_deg"][0])))
+    d2 = (track_lat - plan_xy["lat_deg"][0]) ** 2 + ((track_lon - plan_xy["lon_deg"][0]) * coslat) ** 2
+    if not np.isfinite(d2).any():
+        return 0.0
+    return float(np.nan_to_num(flown_nm[int(np.nanargmin(d2))]))
+
+
 def write_png(plan: dict, track: dict[str, np.ndarray], scenario: Any, path: str | Path,
-              heatmap_alt_ft: float = 1500.0, overview: bool = False) -> Path:
+              heatmap_alt_ft: float = 1500.0, overview: bool = False, earlier: list[dict] | tuple = ()) -> Path:
     """Top view (g_a at ``heatmap_alt_ft``, no-fly and corridor outlines, planned vs flown) and the
     altitude profile against distance along each path. ``overview`` adds, first, the whole region
     over the scenario's traffic density (:func:`aclm_airspace.maps.draw_traffic`: the flows as
-    measured or modelled, airports) with the plan, the flown track and the zoomed box."""
+    measured or modelled, airports) with the plan, the flown track and the zoomed box.
+    ``earlier``: plans flown before ``plan`` replaced them (in-flight replans), drawn thin; every
+    plan's profile starts at the distance flown where it began (its start's nearest track point)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     p = planned_arrays(plan)
+    before = [planned_arrays(e) for e in earlier]
     m = _flown_after_failure(track)
-    lat_all = np.concatenate([p["lat_deg"], track["lat_deg"][m]])
-    lon_all = np.concatenate([p["lon_deg"], track["lon_deg"][m]])
+    lat_all = np.concatenate([p["lat_deg"], track["lat_deg"][m], *[b["lat_deg"] for b in before]])
+    lon_all = np.concatenate([p["lon_deg"], track["lon_deg"][m], *[b["lon_deg"] for b in before]])
     pad = 0.03
     lat_lo, lat_hi = np.nanmin(lat_all) - pad, np.nanmax(lat_all) + pad
     lon_lo, lon_hi = np.nanmin(lon_all) - pad, np.nanmax(lon_all) + pad
@@ -150,6 +163,9 @@ def write_png(plan: dict, track: dict[str, np.ndarray], scenario: Any, path: str
         for pr in pset.prisms:
             ax.fill(np.append(pr.lon_deg, pr.lon_deg[0]), np.append(pr.lat_deg, pr.lat_deg[0]), color=color,
                     alpha=0.25, lw=0.8)
+    for k, (e, b) in enumerate(zip(earlier, before)):
+        ax.plot(b["lon_deg"], b["lat_deg"], "-", color="darkorange", lw=1.2, alpha=0.8,
+                label=f"replaced plan ({e['method']})" if k == 0 else None)
     ax.plot(p["lon_deg"], p["lat_deg"], "r-", lw=2, label=f"planned ({plan['method']})")
     ax.plot(track["lon_deg"][m], track["lat_deg"][m], "b--", lw=1.5, label="flown (JSBSim C182)")
     thr = plan["site"]["threshold"]
@@ -163,9 +179,14 @@ def write_png(plan: dict, track: dict[str, np.ndarray], scenario: Any, path: str
     ax.legend(loc="best", fontsize=8)
     ax.set_title(f"{plan['plan_id']}: sigma_a {plan['risk']['sigma_a_s']:.1f} s")
     # Altitude against distance flown: the profile the planner promises, independent of speed.
-    ax2.plot(along_track_nm(p["lat_deg"], p["lon_deg"]), p["alt_ft"], "r-", lw=2, label="planned")
-    ax2.plot(along_track_nm(track["lat_deg"][m], track["lon_deg"][m]), track["alt_ft"][m], "b--", lw=1.5,
-             label="flown")
+    flown_nm = along_track_nm(track["lat_deg"][m], track["lon_deg"][m])
+    for k, b in enumerate(before):
+        x0 = _start_on_track_nm(b, track["lat_deg"][m], track["lon_deg"][m], flown_nm)
+        ax2.plot(x0 + along_track_nm(b["lat_deg"], b["lon_deg"]), b["alt_ft"], "-", color="darkorange", lw=1.2,
+                 label="replaced plan" if k == 0 else None)
+    x0 = _start_on_track_nm(p, track["lat_deg"][m], track["lon_deg"][m], flown_nm) if before else 0.0
+    ax2.plot(x0 + along_track_nm(p["lat_deg"], p["lon_deg"]), p["alt_ft"], "r-", lw=2, label="planned")
+    ax2.plot(flown_nm, track["alt_ft"][m], "b--", lw=1.5, label="flown")
     ax2.set_xlabel("distance along the path from the engine failure / plan start (NM)")
     ax2.set_ylabel("altitude (ft MSL)")
     ax2.grid(alpha=0.3)

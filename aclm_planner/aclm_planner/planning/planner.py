@@ -37,7 +37,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 from aclm_airspace.compiled import Scenario
 from aclm_airspace.live.prediction import TrafficPicture
@@ -48,7 +48,7 @@ from aclm_planner.glide.model import GlideModel, GlideModelError, Wind
 from aclm_planner.paths import FlightPath
 from aclm_planner.planning.build import build_problem, runway_geometry, to_local
 from aclm_planner.planning.result import CandidatePath, PlanResult, TrafficVerdict, path_waypoints, traffic_verdict
-from aclm_planner.planning.traffic_choice import separating_candidates
+from aclm_planner.planning.traffic_choice import FamilyChoice, separating_candidates
 from aclm_planner.risk.metrics import RiskEvaluator
 from aclm_planner.risk.traffic import TrafficCost
 from aclm_planner.search.completion import completion_nodes
@@ -58,7 +58,7 @@ from aclm_planner.sites.selection import SelectionOptions, SiteRanking, SiteSele
 from aclm_planner.state import AircraftState
 from aclm_planner.validate import path_separation, validate_plan
 
-__all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState", "AnytimeOptions", "SINGLE_SHOT"]
+__all__ = ["Planner", "PlanResult", "CandidatePath", "AircraftState", "AnytimeOptions", "SINGLE_SHOT", "MarginPlan"]
 
 #: failures that planning without the traffic cannot change (bad input, no site, cancelled)
 _NOT_TRAFFIC_FAILURES = (PlanErrorCode.INVALID_MESSAGE, PlanErrorCode.STATE_OUTSIDE_REGION,
@@ -77,6 +77,29 @@ COMPLETION_RESERVE_S = 0.3
 #: had a member keeping the minima at a later site; in that run the search's plan kept the
 #: minima in 17 of 200 (docs/traffic.md)
 FAMILY_SHARE = 0.5
+#: planning sink margins of the steeper traffic-aware families, tried in order (within the
+#: family's share of the deadline) when no member at the airframe's margin keeps the minima. A
+#: steeper planned glide is a shorter path flown at the same airspeeds, so it arrives earlier;
+#: the guidance flies it down with flaps. By the traffic oracle on the benchmark's 83 failing
+#: cases, 0.15 and 0.30 keep the minima in 6 more (as many as 0.10-0.30 every 0.05); 0.45 in 3
+#: more, but flown in JSBSim (smooth air, 7 kt, 99 cases) a 0.45 plan crossed the threshold
+#: 105-243 ft high, a 0.30 plan 54-72 ft (docs/traffic.md, "Steeper families")
+TRAFFIC_SINK_MARGINS = (0.15, 0.30)
+
+
+#: least deadline (s) a later margin of :meth:`Planner.plan_with_margins` gets
+MIN_MARGIN_DEADLINE_S = 0.2
+
+
+class MarginPlan(NamedTuple):
+    """What :meth:`Planner.plan_with_margins` planned: the last ``result`` (valid if any margin
+    gave a plan), the planning sink ``margin`` it was made with, the margins ``tried`` (as given,
+    None for the planner's own) and the wall-clock ``elapsed_s`` of them all."""
+
+    result: PlanResult
+    margin: float
+    tried: list
+    elapsed_s: float
 
 
 @dataclass(frozen=True)
@@ -177,6 +200,7 @@ class Planner:
                            if pf is None else tuple(pf))
         self.runways = list(runways) if runways is not None else _default_runways(scenario)
         self._glides: dict[tuple[float, float], GlideBase] = {}
+        self._with_margin: dict[float, Planner] = {}
         self.ready = False
         if warm:
             self.warm_up()
@@ -187,6 +211,48 @@ class Planner:
         if key not in self._glides:
             self._glides[key] = self.glide_factory(wind)
         return self._glides[key]
+
+    def with_sink_margin(self, margin: float) -> Planner:
+        """This planner if it plans with ``margin`` (a fraction of the sink) already, else a planner
+        like it whose airframe's ``planning_sink_margin`` is ``margin``: same scenario, campaign,
+        runways and options, no warm-up (the process's compiled kernels are shared; ~0.2 s to
+        build), cached per margin (to 1e-4).
+
+        The margin is part of the airframe a planner is built with, so an in-flight replan with the
+        sink excess the flight has measured (:mod:`aclm_planner.inflight.sink_excess`) and the
+        traffic-aware family's steeper glides (:data:`TRAFFIC_SINK_MARGINS`) plan with such a copy.
+        Raises the airframe's ``AirframeError`` for a margin outside [0, MAX_PLANNING_SINK_MARGIN).
+        """
+        if abs(self.airframe.planning_sink_margin - margin) < 1e-9:
+            return self
+        key = round(float(margin), 4)
+        if key not in self._with_margin:
+            self._with_margin[key] = Planner(
+                self.scenario, airframe=replace(self.airframe, planning_sink_margin=float(margin)),
+                campaign=self.campaign, runways=self.runways, search_options=self.search.options,
+                selection_options=self.selection_options, anytime=self.anytime, warm=False)
+        return self._with_margin[key]
+
+    def plan_with_margins(self, state, wind: Wind, margins: Sequence[float | None], deadline_s: float = 3.0,
+                          should_cancel: Callable[[], bool] | None = None, **kwargs) -> MarginPlan:
+        """:meth:`plan` with each planning sink margin of ``margins`` in turn (a ladder, largest
+        first; None: this planner's own) until one gives a valid plan or ``should_cancel()``.
+
+        The margins share ``deadline_s``: the first has all of it, each later one what is left, at
+        least :data:`MIN_MARGIN_DEADLINE_S` (a margin with no reachable site fails in ~0.05 s).
+        ``kwargs`` go to every :meth:`plan` call. An empty ``margins`` is this planner's own margin.
+        """
+        t0 = time.perf_counter()
+        ladder = list(margins) or [None]
+        tried: list = []
+        for margin in ladder:
+            planner = self if margin is None else self.with_sink_margin(margin)
+            left_s = max(MIN_MARGIN_DEADLINE_S, float(deadline_s) - (time.perf_counter() - t0)) if tried else deadline_s
+            tried.append(margin)
+            res = planner.plan(state, wind, deadline_s=left_s, should_cancel=should_cancel, **kwargs)
+            if res.valid or (should_cancel is not None and should_cancel()):
+                break
+        return MarginPlan(res, float(planner.airframe.planning_sink_margin), tried, time.perf_counter() - t0)
 
     def warm_up(self) -> None:
         """Compile the numba kernels (cached on disk) and exercise every code path once."""
@@ -307,8 +373,8 @@ class Planner:
         self._provisional_baseline(on_provisional, baseline, ranking.ranked[base_k], t0, wind)
         family = None
         if traffic is not None and len(traffic):  # the Dubins family ranked by separation (traffic_choice)
-            family = separating_candidates(self, ranking.ranked, start, glide, ev, traffic, self.campaign,
-                                           deadline=t0 + FAMILY_SHARE * float(deadline_s))
+            family = self._separating_family(ranking, start, glide, ev, traffic, wind, runways,
+                                             t0 + FAMILY_SHARE * float(deadline_s))
             if family.best is not None and _separation_key(family.best[0], self.campaign) < _separation_key(
                     baseline, self.campaign):
                 baseline, base_k = family.best[0], ranking.ranked.index(family.best[1])
@@ -389,13 +455,54 @@ class Planner:
             res.traffic = traffic_verdict(res, traffic)
             if family is not None:
                 res.traffic_family = family.as_dict()
-                if not res.traffic.minima_kept:  # the family's count is part of the reason
+                steeper_chosen = family.best is not None and res.chosen is family.best[0] and family.sink_margin
+                if not res.traffic.minima_kept or steeper_chosen:  # the family's count is part of the reason
                     res.traffic = replace(res.traffic, reason=f"{res.traffic.reason}; {family.describe()}")
         if prior is not None:
             res.prior = prior.report(res)
         if callback_errors:  # reported, never silently dropped; the plan itself is unaffected
             res.message += f"; {len(callback_errors)} on_provisional call(s) raised, first: {callback_errors[0]}"
         return res
+
+    def _separating_family(self, ranking: SiteRanking, start, glide, ev, traffic: TrafficPicture, wind: Wind,
+                           runways, deadline: float) -> FamilyChoice:
+        """The traffic-aware Dubins family (:func:`separating_candidates`) at the ranked sites; while
+        none of its members keeps the minima and ``deadline`` (perf_counter) allows, the family
+        again planned with each steeper glide of :data:`TRAFFIC_SINK_MARGINS` (its own ranking:
+        fewer sites are reachable). The first steeper family whose chosen member keeps the minima
+        provides ``best`` (its site as ranked here); the counts stay the first family's, the
+        steeper ones are in ``steeper``."""
+        family = separating_candidates(self, ranking.ranked, start, glide, ev, traffic, self.campaign,
+                                       deadline=deadline)
+        steeper = []
+        lat, lon, alt, crs = start
+        for margin in TRAFFIC_SINK_MARGINS:
+            if family.n_minima_kept or time.perf_counter() >= deadline:
+                break
+            if margin <= self.airframe.planning_sink_margin:
+                continue
+            steep = self.with_sink_margin(margin)
+            g = steep.glide(wind)
+            kwargs = {"options": self.selection_options} if self.selection_options is not None else {}
+            try:
+                ranked = rank_sites(lat, lon, alt, g, runways, course_deg=crs,
+                                    region=getattr(self.scenario, "region", None), **kwargs).ranked
+            except SiteSelectionError:
+                break
+            fam = separating_candidates(steep, ranked, start, g, RiskEvaluator(self.scenario, g.ground_speed_kt,
+                                                                               traffic=TrafficCost(traffic)),
+                                        traffic, self.campaign, deadline=deadline,
+                                        note=f"; planned with sink margin {margin:.2f}: an earlier arrival")
+            steeper.append((margin, fam.n_sites, fam.n_members, fam.n_minima_kept))
+            best = fam.best
+            sep = best[0].validity.separation if best is not None else None
+            if best is not None and sep is not None and sep.minima_kept:
+                site = next((s for s in ranking.ranked if s.label == best[1].label), None)
+                if site is not None:  # a site reachable with a steeper glide is reachable without
+                    return replace(family, best=(best[0], site), steeper=tuple(steeper), sink_margin=margin,
+                                   elapsed_s=family.elapsed_s + fam.elapsed_s)
+            family = replace(family, elapsed_s=family.elapsed_s + fam.elapsed_s)
+        return replace(family, steeper=tuple(steeper))
 
     @staticmethod
     def _provisional_baseline(on_provisional, baseline, site, t0, wind) -> None:

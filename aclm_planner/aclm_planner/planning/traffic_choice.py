@@ -66,6 +66,11 @@ class FamilyChoice:
     n_hold_members: int = 0
     n_hold_kept: int = 0
     kept_labels: tuple[str, ...] = ()  #: the labels (site: member) of the members keeping the minima
+    #: the steeper families tried after this one kept no member (planner.TRAFFIC_SINK_MARGINS):
+    #: (planning sink margin, sites, members, members keeping the minima by prediction) each
+    steeper: tuple[tuple[float, int, int, int], ...] = ()
+    #: the planning sink margin of ``best`` when it comes from a steeper family, else None
+    sink_margin: float | None = None
 
     def as_dict(self) -> dict:
         """The counts (for the plan result and the benchmark's rows)."""
@@ -73,15 +78,21 @@ class FamilyChoice:
                 "minima_kept": self.n_minima_kept, "hard_kept": self.n_hard_kept, "best_norm": self.best_norm,
                 "elapsed_s": self.elapsed_s, "chosen": self.best[0].site_label if self.best is not None else "",
                 "hold_sites": self.n_hold_sites, "hold_members": self.n_hold_members, "hold_kept": self.n_hold_kept,
+                "steeper": [list(t) for t in self.steeper], "sink_margin": self.sink_margin,
                 "summary": self.describe()}
 
     def describe(self) -> str:
         of = f" of {self.n_ranked}" if self.n_ranked > self.n_sites else ""
         hold = ("" if not self.n_hold_sites else
                 f" (holds at {self.n_hold_sites} sites: {self.n_hold_members}, {self.n_hold_kept} keep the minima)")
+        steeper = "".join(f"; planned with sink margin {m:.2f}: {n} candidates at {k} sites, {kept} keep the minima"
+                          for m, k, n, kept in self.steeper)
+        chosen = ("" if self.sink_margin is None else
+                  f"; chosen: the sink-margin {self.sink_margin:.2f} member (a steeper glide, flown down with flaps: "
+                  "an earlier arrival)")
         return (f"Dubins family over {self.n_sites}{of} reachable sites: {self.n_members} candidates{hold}, "
                 f"{self.n_minima_kept} keep the minima by prediction, {self.n_hard_kept} the hard minimum; "
-                f"best closest approach {self.best_norm:.2f} of the minima")
+                f"best closest approach {self.best_norm:.2f} of the minima{steeper}{chosen}")
 
 
 def _norm(sep, picture: TrafficPicture) -> float:
@@ -96,14 +107,14 @@ def separating_candidates(planner, ranked, start, glide, ev, picture: TrafficPic
                           deadline: float = math.inf, max_validated: int = MAX_VALIDATED,
                           detour_step_deg: float = DETOUR_STEP_DEG, via_step_deg: float = 0.0,
                           hold_step_deg: float = 0.0, hold_radii_nm: tuple[float, ...] | None = None,
-                          hold_fix_radii_nm: tuple[float, ...] | None = None) -> FamilyChoice:
+                          hold_fix_radii_nm: tuple[float, ...] | None = None, note: str = "") -> FamilyChoice:
     """The Dubins family at each of ``ranked`` (RankedSite list) ranked by separation from ``picture``.
 
     ``planner``: the :class:`~aclm_planner.planning.planner.Planner` (its ``_candidate`` builds
     and validates); ``start``: (lat, lon, alt_ft, course); ``ev``: the RiskEvaluator with the
     traffic cost; ``deadline``: perf_counter time after which no further site is enumerated.
     Rank key: (minima lost, hard minimum lost, objective); objective = campaign figure on the
-    manoeuvre plus the traffic cost over the whole path.
+    manoeuvre plus the traffic cost over the whole path. ``note`` ends each candidate's label.
     """
     from aclm_planner.dubins.baseline import HOLD_FIX_RADII_NM, HOLD_RADII_NM, dubins_variants, finish_dubins
 
@@ -158,7 +169,7 @@ def separating_candidates(planner, ranked, start, glide, ev, picture: TrafficPic
         what = "minima kept" if not top[0][0] else "widest separation"
         cand = planner._candidate("dubins", finish_dubins(problem, path), site, problem, start, glide, ev,
                                   f"{label} (traffic-aware Dubins: {what}, of {len(scored)} candidates at {n_sites} "
-                                  "sites)")
+                                  f"sites{note})")
         if cand.valid:
             best = (cand, site)
             break

@@ -48,7 +48,6 @@ import numpy as np
 
 from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.inflight.gust_meter import GustMeter
-from aclm_planner.inflight.margin_planner import planner_with_sink_margin
 from aclm_planner.inflight.plan_monitor import MonitorThresholds, PlanMonitor
 from aclm_planner.inflight.sink_excess import (
     SinkExcessEstimator,
@@ -192,7 +191,7 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
     while sim.t_s < max_time_s and not sim.passed_threshold and not sim.on_ground:
         sim.step(1.0)
         if not shifted and sim.t_s >= config.wind_shift[0]:
-            sim.fdm.set_wind(config.wind_shift[1], config.wind_shift[2])
+            sim.set_wind(config.wind_shift[1], config.wind_shift[2])
             shifted = True
         st, cmd = sim.state(), sim._last_cmd
         estimate = estimator.update(st.t_s, st.ground_speed_kt, st.course_deg, st.tas_kt, st.heading_deg)
@@ -218,18 +217,15 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
         else:
             margins = [replan_sink_margin(excess, base)] if config.measured_sink else []
             margins += [m for m in (base, 0.0) if not margins or m < margins[-1]]
-        for margin in margins:
-            res = planner_with_sink_margin(planner, margin).plan(
-                (st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg), wind, deadline_s=config.deadline_s,
-                prefer_site=site)
-            if res.valid:
-                break
+        planned = planner.plan_with_margins((st.lat_deg, st.lon_deg, st.alt_ft, st.course_deg), wind, margins,
+                                            deadline_s=config.deadline_s, prefer_site=site)
+        res, margin = planned.result, planned.margin
         took = time.perf_counter() - t0
         entry = {"t_s": round(st.t_s, 1), "reason": dev.reason, "detail": dev.detail, "planning_time_s": took,
                  "wind": f"{wind.speed_kt:.1f}@{wind.from_deg:.0f}", "wind_source":
                  "estimate" if estimate.converged else "planned", "ok": bool(res.valid),
                  "sink_excess": round(excess.fraction, 3), "sink_excess_shrunk": round(excess.shrunk, 3),
-                 "sink_margin": margin, "margins_tried": margins[:margins.index(margin) + 1],
+                 "sink_margin": margin, "margins_tried": planned.tried,
                  "gust_spread_fps": round(gust.spread_fps, 2), "rough_air": gust.rough}
         monitor.plan_started(st.t_s, wind, replan=True, reason=dev.reason)  # counted even if it failed: no replan storm
         if res.valid:
@@ -290,15 +286,11 @@ def plan_and_fly(case: tuple[int, float, float, float, float]) -> CaseFlight:
         base = planner.airframe.planning_sink_margin
         margins = (first_plan_margin_ladder(base, margin_ladder_for(config.first_plan_rough_air))
                    if config.first_plan_ladder else [base])
-        out.planning_time_s = 0.0  # every margin tried, together
-        for margin in margins:
-            chosen = planner_with_sink_margin(planner, margin)  # the planner itself at its own margin
-            res = chosen.plan((lat, lon, alt, crs), Wind(config.wind_kt, config.wind_from_deg),
-                              deadline_s=config.deadline_s)
-            out.planning_time_s += float(res.planning_time_s)
-            if res.valid:
-                break
-        out.first_sink_margin = float(chosen.airframe.planning_sink_margin)
+        planned = planner.plan_with_margins((lat, lon, alt, crs), Wind(config.wind_kt, config.wind_from_deg), margins,
+                                            deadline_s=config.deadline_s)
+        res = planned.result
+        out.planning_time_s = planned.elapsed_s  # every margin tried, together (they share the deadline)
+        out.first_sink_margin = planned.margin
         if res.valid:
             out.sigma_a_s = float(res.chosen.risk.sigma_a_s)
         if not res.valid:

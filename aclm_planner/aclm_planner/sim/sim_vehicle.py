@@ -65,6 +65,12 @@ class SimEvent:
     track_file: str = ""
 
 
+def _wind_vector(speed_kt: float, from_deg: float) -> tuple[float, float]:
+    """(east, north) kt of the air-mass motion of a wind blowing FROM ``from_deg``."""
+    to = math.radians(from_deg + 180.0)
+    return speed_kt * math.sin(to), speed_kt * math.cos(to)
+
+
 def write_track_csv(log: Any, path: str | Path) -> Path:
     """Write a :class:`~aclm_planner.sim.flight_log.FlightLog` as CSV (header = its columns)."""
     path = Path(path)
@@ -97,8 +103,14 @@ class SimVehicle:
 
     def __init__(self, sim: Simulator, send: Callable[[Message], None], *, system_id: int = 1,
                  component_id: int = 1, v_bg_kt: float = 80.0, v_fe_kt: float = 100.0,
-                 max_sim_time_s: float = 1800.0, track_file: str = "") -> None:
+                 max_sim_time_s: float = 1800.0, track_file: str = "",
+                 wind_shift: tuple[float, float, float] | None = None, wind_shift_ramp_s: float = 0.0) -> None:
+        """``wind_shift``: (s after the engine failure, kt, deg FROM): the true wind from then on,
+        reached over ``wind_shift_ramp_s`` (0: a step)."""
         self.sim, self.send = sim, send
+        self.wind_shift, self._shifted = wind_shift, wind_shift is None
+        self.wind_shift_ramp_s = float(wind_shift_ramp_s)
+        self._shift_from: Any = None  # the wind the shift started from
         self.v_bg_kt, self.v_fe_kt = v_bg_kt, v_fe_kt
         self.max_sim_time_s, self.track_file = max_sim_time_s, track_file
         self.protocol = VehicleMissionProtocol(
@@ -197,6 +209,8 @@ class SimVehicle:
         if sim.failure_time_s is not None and not self._failed_reported:
             self._failed_reported = True
             out.append(self._event("engine_out", f"engine failed at t = {sim.failure_time_s:.1f} s sim"))
+        if not self._shifted and sim.failure_time_s is not None and self.wind_shift is not None:
+            out += self._shift_wind(sim.t_s - sim.failure_time_s)
         g, route = sim.guidance, self.route
         if g is not None and route is not None and sim.failure_time_s is not None:
             while self._leg < g.leg:
@@ -213,6 +227,32 @@ class SimVehicle:
                 self._reach(route.seqs[-1], None)
         if sim.passed_threshold or sim.on_ground or sim.t_s >= self.max_sim_time_s:
             out.append(self._end())
+        return out
+
+    def _shift_wind(self, since_failure_s: float) -> list[SimEvent]:
+        """The scripted wind shift: from ``wind_shift[0]`` s after the failure the true wind moves
+        linearly (as a vector) to the new one over ``wind_shift_ramp_s`` (0: a step)."""
+        after_s, kt, deg = self.wind_shift  # type: ignore[misc]
+        if since_failure_s < after_s:
+            return []
+        out = []
+        if self._shift_from is None:
+            self._shift_from = self.sim.wind
+            was = self._shift_from
+            ramp = f"over {self.wind_shift_ramp_s:.0f} s" if self.wind_shift_ramp_s > 0 else "at once"
+            out.append(self._event("wind_shift", f"true wind {was.speed_kt:.0f} kt from {was.from_deg:.0f} -> "
+                                                 f"{kt:.0f} kt from {deg:.0f} deg {ramp}, {after_s:.0f} s after the "
+                                                 "engine failure"))
+        f = 1.0 if self.wind_shift_ramp_s <= 0 else min(1.0, (since_failure_s - after_s) / self.wind_shift_ramp_s)
+        a, b = self._shift_from, (kt, deg)
+        ae, an = _wind_vector(a.speed_kt, a.from_deg)
+        be, bn = _wind_vector(*b)
+        e, n = ae + f * (be - ae), an + f * (bn - an)
+        if f >= 1.0:
+            self.sim.set_wind(kt, deg)
+            self._shifted = True
+        else:
+            self.sim.set_wind(math.hypot(e, n), math.degrees(math.atan2(-e, -n)) % 360.0)
         return out
 
     def _reach(self, seq: int, next_seq: int | None) -> None:

@@ -113,6 +113,11 @@ class Simulator:
         """Replace the mission (guidance restarts at its first leg)."""
         self.guidance = WaypointGuidance(list(waypoints), **self.params)
 
+    def set_wind(self, speed_kt: float, from_deg: float) -> None:
+        """The true steady wind (kt, deg FROM) from now on (a wind shift)."""
+        self.fdm.set_wind(speed_kt, from_deg)
+        self.wind = SimWind(float(speed_kt), float(from_deg) % 360.0)
+
     def set_terrain(self, terrain_ft: float) -> None:
         """Move the flat terrain to ``terrain_ft`` (ft MSL), e.g. the threshold elevation of a
         replanned site: the terrain is modelled flat at the threshold flown to."""
