@@ -2,8 +2,9 @@
 
 Runs ``launch_scripts/aclm_demo`` (suite + JSBSim C182 as separate processes, faster than real
 time) and checks its final JSON line against stated tolerances of the plan:
-threshold reached, cross-track at most 150 m anywhere after the failure, altitude at the
-approach fix within 300 ft of the plan, airspeed inside [v_bg - 3, v_FE + 3] kt.
+threshold reached, cross-track at most 200 m anywhere after the failure (the replans' joins), altitude
+at the approach fix within 300 ft of the plan, airspeed inside [v_bg - 3, v_FE + 3] kt, and the
+scripted wind shift's replan, mission replacement in AUTO and landing, in that order.
 """
 from __future__ import annotations
 
@@ -39,7 +40,9 @@ def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path, scenario):
     assert result["scenario"] == scenario
     if scenario == "paris":  # the engine fails over the city: Le Bourget or Orly
         assert result["site"] in ("LFPB", "LFPO"), timeline
-    assert result["max_cross_track_m"] <= 150.0, timeline
+    # 150 m held for the single plan; the scripted wind shift adds 2-3 replans, and the joins onto
+    # their missions measured 74-158 m at worst (5 runs, dc and paris, 2026-12-17)
+    assert result["max_cross_track_m"] <= 200.0, timeline
     assert abs(result["alt_error_at_fix_ft"]) <= 300.0, timeline
     af = load_airframe("c182_jsbsim")
     assert af.v_bg_kt - 3.0 <= result["airspeed_min_kt"] <= result["airspeed_max_kt"] <= af.v_fe_kt + 3.0

@@ -56,3 +56,26 @@ def test_a_state_below_the_planned_profile_is_replanned_from_with_its_reason(har
         states.publish(encode(make("aircraft_state", stamp_s=time.time(), **far)))
         h.spin_for(0.1)
     assert not any(s.get("emergency_id") == "eo-replan.replan.2" for s in h.status)
+
+
+def test_deviations_are_timed_on_the_vehicle_clock_when_states_carry_it():
+    """A simulator flying 100x faster than the wall clock: its states' vehicle_time_s advance 10 s per
+    0.1-s message. A 20-s persistence (and 5-s interval) on that clock passes within a wall second; on
+    the wall-clock stamps it would take 20 s."""
+    h = planner_harness(replan_enabled=True, replan_min_interval_s=5.0, replan_persist_s=20.0,
+                        replan_wait_for_wind_s=5.0, replan_max=1)
+    try:
+        states = engine_out_with_final_plan(h, "eo-clock")
+        low = dict(STATE, alt_msl_m=STATE["alt_msl_m"] - 100.0)
+        t0, vehicle_s = time.monotonic(), 1000.0
+        while time.monotonic() - t0 < 8.0 and not any(s.get("emergency_id") == "eo-clock.replan.1"
+                                                      for s in h.status):
+            states.publish(encode(make("aircraft_state", stamp_s=time.time(), vehicle_time_s=vehicle_s, **low)))
+            vehicle_s += 10.0
+            h.spin_for(0.1)
+        took_s = time.monotonic() - t0
+        assert any(s.get("emergency_id") == "eo-clock.replan.1" and s["phase"] == "planning" for s in h.status), \
+            [s["error_msg"] for s in h.status][-5:]
+        assert took_s < 8.0 and vehicle_s - 1000.0 >= 20.0  # 20 s of vehicle time, far less of the wall clock
+    finally:
+        h.close()

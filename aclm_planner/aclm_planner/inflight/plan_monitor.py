@@ -79,14 +79,16 @@ class PlanMonitor:
         self.thresholds = thresholds or MonitorThresholds()
         self.replans = 0
         self.wind_replans = 0
-        self.started_s = 0.0
+        self.started_s: float | None = 0.0
         self.planned_wind: Wind | None = None
         self.worst: dict[str, float] = dict.fromkeys(REASONS, 0.0)  #: largest |deviation| seen, per reason
         self._beyond_since: dict[str, float] = {}  # reason -> time it went past its threshold
 
-    def plan_started(self, t_s: float, planned_wind: Wind, replan: bool = False, reason: str | None = None) -> None:
-        """A (new) plan is active from ``t_s``; ``replan`` counts it, ``reason`` (of :data:`REASONS`) says why."""
-        self.started_s, self.planned_wind = float(t_s), planned_wind
+    def plan_started(self, t_s: float | None, planned_wind: Wind, replan: bool = False,
+                     reason: str | None = None) -> None:
+        """A (new) plan is active from ``t_s`` (None: from the next :meth:`check`, on whatever clock
+        its states are timed); ``replan`` counts it, ``reason`` (of :data:`REASONS`) says why."""
+        self.started_s, self.planned_wind = (None if t_s is None else float(t_s)), planned_wind
         self.replans += int(replan)
         self.wind_replans += int(replan and reason == "wind")
         self._beyond_since.clear()
@@ -100,6 +102,8 @@ class PlanMonitor:
         measurements the thresholds are set from.
         """
         th = self.thresholds
+        if self.started_s is None:
+            self.started_s = float(t_s)
         kinetic = float(kinetic_height_ft(airspeed_kt) - kinetic_height_ft(airspeed_planned_kt))
         energy = (alt_ft - alt_planned_ft) + kinetic
         values = {"cross_track": abs(cross_track_m), "altitude": abs(alt_ft - alt_planned_ft), "energy": abs(energy),

@@ -27,6 +27,14 @@ class PlanningInputs:
     stamp_s: float
 
 
+def flight_clock_s(state: dict) -> float:
+    """The time (s) an ``aircraft_state`` payload is measured at in flight: its ``vehicle_time_s``
+    (the vehicle's own clock) when present, else its ``stamp_s``. Rates and durations measured in
+    flight (sink excess, gust spread, a deviation's persistence, the wind filter) use it, so a
+    simulator running faster than the wall clock is measured on its own time."""
+    return float(state.get("vehicle_time_s", state["stamp_s"]))
+
+
 def planning_inputs(state: dict, scenario: Any, default_wind_kt: float, default_wind_from_deg: float) -> PlanningInputs:
     """Convert and check one state payload; raise :class:`StateInputError` for out-of-region states."""
     from aclm_planner.glide.model import Wind

@@ -73,7 +73,7 @@ from aclm_planner.inflight.sink_excess import (
     margin_ladder_for,
     replan_margin_ladder,
 )
-from aclm_planner.nodes.inputs import choose_wind, planning_inputs
+from aclm_planner.nodes.inputs import choose_wind, flight_clock_s, planning_inputs
 from aclm_planner.nodes.parameters import StateStream, declare_planning_parameters, declare_stream_parameters
 from aclm_planner.nodes.traffic_watch import FlownPlan, TrafficWatch
 
@@ -275,11 +275,11 @@ class PlannerNode(LifecycleNode):
         if payload is not None and self._stream_warning:
             self._clear_stream_warning()
         if payload is not None and self._gusts is not None:
-            self._gusts.update(float(payload["stamp_s"]), m_to_ft(float(payload["alt_msl_m"])),
+            self._gusts.update(flight_clock_s(payload), m_to_ft(float(payload["alt_msl_m"])),
                                mps_to_kt(float(payload["airspeed_mps"])))
         if payload is not None and self._watch is not None:
             if self._sink is not None:
-                self._sink.update(float(payload["stamp_s"]), m_to_ft(float(payload["alt_msl_m"])),
+                self._sink.update(flight_clock_s(payload), m_to_ft(float(payload["alt_msl_m"])),
                                   mps_to_kt(float(payload["airspeed_mps"])),
                                   float(payload.get("heading_deg", payload["course_deg"])))
             self._monitor_state(payload)
@@ -641,7 +641,7 @@ class PlannerNode(LifecycleNode):
         monitor.replans = job.replans
         if self._replan.measured_sink and (job.replans == 0 or self._sink is None):
             self._sink = StateSinkTracker(self.planner.airframe)  # measured from this emergency's first plan on
-        monitor.plan_started(time.time(), inputs.wind)
+        monitor.plan_started(None, inputs.wind)  # from the next state, on the clock states are measured on
         profile = PlanProfile(result.to_message(f"{job.emergency_id}.final"), self.scenario.frame)
         self._watch = _Watch(job.root_id, result.site.label, profile, monitor)
 
@@ -662,7 +662,7 @@ class PlannerNode(LifecycleNode):
             return est
         from aclm_planner.inflight.wind_estimator import WindEstimate
 
-        return WindEstimate(float(state["stamp_s"]), mps_to_kt(float(wind["speed_mps"])), float(wind["from_deg"]),
+        return WindEstimate(flight_clock_s(state), mps_to_kt(float(wind["speed_mps"])), float(wind["from_deg"]),
                             0.0, 1, True)
 
     def _monitor_state(self, state: dict) -> None:
@@ -672,7 +672,7 @@ class PlannerNode(LifecycleNode):
             return
         here = watch.profile.locate(float(state["lat_deg"]), float(state["lon_deg"]))
         alt_ft = m_to_ft(float(state["alt_msl_m"]))
-        dev = watch.monitor.check(float(state["stamp_s"]), cross_track_m=here.cross_track_m, alt_ft=alt_ft,
+        dev = watch.monitor.check(flight_clock_s(state), cross_track_m=here.cross_track_m, alt_ft=alt_ft,
                                   alt_planned_ft=here.alt_planned_ft,
                                   airspeed_kt=mps_to_kt(float(state["airspeed_mps"])),
                                   airspeed_planned_kt=here.airspeed_planned_kt,
@@ -706,7 +706,7 @@ class PlannerNode(LifecycleNode):
         with self._wake:
             if self._job is not None:  # an emergency is being planned: it wins, no replan now
                 return
-            watch.monitor.plan_started(float(state["stamp_s"]), inputs.wind, replan=True,
+            watch.monitor.plan_started(flight_clock_s(state), inputs.wind, replan=True,
                                        reason=dev.reason)  # no replan storm
             self._job = job
             self._next = (job, inputs)

@@ -27,7 +27,9 @@ except between the engine failure and AUTO, where it runs at ``glide_time_scale`
 while this flight is replanned (``plan/status`` ``planning`` of an emergency id derived from the
 simulator's own, ``<id>.replan.<n>`` or ``<id>.traffic<n>``) until the next mission arrives, at
 most ``replan_time_scale_hold_s`` wall seconds.
-Stamps (``stamp_s``) are UNIX wall-clock time; ``sim_time_s`` is simulation time.
+Stamps (``stamp_s``) are UNIX wall-clock time; ``sim_time_s`` is simulation time, and so is the
+states' ``vehicle_time_s`` (the autopilot's own clock, as MAVLink's ``time_boot_ms``), which the
+in-flight measurements (sink, gusts, deviations, the wind filter) are timed on.
 """
 from __future__ import annotations
 
@@ -246,7 +248,8 @@ class C182SimNode(Node):
         st = self.sim.state()
         course = st.course_deg % 360.0
         heading = st.heading_deg % 360.0
-        out = dict(stamp_s=time.time(), lat_deg=st.lat_deg, lon_deg=st.lon_deg, alt_msl_m=ft_to_m(st.alt_ft),
+        out = dict(stamp_s=time.time(), vehicle_time_s=max(0.0, st.t_s), lat_deg=st.lat_deg, lon_deg=st.lon_deg,
+                   alt_msl_m=ft_to_m(st.alt_ft),
                    course_deg=course if course < 360.0 else 0.0, heading_deg=heading if heading < 360.0 else 0.0,
                    airspeed_mps=kt_to_mps(st.tas_kt), ground_speed_mps=kt_to_mps(st.ground_speed_kt),
                    vertical_speed_mps=ft_to_m(st.vs_fpm) / 60.0)

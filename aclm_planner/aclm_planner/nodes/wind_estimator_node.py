@@ -21,6 +21,7 @@ from aclm_msgs_json.convert import kt_to_mps, mps_to_kt
 from aclm_msgs_json.ros.node_support import Diagnostics, WarnOnce, declare, run_node
 from aclm_msgs_json.ros.qos import LATCHED_QOS, STATE_QOS
 from aclm_planner.inflight.wind_estimator import WindEstimator, WindSampleError
+from aclm_planner.nodes.inputs import flight_clock_s
 from aclm_planner.nodes.parameters import StateStream, declare_stream_parameters
 
 
@@ -61,7 +62,9 @@ class WindEstimatorNode(Node):
                             "no wind can be estimated from it")
             return
         try:
-            est = self.estimator.update(float(state["stamp_s"]), mps_to_kt(float(state["ground_speed_mps"])),
+            # filtered on the vehicle's clock (a simulator may run faster than the wall clock); the
+            # estimate is stamped with the state's wall-clock stamp, which planner_node ages it by
+            est = self.estimator.update(flight_clock_s(state), mps_to_kt(float(state["ground_speed_mps"])),
                                         float(state["course_deg"]), mps_to_kt(float(state["airspeed_mps"])),
                                         float(state["heading_deg"]))
         except WindSampleError as exc:
@@ -71,7 +74,7 @@ class WindEstimatorNode(Node):
         if now - self._last_pub < self.period_s:
             return
         self._last_pub = now
-        self.pub.publish(encode(make("wind_estimate", source="wind_estimator", stamp_s=est.stamp_s,
+        self.pub.publish(encode(make("wind_estimate", source="wind_estimator", stamp_s=float(state["stamp_s"]),
                                      wind={"speed_mps": kt_to_mps(est.speed_kt), "from_deg": est.from_deg},
                                      std_mps=kt_to_mps(est.std_kt), samples=est.samples,
                                      converged=est.converged)))
