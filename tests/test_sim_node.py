@@ -144,9 +144,8 @@ def test_sim_node__wind_shift_after_the_failure_changes_the_true_and_the_reporte
               turbulence="light")
     assert g.wait(lambda: "wind_shift" in g.names() and len(g.states) > 5 and
                   g.states[-1]["wind"]["from_deg"] == pytest.approx(200.0), 20.0), g.names()
-    eo = next(e for e in g.events if e["event"] == "engine_out")
     shift = next(e for e in g.events if e["event"] == "wind_shift")
-    assert 10.0 <= shift["sim_time_s"] - eo["sim_time_s"] <= 10.5
+    assert 15.0 <= shift["sim_time_s"] <= 15.5  # 10 s after the failure at 5 s (events are reported per step)
     assert "7 kt from 290 -> 20 kt from 200 deg" in shift["detail"]
     assert g.sim.sim.wind.speed_kt == 20.0 and g.sim.sim.wind.from_deg == 200.0
     winds = [(round(s["wind"]["speed_mps"], 3), s["wind"]["from_deg"]) for s in g.states]
