@@ -142,8 +142,10 @@ def test_sim_node__wind_shift_after_the_failure_changes_the_true_and_the_reporte
               engine_fail_at_s=5.0, time_scale=20.0, glide_time_scale=20.0, state_rate_hz=20.0,
               wind_shift_at_s=10.0, wind_shift_speed_kt=20.0, wind_shift_from_deg=200.0, wind_shift_ramp_s=ramp_s,
               turbulence="light")
+    final = (round(kt_to_mps(20.0), 3), 200.0)
     assert g.wait(lambda: "wind_shift" in g.names() and len(g.states) > 5 and
-                  g.states[-1]["wind"]["from_deg"] == pytest.approx(200.0), 20.0), g.names()
+                  (round(g.states[-1]["wind"]["speed_mps"], 3), g.states[-1]["wind"]["from_deg"]) == final,
+                  20.0), g.names()
     shift = next(e for e in g.events if e["event"] == "wind_shift")
     assert 15.0 <= shift["sim_time_s"] <= 15.5  # 10 s after the failure at 5 s (events are reported per step)
     assert "7 kt from 290 -> 20 kt from 200 deg" in shift["detail"]
