@@ -351,8 +351,7 @@ class Planner:
                               f"start {'inside' if inside else 'within the buffer of'} prohibited airspace "
                               f"(Xi_n = {xi0:.2f}); no plan")
         try:
-            kwargs = {"options": self.selection_options} if self.selection_options is not None else {}
-            ranking = rank_sites(lat, lon, alt, glide, runways, course_deg=crs, region=reg, **kwargs)
+            ranking = self._rank(lat, lon, alt, crs, glide, runways)
         except SiteSelectionError as exc:
             return PlanResult(None, exc.error_code, str(exc))
         dropped = [(s.label, s.reason) for s in ranking.unreachable]
@@ -464,6 +463,13 @@ class Planner:
             res.message += f"; {len(callback_errors)} on_provisional call(s) raised, first: {callback_errors[0]}"
         return res
 
+    def _rank(self, lat: float, lon: float, alt: float, crs: float, glide: GlideBase, runways) -> SiteRanking:
+        """:func:`rank_sites` of ``runways`` from the state in ``glide``, in the scenario's region, with
+        this planner's selection options; raises its ``SiteSelectionError``."""
+        kwargs = {"options": self.selection_options} if self.selection_options is not None else {}
+        return rank_sites(lat, lon, alt, glide, runways, course_deg=crs, region=getattr(self.scenario, "region", None),
+                          **kwargs)
+
     def _separating_family(self, ranking: SiteRanking, start, glide, ev, traffic: TrafficPicture, wind: Wind,
                            runways, deadline: float) -> FamilyChoice:
         """The traffic-aware Dubins family (:func:`separating_candidates`) at the ranked sites; while
@@ -483,10 +489,8 @@ class Planner:
                 continue
             steep = self.with_sink_margin(margin)
             g = steep.glide(wind)
-            kwargs = {"options": self.selection_options} if self.selection_options is not None else {}
             try:
-                ranked = rank_sites(lat, lon, alt, g, runways, course_deg=crs,
-                                    region=getattr(self.scenario, "region", None), **kwargs).ranked
+                ranked = self._rank(lat, lon, alt, crs, g, runways).ranked
             except SiteSelectionError:
                 break
             fam = separating_candidates(steep, ranked, start, g, RiskEvaluator(self.scenario, g.ground_speed_kt,
