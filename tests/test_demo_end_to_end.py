@@ -62,3 +62,25 @@ def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path, scenario):
     assert result["wind_shift"] and "20 kt from 200" in result["wind_shift"]
     assert result["replans"] and all(r["valid"] for r in result["replans"]), timeline
     assert result["flown_plan_id"] == result["replans"][-1]["plan_id"], timeline
+
+
+def test_demo_in_moderate_turbulence_measures_rough_air_and_replans_with_its_ladder(tmp_path):
+    """The whole replanning logic closed loop on the ROS graph in JSBSim's moderate turbulence: the
+    gust meter (on the states' vehicle clock) calls the air rough, replans say so and name the sink
+    margin of the rough-air ladder, and each is handed off in AUTO. Landing is not asserted: in
+    moderate turbulence with a shifting wind the aclm-fly study lands about 88 % (row 3)."""
+    out = subprocess.run([sys.executable, str(REPO / "launch_scripts" / "aclm_demo"), "--out", str(tmp_path),
+                          "--time-scale", "20", "--timeout-s", "200", "--turbulence", "moderate", "--no-gcs"],
+                         capture_output=True, text=True, timeout=300)
+    lines = out.stdout.strip().splitlines()
+    assert lines, out.stderr[-3000:]
+    result, timeline = json.loads(lines[-1]), "\n".join(lines[:-1])
+    assert "FLIGHT ENDED" in timeline and result["handoff_done"], timeline
+    rough = [ln for ln in lines if "REPLANNING" in ln and "rough air (energy-rate spread" in ln]
+    assert rough, timeline
+    spreads = [float(ln.split("energy-rate spread ")[1].split(" ft/s")[0]) for ln in rough]
+    assert min(spreads) > 8.0  # above ROUGH_AIR_FPS; smooth air reads at most 6.2 ft/s (aclm-fly, 200 flights)
+    assert result["replans"] and "MISSION REPLACED" in timeline, timeline
+    import re
+    margins = [float(m) for m in re.findall(r"sink margin (0\.\d\d) \(tried", timeline)]
+    assert margins and max(margins) > 0.29, timeline  # the rough-air ladder reaches above the smooth one's top
