@@ -26,7 +26,7 @@ STATE = dict(lat_deg=38.84782705, lon_deg=-76.982213, alt_msl_m=2256.7, course_d
 
 
 class HeldPlanner:
-    """Delegates to the real planner; when armed, the next call's result is held until released."""
+    """Delegates to the real planner; when armed, the next plan's result is held until released."""
 
     def __init__(self, real) -> None:
         self.real = real
@@ -42,13 +42,21 @@ class HeldPlanner:
     def __getattr__(self, name):  # everything but plan() is the real planner's (glide, runways, ...)
         return getattr(self.real, name)
 
-    def plan(self, *args, **kwargs):
-        result = self.real.plan(*args, **kwargs)
+    def _hold(self) -> None:
         if self._armed:
             self._armed = False
             self.computed.set()
             self.release.wait(20.0)
+
+    def plan(self, *args, **kwargs):
+        result = self.real.plan(*args, **kwargs)
+        self._hold()
         return result
+
+    def plan_with_margins(self, *args, **kwargs):  # what planner_node calls (the margins, then plan())
+        planned = self.real.plan_with_margins(*args, **kwargs)
+        self._hold()
+        return planned
 
 
 def _planner_node(h, **params):
