@@ -218,4 +218,10 @@ def run_node(factory: Callable[[], Node], args: list[str] | None = None, threads
             if on_shutdown is not None:
                 on_shutdown(node)
             node.destroy_node()
-        rclpy.try_shutdown()
+        try:
+            rclpy.try_shutdown()
+        except Exception:  # noqa: BLE001 - rclpy's RCLError "rcl_shutdown already called"
+            # the signal handler shut the context down between try_shutdown's check and its call
+            # (seen once in a CI run of test_ros2_run: exit 1 on SIGINT); anything else is re-raised
+            if rclpy.ok():
+                raise
