@@ -41,8 +41,10 @@ class Demo:
     """The demo as a subprocess; its timeline lines are collected by a reader thread."""
 
     def __init__(self, out: Path, *extra: str) -> None:
+        # a steady wind: the pilot's choices are the subject; the demo's scripted wind shift would
+        # start in-flight replans that race the site choice (one CI run lost that race under load)
         cmd = [sys.executable, str(REPO / "launch_scripts" / "aclm_demo"), "--semi-auto", "--choice-timeout-s",
-               "120", "--time-scale", "20", "--timeout-s", "240", "--out", str(out), *extra]
+               "120", "--time-scale", "20", "--timeout-s", "240", "--wind-shift", "none", "--out", str(out), *extra]
         self.proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
                                      start_new_session=True)
         self.lines: list[str] = []

@@ -136,7 +136,7 @@ def test_sim_node__state_stream_and_emergency_at_configured_time(graph):
     assert 0.0 <= s["course_deg"] < 360.0
 
 
-@pytest.mark.parametrize("ramp_s", [0.0, 6.0])
+@pytest.mark.parametrize("ramp_s", [0.0, 30.0])  # 30 s: several states inside the ramp even under load
 def test_sim_node__wind_shift_after_the_failure_changes_the_true_and_the_reported_wind(graph, ramp_s):
     g = graph(initial_lat_deg=38.9, initial_lon_deg=-77.1, initial_alt_ft=5000.0, initial_heading_deg=90.0,
               engine_fail_at_s=5.0, time_scale=20.0, glide_time_scale=20.0, state_rate_hz=20.0,
