@@ -48,7 +48,8 @@ from dataclasses import dataclass
 from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
 from aclm_planner.glide.base import Wind
 
-__all__ = ["WindEstimate", "WindEstimator", "WindSampleError", "wind_difference_kt"]
+__all__ = ["WindEstimate", "WindEstimator", "WindSampleError", "wind_difference_kt", "wind_vector_kt",
+           "wind_from_vector"]
 
 
 class WindSampleError(AclmError):
@@ -74,16 +75,22 @@ class WindEstimate:
         return Wind(self.speed_kt, self.from_deg)
 
 
-def _to_vector(speed_kt: float, from_deg: float) -> tuple[float, float]:
+def wind_vector_kt(speed_kt: float, from_deg: float) -> tuple[float, float]:
     """(east, north) kt of the air-mass motion of a wind FROM ``from_deg``."""
     to = math.radians(from_deg + 180.0)
     return speed_kt * math.sin(to), speed_kt * math.cos(to)
 
 
+def wind_from_vector(east_kt: float, north_kt: float) -> tuple[float, float]:
+    """(speed kt, deg FROM) of the wind whose air mass moves ``east_kt``, ``north_kt`` (0 from 0 if calm)."""
+    speed = math.hypot(east_kt, north_kt)
+    return speed, (math.degrees(math.atan2(east_kt, north_kt)) + 180.0) % 360.0 if speed > 0 else 0.0
+
+
 def wind_difference_kt(a: Wind, b: Wind) -> float:
     """Magnitude (kt) of the vector difference of two winds."""
-    ae, an = _to_vector(a.speed_kt, a.from_deg)
-    be, bn = _to_vector(b.speed_kt, b.from_deg)
+    ae, an = wind_vector_kt(a.speed_kt, a.from_deg)
+    be, bn = wind_vector_kt(b.speed_kt, b.from_deg)
     return math.hypot(ae - be, an - bn)
 
 
@@ -174,8 +181,7 @@ class WindEstimator:
 
     def estimate(self) -> WindEstimate:
         """The current estimate (speed 0 from 0 before any sample, not converged)."""
-        speed = math.hypot(self.e, self.n)
-        from_deg = (math.degrees(math.atan2(self.e, self.n)) + 180.0) % 360.0 if speed > 0 else 0.0
+        speed, from_deg = wind_from_vector(self.e, self.n)
         std = math.sqrt(self.p)
         return WindEstimate(self.t if self.t is not None else 0.0, speed, from_deg, std, self.samples,
                             self.samples >= self.min_samples and std <= self.converged_std_kt, math.sqrt(self.r))

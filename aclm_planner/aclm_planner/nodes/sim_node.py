@@ -64,10 +64,11 @@ class C182SimNode(Node):
         af = self.airframe
         if p["turbulence"] not in TURBULENCE_LEVELS:
             raise ValueError(f"parameter turbulence must be one of {TURBULENCE_LEVELS}, got {p['turbulence']!r}")
-        self.wind = SimWind(p["wind_speed_kt"], p["wind_from_deg"] % 360.0)
         fail_at = p["engine_fail_at_s"] if p["engine_fail_at_s"] >= 0.0 else None
-        self.sim = Simulator(self.wind, InitState(p["lat_deg"], p["lon_deg"], p["alt_ft"], p["heading_deg"] % 360.0,
-                                                  p["airspeed_kt"]),
+        # the true wind lives in the simulator (self.sim.wind): a wind shift changes it there
+        wind = SimWind(p["wind_speed_kt"], p["wind_from_deg"] % 360.0)
+        self.sim = Simulator(wind, InitState(p["lat_deg"], p["lon_deg"], p["alt_ft"], p["heading_deg"] % 360.0,
+                                             p["airspeed_kt"]),
                              engine_fail_at_s=fail_at, terrain_ft=p["terrain_ft"], turn_radius_ft=af.turn_radius_ft,
                              bank_limit_deg=af.bank_limit_deg, v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt,
                              best_glide_deg=af.gamma_air_deg(af.v_bg_kt))

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from aclm_planner.inflight.wind_estimator import wind_from_vector, wind_vector_kt
 from aclm_planner.mavlink.mission import MissionItem
 from aclm_planner.mavlink.protocol import MAVLINK, Message
 from aclm_planner.mavlink.vehicle import PLANE_MODE_AUTO, VehicleMissionProtocol
@@ -63,12 +64,6 @@ class SimEvent:
     alt_msl_m: float
     metrics: dict[str, Any] = field(default_factory=dict)
     track_file: str = ""
-
-
-def _wind_vector(speed_kt: float, from_deg: float) -> tuple[float, float]:
-    """(east, north) kt of the air-mass motion of a wind blowing FROM ``from_deg``."""
-    to = math.radians(from_deg + 180.0)
-    return speed_kt * math.sin(to), speed_kt * math.cos(to)
 
 
 def write_track_csv(log: Any, path: str | Path) -> Path:
@@ -245,14 +240,13 @@ class SimVehicle:
                                                  "engine failure"))
         f = 1.0 if self.wind_shift_ramp_s <= 0 else min(1.0, (since_failure_s - after_s) / self.wind_shift_ramp_s)
         a, b = self._shift_from, (kt, deg)
-        ae, an = _wind_vector(a.speed_kt, a.from_deg)
-        be, bn = _wind_vector(*b)
-        e, n = ae + f * (be - ae), an + f * (bn - an)
+        ae, an = wind_vector_kt(a.speed_kt, a.from_deg)
+        be, bn = wind_vector_kt(*b)
         if f >= 1.0:
             self.sim.set_wind(kt, deg)
             self._shifted = True
         else:
-            self.sim.set_wind(math.hypot(e, n), math.degrees(math.atan2(-e, -n)) % 360.0)
+            self.sim.set_wind(*wind_from_vector(ae + f * (be - ae), an + f * (bn - an)))
         return out
 
     def _reach(self, seq: int, next_seq: int | None) -> None:
