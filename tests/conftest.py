@@ -1,12 +1,11 @@
 """Test-wide set-up: the ACLM ROS environment, reference-data location, "no tests" = failure."""
 from __future__ import annotations
 
-import itertools
 import os
-import random
 from pathlib import Path
 
 import pytest
+from ros_domains import fresh_domain_id
 
 from aclm_msgs_json.ros_env import apply_ros_env
 
@@ -15,10 +14,6 @@ REFERENCE_DIR = Path(os.environ.get("ACLM_REFERENCE_DIR", REPO.parent / "shared"
 
 apply_ros_env()  # before any rclpy import in a test module
 
-
-#: ROS domain ids handed to test modules in turn, from a random start so that two suites on one
-#: machine rarely meet; ids above 200 are left alone (Fast DDS port arithmetic tops out at 232).
-_MODULE_DOMAINS = itertools.cycle(random.sample(range(1, 201), 200))
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -32,7 +27,7 @@ def private_ros_domain():
     built at import time must take it from :func:`ros_testing.current_domain_env`.
     """
     with pytest.MonkeyPatch.context() as patch:
-        patch.setenv("ROS_DOMAIN_ID", str(next(_MODULE_DOMAINS)))
+        patch.setenv("ROS_DOMAIN_ID", str(fresh_domain_id()))
         yield os.environ["ROS_DOMAIN_ID"]
 
 

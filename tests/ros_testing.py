@@ -14,11 +14,17 @@ from aclm_msgs_json import MessageError, decode
 
 
 class RosHarness:
-    """One rclpy Context, an executor, and a probe node that records JSON topics."""
+    """One rclpy Context, an executor, and a probe node that records JSON topics.
 
-    def __init__(self) -> None:
+    ``domain_id`` (default: the module's ``ROS_DOMAIN_ID``) puts the harness on a domain of its own,
+    for harnesses that talk only to nodes in this process: a harness still alive in the same module
+    (a module fixture) then cannot hand it its latched messages. One CI run's replan test planned
+    the fixture's latched ``emergency`` after its own and watched the wrong plan.
+    """
+
+    def __init__(self, domain_id: int | None = None) -> None:
         self.context = Context()
-        rclpy.init(context=self.context)
+        rclpy.init(context=self.context, domain_id=domain_id)
         self.executor = MultiThreadedExecutor(num_threads=3, context=self.context)
         self.probe = rclpy.create_node("test_probe", context=self.context)
         self.executor.add_node(self.probe)
@@ -140,11 +146,12 @@ def planner_harness(**params) -> RosHarness:
     """A harness recording ``plan/status`` (``h.status``) and ``plan`` (``h.plans``) around an active
     ``planner_node`` (``h.node``) on dc with c182_jsbsim, 2 s deadline and ``params`` on top."""
     from rclpy.parameter import Parameter
+    from ros_domains import fresh_domain_id
 
     from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
     from aclm_planner.nodes.planner_node import PlannerNode
 
-    h = RosHarness()
+    h = RosHarness(domain_id=fresh_domain_id())  # in-process only: no other harness's latched emergency
     h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
     h.plans = h.record("plan", LATCHED_QOS, expect="landing_plan")
     overrides = {"scenario": "dc", "airframe": "c182_jsbsim", "deadline_s": 2.0, **params}

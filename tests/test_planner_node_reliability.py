@@ -13,6 +13,7 @@ import time
 import pytest
 from lifecycle_msgs.srv import GetState
 from rclpy.parameter import Parameter
+from ros_domains import fresh_domain_id
 from ros_testing import RosHarness
 from std_msgs.msg import String
 
@@ -68,7 +69,7 @@ def _planner_node(h, **params):
 
 @pytest.fixture(scope="module")
 def harness():
-    h = RosHarness()
+    h = RosHarness(domain_id=fresh_domain_id())  # beside the module harness: none of its latched emergencies
     h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
     h.plans = h.record("plan", LATCHED_QOS, expect="landing_plan")
     h.node = _planner_node(h)
@@ -230,7 +231,7 @@ def test_stale_stream_warning_clears_when_the_stream_recovers(harness):
 
 
 def test_shutdown_cancels_the_job_with_canceled():
-    h = RosHarness()
+    h = RosHarness(domain_id=fresh_domain_id())  # beside the module harness: none of its latched emergencies
     try:
         h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
         node = _planner_node(h)
@@ -254,7 +255,7 @@ def test_shutdown_cancels_the_job_with_canceled():
 
 
 def test_failed_configure_reports_scenario_not_loaded(tmp_path):
-    h = RosHarness()
+    h = RosHarness(domain_id=fresh_domain_id())  # beside the module harness: none of its latched emergencies
     try:
         h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
         node = _planner_node(h, scenario=str(tmp_path / "no_such_scenario.yaml"))
@@ -286,7 +287,7 @@ def test_emergency_declared_long_ago_is_not_planned(harness):
 def test_emergency_received_before_activation_is_planned_once_active():
     """A restarted planner gets the latched emergency while it is still warming up: it must plan
     it when it becomes active, not drop it with NOT_READY."""
-    h = RosHarness()
+    h = RosHarness(domain_id=fresh_domain_id())  # beside the module harness: none of its latched emergencies
     try:
         h.status = h.record("plan/status", RELIABLE_QOS, expect="plan_status")
         h.plans = h.record("plan", LATCHED_QOS, expect="landing_plan")
