@@ -85,3 +85,17 @@ def test_speed_commands_stay_inside_the_envelope_by_their_margins(above_ft):
     ref = g.update(38.925, -77.0, 0.0, 0.0, 80.0).alt_planned_ft
     v = g.update(38.925, -77.0, ref + above_ft, 0.0, 80.0).airspeed_kt
     assert 80.1 + 2.0 - 1e-9 <= v <= 100.0 - 3.0 + 1e-9
+
+
+def test_height_filter__a_gust_of_a_few_seconds_moves_speed_and_flaps_by_a_fraction_of_it():
+    """With ``height_filter_s`` speed and flaps act on the low-passed height above the reference:
+    a 100-ft jump held 2 s of a 10-s filter reaches 1 - exp(-0.2) ~ 18 % of it (the Euler steps
+    of 0.1 s give 19 %); without a time the command is unfiltered, as before."""
+    filtered, raw = WaypointGuidance(FINAL, height_filter_s=10.0), WaypointGuidance(FINAL)
+    on = filtered.update(38.925, -77.0, 0.0, 0.0, 80.0).alt_planned_ft
+    assert filtered.update(38.925, -77.0, on, 0.0, 80.0, t_s=0.0).flap_norm == 0.0
+    for k in range(1, 21):
+        cmd = filtered.update(38.925, -77.0, on + 100.0, 0.0, 80.0, t_s=0.1 * k)
+    assert raw.update(38.925, -77.0, on + 100.0, 0.0, 80.0).flap_norm == 1.0  # final band: full at 30 ft
+    assert cmd.flap_norm == pytest.approx(100.0 * (1.0 - 0.99 ** 20) / 30.0, rel=1e-6)  # 18 ft of 100
+    assert WaypointGuidance(FINAL, height_filter_s=10.0).update(38.925, -77.0, on + 100.0, 0.0, 80.0).flap_norm == 1.0

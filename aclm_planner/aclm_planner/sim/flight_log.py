@@ -62,17 +62,27 @@ class FlightLog:
     on_ground: bool = False
     reference_en: tuple = ((), ())
     ltp: LocalTangentPlane | None = None
+    #: every mission flown, in order: (simulation time it was loaded, s; its frame; its planned path
+    #: (east, north) m as ``reference_en``). A replanned flight has several.
+    missions: list[tuple[float, LocalTangentPlane, tuple]] = field(default_factory=list)
 
     def path_error_m(self) -> np.ndarray:
-        """Horizontal distance (m) of every logged point to the planned path
-        (legs + fly-by arcs, :meth:`WaypointGuidance.reference_path`); NaN if none."""
-        if self.ltp is None or not len(self.reference_en[0]):
-            return np.full(len(self.rows), np.nan)
-        re, rn = (np.asarray(c) for c in self.reference_en)
-        out = np.empty(len(self.rows))
+        """Horizontal distance (m) of every logged point to the planned path of the mission active
+        when it was logged (legs + fly-by arcs, :meth:`WaypointGuidance.reference_path`); NaN if none.
+
+        Without :attr:`missions`, every point is measured against the last mission (``ltp``,
+        ``reference_en``). After a replan the track flown on the earlier plan lies far from the later
+        one: measured against it, one replanned flight read 11 km."""
+        missions = self.missions or ([(-math.inf, self.ltp, self.reference_en)] if self.ltp is not None else [])
+        out = np.full(len(self.rows), np.nan)
+        starts = [m[0] for m in missions]
+        paths = [(np.asarray(m[2][0], dtype=float), np.asarray(m[2][1], dtype=float)) for m in missions]
         for j, r in enumerate(self.rows):
-            e, n = self.ltp.to_local(r[1], r[2])
-            out[j] = np.sqrt(np.min((re - e) ** 2 + (rn - n) ** 2))
+            k = int(np.searchsorted(starts, r[0], side="right")) - 1
+            if k < 0 or not paths[k][0].size:
+                continue
+            e, n = missions[k][1].to_local(r[1], r[2])
+            out[j] = np.sqrt(np.min((paths[k][0] - e) ** 2 + (paths[k][1] - n) ** 2))
         return out
 
     def append(self, st, cmd, engine_out: bool, v_cmd_kt: float) -> None:

@@ -93,6 +93,7 @@ class FlyConfig:
     first_plan_ladder: bool = False  #: the first plan, too (largest ladder margin first, the airframe's last)
     rough_air_ladder: bool = True  #: in rough air (GustMeter) replans start higher (margin_ladder_for)
     first_plan_rough_air: bool = False  #: the first plan's ladder as in rough air (told, not measured)
+    height_filter_s: float = 0.0  #: the guidance's low-pass of the height above its reference (s; 0 = none)
 
     @property
     def true_wind(self) -> SimWind:
@@ -162,6 +163,7 @@ def fly_route(route: FlownRoute, start: tuple[float, float, float, float], wind:
     sim.fdm.set_turbulence(config.turbulence, seed=case_index + 1)
     if not config.flaps:
         sim.params["flap_full_ft"] = 0.0  # WaypointGuidance: full <= from disables the flaps
+    sim.params["height_filter_s"] = config.height_filter_s
     sim.load_mission(route.waypoints)
     record = _fly_monitored(sim, route, config, planner, max_time_s, site)
     log = sim.finish_log()

@@ -112,6 +112,7 @@ class Simulator:
     def load_mission(self, waypoints: list[Waypoint]) -> None:
         """Replace the mission (guidance restarts at its first leg)."""
         self.guidance = WaypointGuidance(list(waypoints), **self.params)
+        self.log.missions.append((self.t_s, self.guidance.ltp, self.guidance.reference_path()))
 
     def set_wind(self, speed_kt: float, from_deg: float) -> None:
         """The true steady wind (kt, deg FROM) from now on (a wind shift)."""
@@ -161,7 +162,7 @@ class Simulator:
         crs = math.degrees(math.atan2(ve, vn)) % 360.0
         cmd = None
         if self.guidance is not None and self.failure_time_s is not None:
-            cmd = self.guidance.update(lat, lon, alt, crs, gs_kt, f["velocities/vtrue-kts"])
+            cmd = self.guidance.update(lat, lon, alt, crs, gs_kt, f["velocities/vtrue-kts"], t)
             bank, v_cmd = cmd.bank_rad, cmd.airspeed_kt
             self.passed_threshold = cmd.passed_threshold
             f.set_flaps(cmd.flap_norm if self.failure_time_s is not None else 0.0)
