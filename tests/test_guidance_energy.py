@@ -87,15 +87,17 @@ def test_speed_commands_stay_inside_the_envelope_by_their_margins(above_ft):
     assert 80.1 + 2.0 - 1e-9 <= v <= 100.0 - 3.0 + 1e-9
 
 
-def test_height_filter__a_gust_of_a_few_seconds_moves_speed_and_flaps_by_a_fraction_of_it():
-    """With ``height_filter_s`` speed and flaps act on the low-passed height above the reference:
-    a 100-ft jump held 2 s of a 10-s filter reaches 1 - exp(-0.2) ~ 18 % of it (the Euler steps
-    of 0.1 s give 19 %); without a time the command is unfiltered, as before."""
-    filtered, raw = WaypointGuidance(FINAL, height_filter_s=10.0), WaypointGuidance(FINAL)
-    on = filtered.update(38.925, -77.0, 0.0, 0.0, 80.0).alt_planned_ft
-    assert filtered.update(38.925, -77.0, on, 0.0, 80.0, t_s=0.0).flap_norm == 0.0
-    for k in range(1, 21):
-        cmd = filtered.update(38.925, -77.0, on + 100.0, 0.0, 80.0, t_s=0.1 * k)
-    assert raw.update(38.925, -77.0, on + 100.0, 0.0, 80.0).flap_norm == 1.0  # final band: full at 30 ft
-    assert cmd.flap_norm == pytest.approx(100.0 * (1.0 - 0.99 ** 20) / 30.0, rel=1e-6)  # 18 ft of 100
-    assert WaypointGuidance(FINAL, height_filter_s=10.0).update(38.925, -77.0, on + 100.0, 0.0, 80.0).flap_norm == 1.0
+
+def test_a_reserve_raises_the_reference_off_the_final_above_the_bleed_height_only():
+    """``reserve_ft`` (aclm-fly --rough-air-reserve-ft): high by less than the reserve above the bleed
+    height, the flaps stay up; on the final leg the reserve is bled as without it."""
+    route = [Waypoint(38.80, -77.0, 4000.0, airspeed_kt=90.0), Waypoint(38.90, -77.0, 600.0),
+             Waypoint(38.95, -77.0, 0.0, course_deg=0.0)]
+    kept, plain = WaypointGuidance(route), WaypointGuidance(route)
+    kept.reserve_ft = 300.0
+    ref = plain.update(38.82, -77.0, 0.0, 0.0, 80.0).alt_planned_ft
+    assert plain.update(38.82, -77.0, ref + 200.0, 0.0, 80.0).flap_norm > 0.5
+    early = kept.update(38.82, -77.0, ref + 200.0, 0.0, 80.0)
+    assert early.leg == 0 and early.flap_norm == 0.0 and early.airspeed_kt == pytest.approx(kept.v_cmd_min)
+    final = kept.update(38.93, -77.0, 0.0, 0.0, 80.0)
+    assert kept.update(38.93, -77.0, final.alt_planned_ft + 30.0, 0.0, 80.0).flap_norm == 1.0

@@ -49,8 +49,10 @@ def test_ladder__in_rough_air_the_first_plan_starts_from_the_rough_air_ladder():
         states = h.publisher("aircraft/state", STATE_QOS)
         assert h.spin_until(lambda: pub.get_subscription_count() > 0 and states.get_subscription_count() > 0, 10)
         rng = np.random.default_rng(1)
-        t_end = time.monotonic() + 4.0
-        while time.monotonic() < t_end:  # cruise before the failure, the height jumping +-1 m every 0.1 s
+        t_end = time.monotonic() + 30.0
+        # cruise before the failure, the height jumping +-1 m every 0.1 s, until the node has 30 rates: best-effort
+        # states published before its reader matched the writer are lost (a loaded CI run saw 3 of 40 arrive)
+        while time.monotonic() < t_end and h.node._gusts.reading().samples < 30:
             states.publish(encode(make("aircraft_state", stamp_s=time.time(), **dict(
                 SHIPPED_STATE, alt_msl_m=SHIPPED_STATE["alt_msl_m"] + float(rng.normal(0.0, 1.0))))))
             h.spin_for(0.1)

@@ -28,7 +28,7 @@ def test_a_state_below_the_planned_profile_is_replanned_from_with_its_reason(har
     h = harness
     states = engine_out_with_final_plan(h, "eo-replan")
     low = dict(STATE, alt_msl_m=STATE["alt_msl_m"] - 100.0)  # 330 ft below the plan at its start
-    t_end = time.monotonic() + 3.0
+    t_end = time.monotonic() + 15.0  # ends at the replan; a loaded machine delivers states late
     while time.monotonic() < t_end and not any(s.get("emergency_id") == "eo-replan.replan.1" for s in h.status):
         states.publish(encode(make("aircraft_state", stamp_s=time.time(), **low)))
         h.spin_for(0.1)

@@ -29,7 +29,7 @@ def test_a_replan_in_rough_air_tries_the_rough_air_ladder_first(harness):
     states = engine_out_with_final_plan(h, "eo-rough")
     assert h.node._gusts is not None and h.node.get_parameter("rough_air_margin_ladder").value is True
     rng = np.random.default_rng(0)
-    t_end = time.monotonic() + 8.0
+    t_end = time.monotonic() + 20.0  # ends at the replan; a loaded machine delivers states late
     while time.monotonic() < t_end and not any(s.get("emergency_id") == "eo-rough.replan.1" for s in h.status):
         # 330 ft below the plan, the height jumping +-1 m from one 0.1 s sample to the next: rough air
         jitter = float(rng.normal(0.0, 1.0))

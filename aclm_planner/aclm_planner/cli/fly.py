@@ -233,7 +233,8 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
                        sink_margin=args.sink_margin, measured_sink=args.measured_sink == "on",
                        flaps=args.flaps == "on", margin_ladder=args.margin_ladder == "on",
                        first_plan_ladder=args.first_plan_margin == "ladder",
-                       rough_air_ladder=args.rough_air_ladder == "on", height_filter_s=args.height_filter_s,
+                       rough_air_ladder=args.rough_air_ladder == "on",
+                       rough_air_reserve_ft=args.rough_air_reserve_ft,
                        thresholds=MonitorThresholds(max_replans=args.max_replans))
     scenario = load_scenario(config.scenario)
     inline = args.workers <= 1
@@ -264,8 +265,8 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
                    sink_margin=planning_airframe(config).planning_sink_margin,
                    measured_sink=config.measured_sink, flaps=config.flaps, margin_ladder=config.margin_ladder,
                    first_plan_margin="ladder" if config.first_plan_ladder else "airframe",
-                   rough_air_ladder=config.rough_air_ladder, height_filter_s=config.height_filter_s,
-                   actual_wind=config.actual_wind,
+                   rough_air_ladder=config.rough_air_ladder,
+                   rough_air_reserve_ft=config.rough_air_reserve_ft, actual_wind=config.actual_wind,
                    wind_shift=config.wind_shift, turbulence=config.turbulence,
                    flights=[f.summary() for f in flights])
     return summary, flights
@@ -304,9 +305,9 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rough-air-ladder", choices=("on", "off"), default="on",
                    help="with --margin-ladder: in rough air (the energy-rate spread of GustMeter) replans try "
                         "0.45 first (default on)")
-    p.add_argument("--height-filter-s", type=float, default=0.0, metavar="S",
-                   help="the guidance's speed and flaps act on the height above its reference low-passed "
-                        "with this time constant, s (default 0: unfiltered)")
+    p.add_argument("--rough-air-reserve-ft", type=float, default=0.0, metavar="FT",
+                   help="in rough air (GustMeter) the guidance keeps this height above the profile until the "
+                        "bleed height, and being high by it is no replan (default 0: none)")
     p.add_argument("--flaps", choices=("on", "off"), default="on",
                    help="the guidance lowers flaps when high on the profile (default on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")

@@ -93,7 +93,7 @@ class FlyConfig:
     first_plan_ladder: bool = False  #: the first plan, too (largest ladder margin first, the airframe's last)
     rough_air_ladder: bool = True  #: in rough air (GustMeter) replans start higher (margin_ladder_for)
     first_plan_rough_air: bool = False  #: the first plan's ladder as in rough air (told, not measured)
-    height_filter_s: float = 0.0  #: the guidance's low-pass of the height above its reference (s; 0 = none)
+    rough_air_reserve_ft: float = 0.0  #: in rough air, keep this much above the profile until the bleed height
 
     @property
     def true_wind(self) -> SimWind:
@@ -163,7 +163,6 @@ def fly_route(route: FlownRoute, start: tuple[float, float, float, float], wind:
     sim.fdm.set_turbulence(config.turbulence, seed=case_index + 1)
     if not config.flaps:
         sim.params["flap_full_ft"] = 0.0  # WaypointGuidance: full <= from disables the flaps
-    sim.params["height_filter_s"] = config.height_filter_s
     sim.load_mission(route.waypoints)
     record = _fly_monitored(sim, route, config, planner, max_time_s, site)
     log = sim.finish_log()
@@ -204,12 +203,16 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
             spreads.append(gust.spread_fps)
         if cmd is None:
             continue
+        rough_reserve = config.rough_air_reserve_ft if gust.rough else 0.0
+        sim.guidance.reserve_ft = rough_reserve
         leg_speed = sim.guidance.speeds[min(cmd.leg + 1, len(sim.guidance.speeds) - 1)]
         dev = monitor.check(st.t_s, cross_track_m=cmd.cross_track_m, alt_ft=st.alt_ft,
                             alt_planned_ft=cmd.alt_planned_ft, airspeed_kt=st.cas_kt, airspeed_planned_kt=leg_speed,
                             height_above_threshold_ft=st.alt_ft - threshold_ft, wind=estimate)
         if dev is None or not config.replan or planner is None:
             continue
+        if rough_reserve > 0.0 and dev.reason in ("altitude", "energy") and st.alt_ft > cmd.alt_planned_ft:
+            continue  # high in rough air: that is the reserve being kept
         wind = estimate.wind() if estimate.converged else planned
         t0 = time.perf_counter()
         base = planner.airframe.planning_sink_margin

@@ -154,8 +154,7 @@ class WaypointGuidance:
                  chi_intercept_deg: float = 45.0, tau_chi_s: float = 5.0,
                  flap_from_ft: float = 40.0, flap_full_ft: float = 240.0, final_aim_ft: float = 50.0,
                  final_flap_from_ft: float = 0.0, final_flap_full_ft: float = 30.0,
-                 bleed_below_ft: float = 1500.0, best_glide_deg: float = 0.0,
-                 height_filter_s: float = 0.0) -> None:
+                 bleed_below_ft: float = 1500.0, best_glide_deg: float = 0.0) -> None:
         if len(waypoints) < 2:
             raise ValueError("guidance needs at least two waypoints")
         self.wps = list(waypoints)
@@ -172,8 +171,9 @@ class WaypointGuidance:
         self.final_flap_from_ft, self.final_flap_full_ft = final_flap_from_ft, final_flap_full_ft
         self.bleed_below_ft = bleed_below_ft
         self.tan_best_glide = math.tan(math.radians(best_glide_deg)) if best_glide_deg > 0.0 else 0.0
-        self.height_filter_s = float(height_filter_s)
-        self._above_f: tuple[float, float] | None = None  # (time s, filtered height above the reference ft)
+        #: height (ft) above the planned profile kept as a reserve above ``bleed_below_ft`` off the final:
+        #: speed and flaps work against the profile raised by it (set in flight, e.g. in rough air)
+        self.reserve_ft = 0.0
         self.k_xt = xtk_gain_per_m
         self.chi_inf = math.radians(chi_intercept_deg)
         self.tau = tau_chi_s
@@ -248,10 +248,9 @@ class WaypointGuidance:
         return length - along, xt
 
     def update(self, lat_deg: float, lon_deg: float, alt_ft: float, course_deg: float,
-               ground_speed_kt: float, tas_kt: float | None = None, t_s: float | None = None) -> GuidanceCommand:
+               ground_speed_kt: float, tas_kt: float | None = None) -> GuidanceCommand:
         """One guidance step from the current ground state (``tas_kt``: true airspeed, for the
-        best-glide floor; without it the floor takes the ground speed as the airspeed; ``t_s``:
-        the time, s, which ``height_filter_s`` needs)."""
+        best-glide floor; without it the floor takes the ground speed as the airspeed)."""
         e, n = self.ltp.to_local(lat_deg, lon_deg)
         to_go, xt = self.leg_position(self.leg, e, n)
         while self.leg + 1 < len(self.legs) and to_go <= self._switch_distance(self.leg):
@@ -278,27 +277,14 @@ class WaypointGuidance:
             h_plan += self.final_aim_ft * min(1.0, max(0.0, 1.0 - to_go / length))
         passed = i == len(self.legs) - 1 and to_go <= 0.0
         bleed = i == len(self.legs) - 1 or alt_ft - self.alts[-1] < self.bleed_below_ft
-        h_ref = h_plan
+        h_ref = h_plan if bleed else h_plan + self.reserve_ft
         if bleed:  # the floor takes today's TAS / ground speed for the rest of the path: the final's
             h_ref = max(h_plan, self.best_glide_floor_ft(self.flown[-1] - (self.flown[i] + from_mid),
                                                          ground_speed_kt, tas_kt))
-        above = self._filtered_above(alt_ft - h_ref, t_s)
-        v_cmd = self.speeds[i + 1] + self.k_alt * above
+        v_cmd = self.speeds[i + 1] + self.k_alt * (alt_ft - h_ref)
         v_cmd = max(self.v_cmd_min, min(self.v_cmd_max, v_cmd))
-        flaps = self.flap_command(above, final=bleed)
+        flaps = self.flap_command(alt_ft - h_ref, final=bleed)
         return GuidanceCommand(bank, v_cmd, i, xt, to_go, h_plan, passed, flaps)
-
-    def _filtered_above(self, above_ft: float, t_s: float | None) -> float:
-        """The height above the reference (ft) that speed and flaps act on: ``above_ft`` itself, or,
-        with ``height_filter_s`` and a time, its first-order low-pass of that time constant."""
-        if self.height_filter_s <= 0.0 or t_s is None:
-            return above_ft
-        if self._above_f is None:
-            self._above_f = (t_s, above_ft)
-        t0, f = self._above_f
-        f += (above_ft - f) * min(1.0, max(0.0, t_s - t0) / self.height_filter_s)
-        self._above_f = (t_s, f)
-        return f
 
     def best_glide_floor_ft(self, to_go_m: float, ground_speed_kt: float, tas_kt: float | None) -> float:
         """Height (ft MSL) from which a best glide over the remaining ``to_go_m`` (m along the path)

@@ -162,7 +162,7 @@ class Simulator:
         crs = math.degrees(math.atan2(ve, vn)) % 360.0
         cmd = None
         if self.guidance is not None and self.failure_time_s is not None:
-            cmd = self.guidance.update(lat, lon, alt, crs, gs_kt, f["velocities/vtrue-kts"], t)
+            cmd = self.guidance.update(lat, lon, alt, crs, gs_kt, f["velocities/vtrue-kts"])
             bank, v_cmd = cmd.bank_rad, cmd.airspeed_kt
             self.passed_threshold = cmd.passed_threshold
             f.set_flaps(cmd.flap_norm if self.failure_time_s is not None else 0.0)
