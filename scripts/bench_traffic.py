@@ -7,7 +7,10 @@ plan (:func:`aclm_airspace.live.synthetic.intruder_meeting`): each one passes th
 the plan at the moment the aircraft is there, within +-200 ft of its altitude - crossing or
 head-on (90-160 kt, level or +-500 ft/min, meeting at least ``LEAD_S`` = 2 min after the start
 when the glide lasts that long), or on the same final approach (on the final segment, 70-90 kt,
-descending 300-700 ft/min). The same
+descending 300-700 ft/min). An intruder whose uncertainty volume is already inside the minima at
+the engine failure is drawn again (up to ``REDRAWS`` times, then left out): that is a loss of
+separation before any plan, collision avoidance's, not a conflict a plan can be made to avoid
+(the committed runs before 2026-12-17 kept them: 6 of 200 cases; ``--allow-start-inside``). The same
 planner (same process, alternating) then plans with that traffic picture. Every plan is checked
 by the validator (its ``traffic_separation`` check measures the separation on its own clock).
 
@@ -36,6 +39,8 @@ GEOMETRY_WEIGHTS = {"crossing": 0.45, "head_on": 0.35, "same_final": 0.20}
 #: glide lasts long enough (else from half of it): a glider at 85 kt needs about two minutes to
 #: move 3 NM off an intruder's line; closer conflicts are collision avoidance's (TCAS), not the planner's
 LEAD_S = 120.0
+#: draws of one intruder before it is left out because every draw started inside the minima
+REDRAWS = 20
 
 
 def _point_at(wps: list[dict], t_s: float) -> tuple[float, float, float, float]:
@@ -49,31 +54,53 @@ def _point_at(wps: list[dict], t_s: float) -> tuple[float, float, float, float]:
         / 0.3048, a["course_deg"]
 
 
-def place_intruders(res, rng: np.random.Generator) -> tuple[list, list[str]]:
-    """1-5 tracks meeting the plan of ``res`` (t = 0 at its start) and their geometries."""
+def inside_minima_at_start(track, lat_deg: float, lon_deg: float, alt_ft: float) -> bool:
+    """Whether ``track``'s uncertainty volume at t = 0 (the prediction's position and altitude errors)
+    is inside the separation minima of the ownship at (lat, lon, alt)."""
+    from aclm_airspace.live.prediction import NM_FT, PredictionErrors, SeparationMinima
+
+    err, minima = PredictionErrors(), SeparationMinima()
+    p1, p2 = math.radians(lat_deg), math.radians(track.lat_deg)
+    dlat, dlon = p2 - p1, math.radians(track.lon_deg - lon_deg)
+    a = math.sin(dlat / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dlon / 2) ** 2
+    dh_ft = 2.0 * 6371008.8 * math.asin(math.sqrt(a)) / 0.3048 - err.position_ft
+    dv_ft = abs(track.alt_ft - alt_ft) - err.altitude_ft
+    return dh_ft < minima.horizontal_nm * NM_FT and dv_ft < minima.vertical_ft
+
+
+def place_intruders(res, rng: np.random.Generator, allow_start_inside: bool = False) -> tuple[list, list[str], int]:
+    """1-5 tracks meeting the plan of ``res`` (t = 0 at its start), their geometries, and how many
+    intended intruders were left out because every draw started inside the minima."""
     from aclm_airspace.live.synthetic import intruder_meeting
 
     wps = res.chosen.waypoints
+    start = _point_at(wps, 0.0)
     fix_t = next((w["time_s"] for w in wps if w["kind"] == "approach_fix"), wps[-1]["time_s"])
     end_t = wps[-1]["time_s"]
-    tracks, kinds = [], []
+    tracks, kinds, left_out = [], [], 0
     for i in range(int(rng.integers(1, 6))):
-        kind = str(rng.choice(list(GEOMETRY_WEIGHTS), p=list(GEOMETRY_WEIGHTS.values())))
-        if kind == "same_final":
-            t_meet = float(rng.uniform(fix_t, fix_t + 0.8 * (end_t - fix_t)))
-            speed, vrate = float(rng.uniform(70.0, 90.0)), -float(rng.uniform(300.0, 700.0))
-        else:  # at least LEAD_S ahead where the glide lasts that long (see the module docstring)
-            t_meet = float(rng.uniform(min(LEAD_S, 0.5 * fix_t), 0.9 * fix_t))
-            speed, vrate = float(rng.uniform(90.0, 160.0)), float(rng.choice([0.0, -500.0, 500.0]))
-        lat, lon, alt, crs = _point_at(wps, t_meet)
-        if not 1000.0 <= alt - vrate / 60.0 * t_meet <= 17000.0:
-            vrate = 0.0  # no intruder climbing out of the ground
-        tracks.append(intruder_meeting(f"f{i:01d}{int(rng.integers(0, 16 ** 4)):04x}", kind, lat_deg=lat, lon_deg=lon,
-                                       alt_ft=alt + float(rng.uniform(-200.0, 200.0)), path_course_deg=crs,
-                                       t_meet_s=t_meet, speed_kt=speed, vertical_rate_fpm=vrate,
-                                       side=int(rng.choice([-1, 1]))))
-        kinds.append(kind)
-    return tracks, kinds
+        for _ in range(1 if allow_start_inside else REDRAWS):
+            kind = str(rng.choice(list(GEOMETRY_WEIGHTS), p=list(GEOMETRY_WEIGHTS.values())))
+            if kind == "same_final":
+                t_meet = float(rng.uniform(fix_t, fix_t + 0.8 * (end_t - fix_t)))
+                speed, vrate = float(rng.uniform(70.0, 90.0)), -float(rng.uniform(300.0, 700.0))
+            else:  # at least LEAD_S ahead where the glide lasts that long (see the module docstring)
+                t_meet = float(rng.uniform(min(LEAD_S, 0.5 * fix_t), 0.9 * fix_t))
+                speed, vrate = float(rng.uniform(90.0, 160.0)), float(rng.choice([0.0, -500.0, 500.0]))
+            lat, lon, alt, crs = _point_at(wps, t_meet)
+            if not 1000.0 <= alt - vrate / 60.0 * t_meet <= 17000.0:
+                vrate = 0.0  # no intruder climbing out of the ground
+            track = intruder_meeting(f"f{i:01d}{int(rng.integers(0, 16 ** 4)):04x}", kind, lat_deg=lat, lon_deg=lon,
+                                     alt_ft=alt + float(rng.uniform(-200.0, 200.0)), path_course_deg=crs,
+                                     t_meet_s=t_meet, speed_kt=speed, vertical_rate_fpm=vrate,
+                                     side=int(rng.choice([-1, 1])))
+            if allow_start_inside or not inside_minima_at_start(track, start[0], start[1], start[2]):
+                tracks.append(track)
+                kinds.append(kind)
+                break
+        else:
+            left_out += 1
+    return tracks, kinds, left_out
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -82,6 +109,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--scenario", default="dc")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="docs/benchmarks/traffic")
+    ap.add_argument("--allow-start-inside", action="store_true",
+                    help="keep intruders already inside the minima at the engine failure (the placement of the runs "
+                         "before 2026-12-17)")
     ap.add_argument("--no-steeper", action="store_true",
                     help="the planner without its steeper traffic-aware families (TRAFFIC_SINK_MARGINS = ()): the "
                          "side-by-side baseline of that change")
@@ -113,7 +143,12 @@ def main(argv: list[str] | None = None) -> int:
             rows.append(row)
             continue
         rng = np.random.default_rng([args.seed, st.index])
-        tracks, kinds = place_intruders(r0, rng)
+        tracks, kinds, left_out = place_intruders(r0, rng, args.allow_start_inside)
+        row["intruders_left_out"] = left_out
+        if not tracks:  # every intended intruder started inside the minima: no conflict to plan around
+            row["no_intruder_placeable"] = True
+            rows.append(row)
+            continue
         pic = planner.traffic_picture(tracks, 0.0)
         before = path_separation(r0.chosen.path.segments, pic, planner.glide(wind).ground_speed_kt)
         first.clear()
@@ -178,7 +213,7 @@ def _family_reason(r: dict) -> str:
 
 
 def summarise(rows, cfg, args) -> dict:
-    done = [r for r in rows if r["clear_valid"]]
+    done = [r for r in rows if r["clear_valid"] and not r.get("no_intruder_placeable")]
     kept = [r for r in done if r["minima_kept"]]
     not_kept = [r for r in done if not r["minima_kept"]]
     both = [r for r in done if r["traffic_valid"]]
@@ -197,6 +232,8 @@ def summarise(rows, cfg, args) -> dict:
         reasons[key] = reasons.get(key, 0) + 1
     head = {
         "cases": len(rows), "clear_plans": len(done),
+        "no_intruder_placeable": sum(bool(r.get("no_intruder_placeable")) for r in rows),
+        "intruders_left_out": sum(int(r.get("intruders_left_out") or 0) for r in rows),
         "clear_plan_conflicts": sum(bool(r["clear_conflicts"]) for r in done),
         "minima_kept": len(kept), "minima_kept_fraction": len(kept) / len(done) if done else None,
         "separation_not_achievable": len(not_kept), "traffic_plans_valid": len(both),
@@ -225,7 +262,9 @@ def summarise(rows, cfg, args) -> dict:
     return {"headline": head, "by_geometry": by_geom, "not_achievable_reasons": reasons,
             "config": {"scenario": cfg.scenario, "airframe": cfg.airframe, "wind": f"{cfg.wind_kt}@{cfg.wind_from_deg}",
                        "budget_pops": cfg.budget_pops, "budget_s": cfg.budget_s, "seed": args.seed,
-                       "intruders": "1-5 per case, " + ", ".join(f"{k} {v:.0%}" for k, v in GEOMETRY_WEIGHTS.items())},
+                       "intruders": "1-5 per case, " + ", ".join(f"{k} {v:.0%}" for k, v in GEOMETRY_WEIGHTS.items()),
+                       "placement": "start inside the minima allowed" if args.allow_start_inside else
+                       f"none inside the minima at the start (up to {REDRAWS} draws per intruder)"},
             "machine": {"python": platform.python_version(), "machine": platform.machine(),
                         "date": time.strftime("%Y-%m-%d", time.gmtime())}}
 
@@ -240,7 +279,9 @@ def report(s: dict) -> str:
         "(within +-200 ft of its altitude at that moment). Planner as `planner_node` runs it: anytime budget "
         f"{s['config']['budget_pops']} pops, {s['config']['budget_s']} s cap; wind {s['config']['wind']} kt.", "",
         "| figure | value |", "|---|---|",
-        f"| cases with a plan without traffic | {h['clear_plans']} of {h['cases']} |",
+        f"| cases with a plan without traffic (and an intruder placed) | {h['clear_plans']} of {h['cases']} |",
+        f"| placement ({s['config']['placement']}): intruders left out / cases left without one | "
+        f"{h['intruders_left_out']} / {h['no_intruder_placeable']} |",
         f"| ... whose no-traffic plan loses the minima against the intruders | {h['clear_plan_conflicts']} |",
         f"| plan with traffic keeps 3 NM / 500 ft | **{h['minima_kept']} of {h['clear_plans']} "
         f"({100 * (h['minima_kept_fraction'] or 0):.1f} %)** |",

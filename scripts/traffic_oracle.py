@@ -429,6 +429,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="also the family planned with these planning sink margins (comma-separated, each below "
                          "MAX_PLANNING_SINK_MARGIN), where no member at the airframe's margin keeps the minima: a "
                          "steeper planned glide arrives earlier (the guidance burns the extra sink with flaps)")
+    ap.add_argument("--allow-start-inside", action="store_true",
+                    help="place intruders as bench_traffic.py --allow-start-inside (the runs before 2026-12-17)")
     ap.add_argument("--slow", action="store_true",
                     help="also the family with every straight at best glide (v_bg, as for limited reachability), "
                          "where no member at the airframe's margin keeps the minima: a later arrival")
@@ -480,7 +482,7 @@ def main(argv: list[str] | None = None) -> int:
         if not r0.valid:
             continue
         rng = np.random.default_rng([0, st.index])
-        tracks, kinds = place_intruders(r0, rng)
+        tracks, kinds, _ = place_intruders(r0, rng, allow_start_inside=args.allow_start_inside)
         pic = planner.traffic_picture(tracks, 0.0)
         ranking = rank_sites(st.lat_deg, st.lon_deg, st.alt_ft, glide, planner.runways, course_deg=st.course_deg,
                              region=scn.region)
