@@ -53,3 +53,17 @@ def test_no_margin_with_a_plan_returns_the_last_failure_and_every_margin_tried(p
 def test_a_cancelled_ladder_tries_no_further_margin(planner):
     planned = planner.plan_with_margins(LOWER, WIND, [0.45, 0.30, None], should_cancel=lambda: True)
     assert planned.tried == [0.45] and not planned.result.valid
+
+
+def test_a_planner_with_its_own_glide_model_refuses_another_margin_instead_of_switching_model(planner):
+    """A caller's glide model (the paper's reference tables, say) is not the airframe's polar: a copy
+    with another margin would plan with the polar, so none is made; its own margin is still itself."""
+    from aclm_planner.glide.model import GlideModel
+
+    own = Planner(synthetic_scenario(), anytime=SINGLE_SHOT, glide_factory=lambda w: GlideModel(planner.airframe, w))
+    assert own.own_glide_model and not planner.own_glide_model
+    assert own.with_sink_margin(own.airframe.planning_sink_margin) is own
+    with pytest.raises(ValueError, match="its own glide model"):
+        own.with_sink_margin(0.3)
+    with pytest.raises(ValueError, match="its own glide model"):
+        own.plan_with_margins(LOW, WIND, [0.45, 0.30])

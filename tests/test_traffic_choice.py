@@ -123,6 +123,12 @@ def test_a_steeper_family_keeps_the_minima_where_the_airframes_margin_keeps_none
     steep = planner.with_sink_margin(0.15)
     assert steep is planner.with_sink_margin(0.15) and steep.airframe.planning_sink_margin == 0.15
     assert planner.with_sink_margin(planner.airframe.planning_sink_margin) is planner
+    # a planner with a glide model of its own has no margin to steepen: the same crossing, no steeper family
+    from aclm_planner.glide.model import GlideModel
+
+    own = Planner(scenario, anytime=SINGLE_SHOT, glide_factory=lambda w: GlideModel(planner.airframe, w))
+    fam_own = own.plan(SHIPPED, WIND, traffic=pic).traffic_family
+    assert fam_own["minima_kept"] == 0 and fam_own["steeper"] == [] and fam_own["sink_margin"] is None
 
 
 def test_empty_picture_runs_no_family(one_site):

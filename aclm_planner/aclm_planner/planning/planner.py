@@ -192,6 +192,9 @@ class Planner:
         self.airframe = load_airframe(airframe) if isinstance(airframe, str) else airframe
         self.campaign = campaign
         self.search = GradientSearch(scenario, campaign, search_options)
+        #: a glide model of the caller's (e.g. the paper's reference tables) carries its own sink: the
+        #: airframe's planning margin does not reach it, so no copy with another margin is made
+        self.own_glide_model = glide_factory is not None
         self.glide_factory = glide_factory or (lambda wind: GlideModel(self.airframe, wind))
         self.selection_options = selection_options
         self.anytime = anytime or AnytimeOptions()
@@ -221,10 +224,15 @@ class Planner:
         The margin is part of the airframe a planner is built with, so an in-flight replan with the
         sink excess the flight has measured (:mod:`aclm_planner.inflight.sink_excess`) and the
         traffic-aware family's steeper glides (:data:`TRAFFIC_SINK_MARGINS`) plan with such a copy.
-        Raises the airframe's ``AirframeError`` for a margin outside [0, MAX_PLANNING_SINK_MARGIN).
+        Raises the airframe's ``AirframeError`` for a margin outside [0, MAX_PLANNING_SINK_MARGIN), and
+        ValueError for a planner with its own glide model (``glide_factory``): a copy would plan with the
+        airframe's polar instead, another model than the caller chose.
         """
         if abs(self.airframe.planning_sink_margin - margin) < 1e-9:
             return self
+        if self.own_glide_model:
+            raise ValueError(f"this planner plans with its own glide model ({self.glide_factory!r}), whose sink "
+                             f"the airframe's planning margin does not change: no plan with sink margin {margin:g}")
         key = round(float(margin), 4)
         if key not in self._with_margin:
             self._with_margin[key] = Planner(
@@ -483,8 +491,8 @@ class Planner:
         steeper = []
         lat, lon, alt, crs = start
         for margin in TRAFFIC_SINK_MARGINS:
-            if family.n_minima_kept or time.perf_counter() >= deadline:
-                break
+            if family.n_minima_kept or time.perf_counter() >= deadline or self.own_glide_model:
+                break  # (a glide model of the caller's has no margin to steepen: with_sink_margin)
             if margin <= self.airframe.planning_sink_margin:
                 continue
             steep = self.with_sink_margin(margin)
