@@ -235,6 +235,8 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
                        first_plan_ladder=args.first_plan_margin == "ladder",
                        rough_air_ladder=args.rough_air_ladder == "on",
                        rough_air_reserve_ft=args.rough_air_reserve_ft,
+                       rough_air_reserve_fraction=args.rough_air_reserve_fraction,
+                       reserve_in_monitor=args.reserve_in_monitor == "on",
                        thresholds=MonitorThresholds(max_replans=args.max_replans))
     scenario = load_scenario(config.scenario)
     inline = args.workers <= 1
@@ -266,7 +268,8 @@ def run(args: argparse.Namespace) -> tuple[dict[str, Any], list[CaseFlight]]:
                    measured_sink=config.measured_sink, flaps=config.flaps, margin_ladder=config.margin_ladder,
                    first_plan_margin="ladder" if config.first_plan_ladder else "airframe",
                    rough_air_ladder=config.rough_air_ladder,
-                   rough_air_reserve_ft=config.rough_air_reserve_ft, actual_wind=config.actual_wind,
+                   rough_air_reserve_ft=config.rough_air_reserve_ft,
+                   rough_air_reserve_fraction=config.rough_air_reserve_fraction, actual_wind=config.actual_wind,
                    wind_shift=config.wind_shift, turbulence=config.turbulence,
                    flights=[f.summary() for f in flights])
     return summary, flights
@@ -308,6 +311,12 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rough-air-reserve-ft", type=float, default=0.0, metavar="FT",
                    help="in rough air (GustMeter) the guidance keeps this height above the profile until the "
                         "bleed height, and being high by it is no replan (default 0: none)")
+    p.add_argument("--rough-air-reserve-fraction", type=float, default=0.0, metavar="F",
+                   help="as --rough-air-reserve-ft, the reserve this fraction of the height above the threshold "
+                        "(default 0: none)")
+    p.add_argument("--reserve-in-monitor", choices=("on", "off"), default="off",
+                   help="with a rough-air reserve: the plan monitor measures from the profile raised by it (on), "
+                        "or does not replan for being high (off, default)")
     p.add_argument("--flaps", choices=("on", "off"), default="on",
                    help="the guidance lowers flaps when high on the profile (default on)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the report")

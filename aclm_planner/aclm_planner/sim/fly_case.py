@@ -94,6 +94,10 @@ class FlyConfig:
     rough_air_ladder: bool = True  #: in rough air (GustMeter) replans start higher (margin_ladder_for)
     first_plan_rough_air: bool = False  #: the first plan's ladder as in rough air (told, not measured)
     rough_air_reserve_ft: float = 0.0  #: in rough air, keep this much above the profile until the bleed height
+    #: in rough air, keep this fraction of the height above the threshold above the profile (until the bleed height)
+    rough_air_reserve_fraction: float = 0.0
+    #: the monitor measures from the profile raised by the reserve (else: no replan for being high)
+    reserve_in_monitor: bool = False
 
     @property
     def true_wind(self) -> SimWind:
@@ -203,15 +207,18 @@ def _fly_monitored(sim: Simulator, route: FlownRoute, config: FlyConfig, planner
             spreads.append(gust.spread_fps)
         if cmd is None:
             continue
-        rough_reserve = config.rough_air_reserve_ft if gust.rough else 0.0
+        rough_reserve = (config.rough_air_reserve_ft + config.rough_air_reserve_fraction
+                         * max(0.0, st.alt_ft - threshold_ft)) if gust.rough else 0.0
         sim.guidance.reserve_ft = rough_reserve
         leg_speed = sim.guidance.speeds[min(cmd.leg + 1, len(sim.guidance.speeds) - 1)]
         dev = monitor.check(st.t_s, cross_track_m=cmd.cross_track_m, alt_ft=st.alt_ft,
-                            alt_planned_ft=cmd.alt_planned_ft, airspeed_kt=st.cas_kt, airspeed_planned_kt=leg_speed,
+                            alt_planned_ft=cmd.alt_planned_ft + (rough_reserve if config.reserve_in_monitor else 0.0),
+                            airspeed_kt=st.cas_kt, airspeed_planned_kt=leg_speed,
                             height_above_threshold_ft=st.alt_ft - threshold_ft, wind=estimate)
         if dev is None or not config.replan or planner is None:
             continue
-        if rough_reserve > 0.0 and dev.reason in ("altitude", "energy") and st.alt_ft > cmd.alt_planned_ft:
+        if (rough_reserve > 0.0 and not config.reserve_in_monitor and dev.reason in ("altitude", "energy")
+                and st.alt_ft > cmd.alt_planned_ft):
             continue  # high in rough air: that is the reserve being kept
         wind = estimate.wind() if estimate.converged else planned
         t0 = time.perf_counter()
