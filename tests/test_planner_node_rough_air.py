@@ -29,6 +29,13 @@ def test_a_replan_in_rough_air_tries_the_rough_air_ladder_first(harness):
     states = engine_out_with_final_plan(h, "eo-rough")
     assert h.node._gusts is not None and h.node.get_parameter("rough_air_margin_ladder").value is True
     rng = np.random.default_rng(0)
+    t_end = time.monotonic() + 20.0
+    while time.monotonic() < t_end and not h.node._gusts.reading().rough:
+        # on the plan first, the height jumping +-1 m every 0.1 s, until the gust meter holds its rates:
+        # a loaded machine loses the first best-effort states, and a replan must find the air rough
+        states.publish(encode(make("aircraft_state", stamp_s=time.time(),
+                                   **dict(STATE, alt_msl_m=STATE["alt_msl_m"] + float(rng.normal(0.0, 1.0))))))
+        h.spin_for(0.1)
     t_end = time.monotonic() + 20.0  # ends at the replan; a loaded machine delivers states late
     while time.monotonic() < t_end and not any(s.get("emergency_id") == "eo-rough.replan.1" for s in h.status):
         # 330 ft below the plan, the height jumping +-1 m from one 0.1 s sample to the next: rough air
