@@ -55,17 +55,14 @@ def _point_at(wps: list[dict], t_s: float) -> tuple[float, float, float, float]:
 
 
 def inside_minima_at_start(track, lat_deg: float, lon_deg: float, alt_ft: float) -> bool:
-    """Whether ``track``'s uncertainty volume at t = 0 (the prediction's position and altitude errors)
-    is inside the separation minima of the ownship at (lat, lon, alt)."""
-    from aclm_airspace.live.prediction import NM_FT, PredictionErrors, SeparationMinima
+    """Whether ``track``'s uncertainty volume at t = 0 is inside the separation minima of the ownship
+    at (lat, lon, alt): the prediction's own measure (``TrafficPicture.separation``, default errors and
+    minima), in a local frame centred on the ownship."""
+    from aclm_airspace.frames import LocalFrame
+    from aclm_airspace.live.prediction import TrafficPicture
 
-    err, minima = PredictionErrors(), SeparationMinima()
-    p1, p2 = math.radians(lat_deg), math.radians(track.lat_deg)
-    dlat, dlon = p2 - p1, math.radians(track.lon_deg - lon_deg)
-    a = math.sin(dlat / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dlon / 2) ** 2
-    dh_ft = 2.0 * 6371008.8 * math.asin(math.sqrt(a)) / 0.3048 - err.position_ft
-    dv_ft = abs(track.alt_ft - alt_ft) - err.altitude_ft
-    return dh_ft < minima.horizontal_nm * NM_FT and dv_ft < minima.vertical_ft
+    picture = TrafficPicture.from_tracks([track], LocalFrame(lat_deg, lon_deg).to_local, 0.0)
+    return not picture.separation(np.zeros(1), np.zeros(1), np.zeros(1), np.array([alt_ft])).minima_kept
 
 
 def place_intruders(res, rng: np.random.Generator, allow_start_inside: bool = False) -> tuple[list, list[str], int]:

@@ -215,6 +215,6 @@ class Simulator:
         self.log.on_ground = self.on_ground
         if self.guidance is not None:
             self.log.waypoints = list(self.guidance.wps)
-            self.log.ltp = self.guidance.ltp
-            self.log.reference_en = self.guidance.reference_path()
+            # the guidance is the mission loaded last: its path was densified when it was loaded
+            _, self.log.ltp, self.log.reference_en = self.log.missions[-1]
         return self.log
