@@ -12,7 +12,9 @@ Subpackages, by concept (``docs/ARCHITECTURE.md`` has the diagram):
 * ``output`` - GeoJSON/KML export, PNG plots, planned-versus-flown reports;
 * ``mavlink`` - the MAVLink hand-off as pure state machines and their drivers;
 * ``inflight`` - the wind estimator and the plan monitor (when and why to replan);
+* ``vehicle`` - the vehicle's telemetry: checked states, staleness, engine-out detection;
 * ``sim`` - the JSBSim C182 engine-out simulator (ROS-free);
+* ``sitl`` - real autopilots (ArduPlane and PX4 SITL) in a private network namespace, for tests and benchmarks;
 * ``gcs`` - the ground-station web page: page state and choice check, aiohttp server, static files;
 * ``nodes`` - every ROS node of this package and its input/parameter helpers;
 * ``cli`` - the ``aclm-plan``, ``aclm-sites``, ``aclm-fly`` and ``aclm-coverage`` commands;

@@ -42,10 +42,13 @@ def declare(node: Node, name: str, default: Any, description: str, *,
 
 
 class Diagnostics:
-    """Publishes one ``diagnostic_msgs/DiagnosticStatus`` per node on ``/diagnostics``."""
+    """Publishes one ``diagnostic_msgs/DiagnosticStatus`` per node on ``/diagnostics``; a node with
+    two concerns (the bridge: hand-off and vehicle) gives the second its own ``component`` status,
+    named ``<node>/<component>``, so that one concern's state never overwrites the other's."""
 
-    def __init__(self, node: Node, hardware_id: str = "aclm", period_s: float = 1.0):
+    def __init__(self, node: Node, hardware_id: str = "aclm", period_s: float = 1.0, component: str = ""):
         self._node = node
+        self._component = component
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
         self._hardware_id = hardware_id
         self.level = "ok"
@@ -77,7 +80,8 @@ class Diagnostics:
 
     def publish(self) -> None:
         with self._lock:
-            status = DiagnosticStatus(level=DIAG_LEVEL[self.level], name=self._node.get_fully_qualified_name(),
+            name = self._node.get_fully_qualified_name() + (f"/{self._component}" if self._component else "")
+            status = DiagnosticStatus(level=DIAG_LEVEL[self.level], name=name,
                                       message=safe_text(self.message, 500), hardware_id=self._hardware_id,
                                       values=[KeyValue(key=k, value=safe_text(str(v), 500))
                                               for k, v in self.values.items()])

@@ -6,5 +6,7 @@ Modules (one concern each, pure state machines apart from ``link``):
 ``upload`` (GCS upload/clear), ``download`` (GCS read-back of the vehicle's mission and its
 comparison), ``mode`` (set current, AUTO), ``heartbeat``, ``handoff`` (the whole sequence),
 ``vehicle`` (vehicle side, for the simulator and test vehicles), ``faults`` (fault injection),
-``wpl`` (QGC WPL 110), ``link`` (drivers over pymavlink connections). No rclpy anywhere here.
+``wpl`` (QGC WPL 110), ``link`` (drivers over pymavlink connections), ``autopilot_link`` (the
+one connection to a vehicle, shared by telemetry and hand-off), ``rates`` (telemetry rate requests
+and measured rates), ``params`` (parameter read and set). No rclpy anywhere here.
 """

@@ -6,5 +6,6 @@ Nodes (one class and one ``main`` each, entry points of the same name): ``planne
 (aircraft_state payload -> planner units), ``parameters`` (parameters and state stream common
 to the planning nodes), ``site_messages`` (ranked sites as payloads), ``choice_gate`` (the
 bridge's ``mode``: which plan is handed off, and who chose it), ``traffic_watch``
-(planner_node's live-traffic picture and its replan test).
+(planner_node's live-traffic picture and its replan test), ``vehicle_side`` (the bridge's
+vehicle half: telemetry -> aircraft/state, engine-out -> emergency).
 """

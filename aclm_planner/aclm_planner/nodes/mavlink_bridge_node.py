@@ -1,4 +1,14 @@
-"""mavlink_bridge_node: hands every final landing plan to the autopilot over MAVLink.
+"""mavlink_bridge_node: ACLM's one MAVLink link to the vehicle: telemetry in, hand-off out.
+
+The node owns the only connection to the autopilot (:class:`~aclm_planner.mavlink.autopilot_link.AutopilotLink`,
+``connection_url``: any pymavlink URL, udpin/udpout/tcp/serial; loopback by default). It follows
+the vehicle at ``target_system``/``target_component`` and ignores every other system on the link.
+Its vehicle half (:mod:`aclm_planner.nodes.vehicle_side`) turns the vehicle's telemetry into
+``aircraft/state`` and detects an engine failure on board (``emergency``); its hand-off half,
+below, uploads the plans. The bridge grew into the vehicle node rather than a second node
+beside it because two nodes would mean two links to one autopilot.
+
+Hand-off:
 
 Subscribes ``plan`` (std_msgs/String, aclm/landing_plan/v1, LATCHED_QOS); provisional plans
 are ignored, a plan with ``validity.valid`` false is rejected (``rejected_plan``) and never
@@ -30,11 +40,17 @@ from std_srvs.srv import Trigger
 from aclm_msgs_json import HandoffStep, MessageError, PlanErrorCode, decode, encode, make
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, declare, publish_if_alive, run_node
 from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
+from aclm_planner.glide.aircraft import load_airframe
+from aclm_planner.mavlink.autopilot_link import AutopilotLink
 from aclm_planner.mavlink.handoff import Handoff, HandoffConfig, HandoffProgress
-from aclm_planner.mavlink.link import endpoint_host, open_link, run_exchange
+from aclm_planner.mavlink.link import endpoint_host
 from aclm_planner.mavlink.mission import MissionItem, PlanNotUploadable, plan_to_mission
 from aclm_planner.mavlink.wpl import write_wpl
 from aclm_planner.nodes.choice_gate import MODES, ChoiceGate, Hold, Noted, Refusal, Upload
+from aclm_planner.nodes.vehicle_side import DEFAULT_RATES_HZ, VehicleSide
+from aclm_planner.vehicle.engine_profile import load_engine_profile
+from aclm_planner.vehicle.position_check import PositionCheck
+from aclm_planner.vehicle.vehicle_monitor import VehicleMonitor
 
 
 class MavlinkBridgeNode(Node):
@@ -68,7 +84,20 @@ class MavlinkBridgeNode(Node):
         self._pending: tuple[str, list[MissionItem]] | None = None
         self._stop = False
         self._last_items: list[MissionItem] = []
-        self._conn = None
+        profile = load_engine_profile(p["engine_profile"] or p["airframe"])
+        monitor = VehicleMonitor(profile, load_airframe(p["airframe"]),
+                                 stale_after_s=p["stale_after_s"],
+                                 position_check=PositionCheck(max_speed_mps=p["max_ground_speed_mps"]))
+        self.vehicle = VehicleSide(self, monitor, Diagnostics(self, hardware_id=self.url, component="vehicle"),
+                                   rates_hz=DEFAULT_RATES_HZ if p["request_rates"] else {},
+                                   target=(p["target_system"], p["target_component"]),
+                                   publish_state=p["publish_state"], detect_engine_out=p["detect_engine_out"])
+        self.link = AutopilotLink(self.url, source_system=p["source_system"], source_component=p["source_component"],
+                                  target_system=p["target_system"], target_component=p["target_component"],
+                                  loopback_only=p["loopback_only"], on_vehicle_message=self.vehicle.on_vehicle_message,
+                                  on_command=self.vehicle.on_command, on_status=self._on_link_status)
+        self.vehicle.link = self.link
+        self.link.start()
         self._worker = threading.Thread(target=self._work, name="mavlink-handoff", daemon=True)
         self._worker.start()
 
@@ -96,6 +125,13 @@ class MavlinkBridgeNode(Node):
         dec("switch_to_auto", True, "switch the vehicle to AUTO after the upload")
         dec("wpl_export_path", "", "QGC WPL 110 file written by handoff/export_wpl ('' = none)")
         dec("wpl_export_on_plan", False, "also write wpl_export_path for every final plan")
+        dec("airframe", "c182_jsbsim", "airframe file of the vehicle (glide polar for the engine-out energy check)")
+        dec("engine_profile", "", "engine profile file of the engine-out detector ('' = the airframe's name)")
+        dec("publish_state", True, "publish aircraft/state from the vehicle's telemetry")
+        dec("detect_engine_out", True, "detect an engine failure from the telemetry and publish the emergency")
+        dec("request_rates", True, "ask the vehicle for the telemetry rates ACLM needs (SET_MESSAGE_INTERVAL)")
+        dec("stale_after_s", 2.0, "no accepted position for this long marks the vehicle state stale", 0.2, 60.0)
+        dec("max_ground_speed_mps", 150.0, "a position that implies a faster flight is a GPS glitch", 10.0, 1000.0)
         dec("mode", "autonomous", f"who picks the plan flown: {' | '.join(MODES)} (semi_auto waits for plan/choice)")
         dec("choice_timeout_s", 30.0, "semi_auto: seconds to wait for a choice before the planner's pick", 0.5, 3600.0)
         if d["mode"] not in MODES:
@@ -210,13 +246,15 @@ class MavlinkBridgeNode(Node):
                                                        repr(exc), 0, len(items)))
                 self.diag.set("error", f"{plan_id}: link error {exc!r}")
 
+    def _on_link_status(self, level: str, text: str) -> None:
+        if level == "error":
+            self.get_logger().error(text)
+            self.diag.set("error", text)
+
     def _handoff(self, plan_id: str, items: list[MissionItem]) -> None:
-        if self._conn is None:
-            self._publish(plan_id, HandoffProgress(HandoffStep.CONNECTING, True, "", f"opening {self.url}",
+        if not self.link.connected.is_set():
+            self._publish(plan_id, HandoffProgress(HandoffStep.CONNECTING, True, "", f"waiting for the link {self.url}",
                                                    0, len(items)))
-            self._conn = open_link(self.url, source_system=self.params["source_system"],
-                                   source_component=self.params["source_component"],
-                                   loopback_only=self.params["loopback_only"])
         log = self.get_logger()
 
         def progress(p: HandoffProgress) -> None:
@@ -228,8 +266,7 @@ class MavlinkBridgeNode(Node):
 
         ho = Handoff(items, self.config, on_progress=progress)
         self.diag.set("ok", f"handing off {plan_id}", last_plan_id=plan_id)
-        run_exchange(self._conn, ho, target_system=self.config.target_system,
-                     should_cancel=self._superseded)
+        self.link.run_exchange(ho, should_cancel=self._superseded)
         r = ho.outcome
         if r is not None:
             self.diag.set("ok" if r.ok else "error", f"{plan_id}: {r.step.value} {r.result}",
@@ -244,8 +281,7 @@ class MavlinkBridgeNode(Node):
             self._stop = True
             self._cv.notify_all()
         self._worker.join(timeout=3.0)
-        if self._conn is not None:
-            self._conn.close()
+        self.link.stop()
         super().destroy_node()
 
 

@@ -56,7 +56,8 @@ def declare_stream_parameters(node: Node) -> StreamParameters:
 
 class StateStream:
     """The ``aircraft/state`` input of a planning node: decode, drop malformed, out-of-order and
-    future-stamped states (one warning each kind), keep the newest. Thread-safe.
+    future-stamped states (one warning each kind), keep the newest. Thread-safe. A state its
+    source marks ``stale`` (the vehicle's position stream stopped) drops the newest too.
 
     A state stamped more than ``max_future_s`` ahead of ``clock()`` is refused: accepted, it
     would make every real state after it look out of order (stream poisoning).
@@ -78,6 +79,13 @@ class StateStream:
             payload = decode(msg, expect="aircraft_state")
         except MessageError as exc:
             self._warn_once("bad_state", f"ignoring malformed aircraft/state: {exc}")
+            return None
+        if payload.get("stale"):
+            # the source says its stream stopped: the last state is no longer one to plan from
+            self._warn_once("stale_state", "aircraft/state marked stale by its source: nothing is planned from it "
+                            "until a fresh state comes")
+            with self._lock:
+                self._latest, self._latest_wall_s = None, 0.0
             return None
         ahead_s = float(payload["stamp_s"]) - self._clock()
         if ahead_s > self.max_future_s:

@@ -43,12 +43,13 @@ from std_msgs.msg import String
 from aclm_msgs_json import MessageError, decode, encode, make
 from aclm_msgs_json.convert import ft_to_m, kt_to_mps
 from aclm_msgs_json.ros.node_support import Diagnostics, declare, run_node
-from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, RELIABLE_QOS, STATE_QOS
+from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, EMERGENCY_SUB_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.mavlink.link import local_port, open_link
 from aclm_planner.mavlink.vehicle import VehicleLink
 from aclm_planner.sim.fdm import TURBULENCE_LEVELS
 from aclm_planner.sim.sim_vehicle import SimEvent, SimVehicle
+from aclm_planner.sim.telemetry_streams import StreamCommands, TelemetryStreams
 from aclm_planner.sim.simulator import InitState, Simulator, SimWind
 
 #: Airframe identified from the JSBSim c182 model (what plans for this aircraft must use).
@@ -83,11 +84,23 @@ class C182SimNode(Node):
                                   component_id=p["component_id"], v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt,
                                   max_sim_time_s=p["max_sim_time_s"], track_file=p["track_file"],
                                   wind_shift=shift, wind_shift_ramp_s=p["wind_shift_ramp_s"])
-        self.link = VehicleLink(self.vehicle.protocol, self.conn).start()
+        self.streams = TelemetryStreams(p["autopilot"])
+        for name in ("GLOBAL_POSITION_INT", "ATTITUDE", "VFR_HUD"):
+            self.streams.defaults[name] = p["telemetry_rate_hz"]
+            self.streams.set_rate(name, p["telemetry_rate_hz"])
+        self.streams.requests.clear()
+        self._heard_gcs = False
+        self.link = VehicleLink(StreamCommands(self.vehicle.protocol, self.streams, system_id=p["system_id"],
+                                               component_id=p["component_id"]), self.conn,
+                                on_message=self._on_mavlink).start()
         self.params = p
         self.emergency_id = f"sim-eo-{uuid.uuid4().hex[:8]}"
-        self.state_pub = self.create_publisher(String, "aircraft/state", STATE_QOS)
-        self.emergency_pub = self.create_publisher(String, "emergency", EMERGENCY_PUB_QOS)
+        self.ros_outputs = bool(p["ros_state_outputs"])
+        self.state_pub = self.create_publisher(String, "aircraft/state", STATE_QOS) if self.ros_outputs else None
+        self.emergency_pub = self.create_publisher(String, "emergency", EMERGENCY_PUB_QOS) if self.ros_outputs \
+            else None
+        if not self.ros_outputs:  # ACLM detects the failure itself: follow its emergency id for the replan slowdown
+            self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
         self.event_pub = self.create_publisher(String, "sim/event", RELIABLE_QOS)
         # a replan of this flight: the simulation slows to glide_time_scale until its mission arrives
         self._replanning: tuple[str, float] | None = None  # (emergency id being replanned, wall deadline)
@@ -150,8 +163,13 @@ class C182SimNode(Node):
             "state_rate_hz": d(self, "state_rate_hz", 10.0, "aircraft/state publication rate, Hz (wall clock)",
                                min_value=0.5, max_value=100.0),
             "telemetry_rate_hz": d(self, "telemetry_rate_hz", 4.0,
-                                   "GLOBAL_POSITION_INT / VFR_HUD rate, Hz (wall clock)", min_value=0.5,
-                                   max_value=50.0),
+                                   "Default GLOBAL_POSITION_INT / ATTITUDE / VFR_HUD rate, Hz (wall clock; a GCS "
+                                   "changes it with SET_MESSAGE_INTERVAL)", min_value=0.5, max_value=50.0),
+            "autopilot": d(self, "autopilot", "ardupilot",
+                           "Autopilot played on MAVLink: ardupilot (ArduPlane: RPM, WIND) or px4 (no RPM, WIND_COV)"),
+            "ros_state_outputs": d(self, "ros_state_outputs", True,
+                                   "Also publish aircraft/state and the simulator's own emergency on ROS (unit tests); "
+                                   "false: the vehicle is MAVLink only, as a real autopilot (the demo)"),
             "track_file": d(self, "track_file", "/tmp/aclm_c182_track.csv",
                             "CSV of the flown track, written when the flight ends ('' = none)"),
             "wait_for_subscriber_s": d(self, "wait_for_subscriber_s", 10.0,
@@ -198,7 +216,9 @@ class C182SimNode(Node):
         dt_wall = min(now - self._last_tick, 0.25)  # a stalled executor does not make the sim jump
         self._last_tick = now
         if self._cruise_event is not None:  # not started: wait for a listener (volatile topics)
-            if self.emergency_pub.get_subscription_count() == 0 and now < self._start_deadline:
+            listening = self.emergency_pub.get_subscription_count() > 0 if self.emergency_pub is not None \
+                else self._heard_gcs
+            if not listening and now < self._start_deadline:
                 return
             self._publish_event(self._cruise_event)
             self._cruise_event = None
@@ -213,15 +233,28 @@ class C182SimNode(Node):
             if ev.event == "mission_received":
                 self._replanning = None
             self._publish_event(ev)
-        if now >= self._next_state and not self.vehicle.ended:
+        if self.state_pub is not None and now >= self._next_state and not self.vehicle.ended:
             self._next_state = now + 1.0 / self.params["state_rate_hz"]
             self.state_pub.publish(encode(make("aircraft_state", source="c182_sim", seq=self.state_seq,
                                                **self.state_fields())))
             self.state_seq += 1
-        if now >= self._next_telemetry:
-            self._next_telemetry = now + 1.0 / self.params["telemetry_rate_hz"]
-            for m in self.vehicle.telemetry():
-                self._send_mavlink(m)
+        if not self.vehicle.ended:
+            for name in self.streams.due(now):
+                m = self.vehicle.message(name)
+                if m is not None:
+                    self._send_mavlink(m)
+
+    def _on_mavlink(self, msg: Any) -> None:
+        if msg.get_type() == "HEARTBEAT":
+            self._heard_gcs = True
+
+    def _on_emergency(self, msg: String) -> None:
+        """ACLM's own emergency (MAVLink-only vehicle): its id, for the replan slowdown."""
+        try:
+            p = decode(msg, expect="emergency")
+        except MessageError:
+            return
+        self.emergency_id = str(p["emergency_id"])
 
     def _on_plan_status(self, msg: String) -> None:
         """A replan of this flight starts (``planning`` for ``<emergency id>.<...>``): plan and hand-off
@@ -260,10 +293,11 @@ class C182SimNode(Node):
         return out
 
     def _publish_event(self, ev: SimEvent) -> None:
-        if ev.event == "engine_out":
+        if ev.event == "engine_out" and self.emergency_pub is not None:
             self.emergency_pub.publish(encode(make(
                 "emergency", stamp_s=time.time(), emergency_id=self.emergency_id, kind="engine_out",
                 state=self.state_fields(), detail=f"c182_sim: {ev.detail}")))
+        if ev.event == "engine_out":
             self.diag.set("warn", "engine out")
         elif ev.event == "flight_ended":
             level = "ok" if ev.metrics.get("reached_threshold") else "warn"

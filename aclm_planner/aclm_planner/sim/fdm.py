@@ -64,6 +64,8 @@ class FdmState:
     beta_deg: float
     engine_running: bool
     agl_ft: float
+    #: engine (= propeller, direct drive) speed, rev/min
+    engine_rpm: float = 0.0
 
 
 class C182Fdm:
@@ -210,4 +212,5 @@ class C182Fdm:
             beta_deg=math.degrees(f["aero/beta-rad"]),
             engine_running=bool(f["propulsion/engine/set-running"] > 0.5),
             agl_ft=f["position/h-agl-ft"],
+            engine_rpm=f["propulsion/engine/engine-rpm"],
         )

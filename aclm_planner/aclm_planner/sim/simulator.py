@@ -98,6 +98,9 @@ class Simulator:
         self.passed_threshold = False
         self.on_ground = False
         self._last_cmd: GuidanceCommand | None = None
+        #: the throttle the simulated autopilot commands, 0..1: its cruise loop's last command,
+        #: held after the engine failure (an autopilot does not know the engine has stopped)
+        self.throttle_cmd = 0.6
 
     # -- control -------------------------------------------------------------------------------
     @property
@@ -173,7 +176,8 @@ class Simulator:
             f.set_flaps(0.0)
             if self.failure_time_s is None:  # cruise: throttle holds altitude
                 thr = 0.55 + 0.004 * (self._cruise_alt - alt) - 0.01 * f["velocities/h-dot-fps"]
-                f.set_throttle(thr)
+                self.throttle_cmd = min(1.0, max(0.0, thr))
+                f.set_throttle(self.throttle_cmd)
             else:
                 v_cmd = self.params["v_bg_kt"]
         f.set_controls(*self.ap.surfaces(f, v_cmd, bank))

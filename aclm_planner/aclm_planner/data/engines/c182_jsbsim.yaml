@@ -1,0 +1,26 @@
+# Engine-out detector data for the jsbsim c182 (the simulator's and the demo's aircraft).
+# Format: aclm_planner.vehicle.engine_profile (README.md in this folder).
+name: c182_jsbsim
+airframe: c182_jsbsim
+description: 'What the running Lycoming O-470 of the jsbsim c182 model shows on the link: its engine
+  speed at idle and under power, and the specific excess power each throttle setting adds to the
+  dead-engine glide.'
+provenance: 'Measured with jsbsim 1.3.3 (scripts/measure_engine_profile.py, 2026-12-25): steady
+  wings-level flight holding 70, 80 and 100 KCAS with the pitch loop at 6000 ft ISA, no wind, for each
+  throttle 0, 0.1, 0.3, 0.6, 1.0; energy-height rate over the last 20 s of 60 s. Idle in flight turns 950
+  rpm at 70 KCAS, 1016 at 80, 1114 at 100. After a failure at 60 % throttle, 100 KCAS (mixture cut, magnetos off) the propeller
+  falls from 1615 to 1249 rpm in 0.5 s and stops in 5.5 s. excess_table is the 70-KCAS column, the lowest of
+  the three at every throttle: a running engine shows at least the table between 70 and 100 KCAS.'
+min_airborne_ias_mps: 20.0
+rpm_floor_rpm: 700.0
+rpm_throttle_gate_pct: 25.0
+rpm_idle_floor_rpm: 600.0
+rpm_drop_fraction: 0.2
+rpm_reference_s: 3.0
+rpm_hold_s: 0.2
+excess_table: [[0.0, 0.0], [10.0, 0.25], [30.0, 0.97], [60.0, 2.93], [100.0, 5.86]]
+energy_window_s: 2.0
+energy_hold_s: 1.5
+energy_fail_fraction: 0.35
+energy_clear_fraction: 0.6
+energy_min_expected_mps: 1.5

@@ -1,0 +1,206 @@
+"""Engine-out detection on board, from the autopilot's telemetry (ROS-free, vehicle clock).
+
+:class:`EngineMonitor` takes one :class:`EngineSample` at a time and returns a
+:class:`EngineOutDetection` once, when the engine has failed::
+
+    mon = EngineMonitor(load_engine_profile("c182_jsbsim"), load_airframe("c182_jsbsim"))
+    det = mon.update(EngineSample(t_s, ias_mps, tas_mps, alt_msl_m, throttle_pct, rpm))
+    det.signal, det.latency_s, det.text     # "rpm", 0.3, "engine speed 1310 rpm ..."
+
+Two detectors run side by side; the first to hold its evidence wins (see
+:mod:`aclm_planner.vehicle.engine_profile` for the thresholds):
+
+- **RPM** (``RPM``, ``EFI_STATUS`` or ``ESC_TELEMETRY``), when the vehicle reports it;
+- **energy**: the energy-height rate, the least-squares slope of h + V^2/2g (TAS) over
+  ``energy_window_s``, against what the *commanded* throttle should give. The throttle is
+  the smallest commanded in the window and one second before it, so a throttle chop
+  lowers the expectation at once and an engine spooling up after a throttle push is
+  given time. A glide at idle expects nothing and is never judged: that is how an
+  autopilot-commanded idle descent stays a normal flight.
+
+Every threshold must hold for its hold time (hysteresis: the energy detector clears only
+above ``energy_clear_fraction``). After a detection the monitor stays latched until
+:meth:`reset`. Times are the vehicle's own clock (``time_boot_ms``), so a simulator that
+runs faster than real time is judged as a real-time flight would be.
+"""
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Any
+
+from aclm_planner.glide.aircraft import Airframe
+from aclm_planner.units import G0_MS2
+from aclm_planner.vehicle.engine_profile import EngineProfile
+
+__all__ = ["EngineMonitor", "EngineOutDetection", "EngineSample"]
+
+_MS_TO_KT = 1.0 / 0.514444
+
+
+@dataclass(frozen=True)
+class EngineSample:
+    """One moment of telemetry: vehicle clock s, indicated and true airspeed m/s, altitude
+    m MSL, commanded throttle %, engine speed rev/min (None: not reported)."""
+
+    t_s: float
+    ias_mps: float
+    tas_mps: float
+    alt_msl_m: float
+    throttle_pct: float
+    rpm: float | None = None
+    rpm_source: str = "RPM"
+
+
+@dataclass(frozen=True)
+class EngineOutDetection:
+    """The evidence: which signal, its values (units in the key suffix), the vehicle-clock
+    time the signal first showed the failure and the time it was declared."""
+
+    signal: str
+    values: dict[str, Any]
+    onset_s: float
+    detected_s: float
+    text: str
+
+    @property
+    def latency_s(self) -> float:
+        return max(0.0, self.detected_s - self.onset_s)
+
+
+@dataclass
+class _Hold:
+    """A condition that must stay true for ``hold_s`` (vehicle clock)."""
+
+    hold_s: float
+    since_s: float | None = None
+
+    def update(self, true: bool, t_s: float) -> bool:
+        if not true:
+            self.since_s = None
+            return False
+        if self.since_s is None:
+            self.since_s = t_s
+        return t_s - self.since_s >= self.hold_s - 1e-9
+
+
+@dataclass
+class _History:
+    samples: deque = field(default_factory=deque)
+
+    def add(self, s: EngineSample, keep_s: float) -> None:
+        self.samples.append(s)
+        while self.samples and s.t_s - self.samples[0].t_s > keep_s:
+            self.samples.popleft()
+
+
+def _energy_rate_mps(window: list[EngineSample]) -> float:
+    """Least-squares slope of the energy height h + V^2/(2 g) over the samples, m/s."""
+    ts = [s.t_s for s in window]
+    es = [s.alt_msl_m + s.tas_mps ** 2 / (2.0 * G0_MS2) for s in window]
+    tm, em = sum(ts) / len(ts), sum(es) / len(es)
+    den = sum((t - tm) ** 2 for t in ts)
+    return sum((t - tm) * (e - em) for t, e in zip(ts, es)) / den if den > 0 else 0.0
+
+
+class EngineMonitor:
+    """See the module docstring. ``airframe``'s polar gives the dead-engine sink."""
+
+    def __init__(self, profile: EngineProfile, airframe: Airframe) -> None:
+        self.profile, self.airframe = profile, airframe
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (a new flight, an autopilot reboot, or after an emergency ended)."""
+        p = self.profile
+        self.detection: EngineOutDetection | None = None
+        self._hist = _History()
+        self._rpm_hold = _Hold(p.rpm_hold_s)
+        self._energy_hold = _Hold(p.energy_hold_s)
+        self._energy_failing = False
+        self.last_power_fraction: float | None = None
+        self.last_energy_rate_mps: float | None = None
+
+    def _dead_sink_mps(self, s: EngineSample) -> float:
+        gamma = math.radians(self.airframe.gamma_air_deg(max(1.0, s.ias_mps * _MS_TO_KT), include_margin=False))
+        return s.tas_mps * math.sin(gamma)
+
+    def update(self, s: EngineSample) -> EngineOutDetection | None:
+        """Feed one sample; the detection the first time the evidence holds, else None."""
+        if self.detection is not None:
+            return None
+        p = self.profile
+        if self._hist.samples and s.t_s < self._hist.samples[-1].t_s - 1.0:
+            self.reset()  # the vehicle clock went back: an autopilot restart
+        keep = max(p.rpm_reference_s, p.energy_window_s + 1.0) + 1.0
+        self._hist.add(s, keep)
+        if s.ias_mps < p.min_airborne_ias_mps:
+            self._rpm_hold.update(False, s.t_s)
+            self._energy_hold.update(False, s.t_s)
+            return None
+        det = self._rpm(s) if s.rpm is not None else None
+        det = det or self._energy(s)
+        if det is not None:
+            self.detection = det
+        return det
+
+    # -- RPM -------------------------------------------------------------------------------
+    def _rpm(self, s: EngineSample) -> EngineOutDetection | None:
+        p, rpm = self.profile, float(s.rpm or 0.0)
+        ref = [h for h in self._hist.samples if h.rpm is not None and s.t_s - h.t_s >= 0.5
+               and s.t_s - h.t_s <= p.rpm_reference_s + 0.5]
+        why = ""
+        if p.rpm_idle_floor_rpm > 0 and rpm < p.rpm_idle_floor_rpm:
+            why = f"below {p.rpm_idle_floor_rpm:.0f} rpm, slower than the engine turns even at idle"
+        elif rpm < p.rpm_floor_rpm and s.throttle_pct >= p.rpm_throttle_gate_pct:
+            why = f"below {p.rpm_floor_rpm:.0f} rpm with the throttle at {s.throttle_pct:.0f} %"
+        elif len(ref) >= 3:
+            ref_rpm = sorted(float(h.rpm or 0.0) for h in ref)[len(ref) // 2]
+            # a lower throttle explains a lower speed: only a throttle held or raised is judged
+            thr_before = max(h.throttle_pct for h in ref)
+            if rpm < (1.0 - p.rpm_drop_fraction) * ref_rpm and s.throttle_pct >= thr_before - 2.0:
+                why = (f"fell from {ref_rpm:.0f} rpm by {1.0 - rpm / ref_rpm:.0%} while the throttle stayed at "
+                       f"{s.throttle_pct:.0f} % (at most {thr_before:.0f} % before)")
+        if not self._rpm_hold.update(bool(why), s.t_s):
+            return None
+        onset = self._rpm_hold.since_s if self._rpm_hold.since_s is not None else s.t_s
+        src = s.rpm_source
+        return EngineOutDetection("rpm" if src == "RPM" else "efi" if src == "EFI_STATUS" else "esc",
+                                  {"rpm": round(rpm, 1), "throttle_pct": round(s.throttle_pct, 1),
+                                   "ias_mps": round(s.ias_mps, 2), "message": src},
+                                  onset, s.t_s, f"engine speed {rpm:.0f} rpm ({src}): {why}")
+
+    # -- energy ----------------------------------------------------------------------------
+    def _energy(self, s: EngineSample) -> EngineOutDetection | None:
+        p = self.profile
+        window = [h for h in self._hist.samples if s.t_s - h.t_s <= p.energy_window_s]
+        if len(window) < 4 or window[-1].t_s - window[0].t_s < 0.6 * p.energy_window_s:
+            return None
+        thr = min(h.throttle_pct for h in self._hist.samples if s.t_s - h.t_s <= p.energy_window_s + 1.0)
+        expected = p.expected_excess_mps(thr)
+        rate = _energy_rate_mps(window)
+        sink = sum(self._dead_sink_mps(h) for h in window) / len(window)
+        delivered = rate + sink  # what the engine adds to the dead-engine glide, m/s
+        self.last_energy_rate_mps = rate
+        if expected < p.energy_min_expected_mps:
+            self.last_power_fraction = None
+            self._energy_failing = False
+            self._energy_hold.update(False, s.t_s)
+            return None
+        frac = delivered / expected
+        self.last_power_fraction = frac
+        # hysteresis: below fail starts the hold; only above clear ends a failing episode
+        failing = frac < p.energy_fail_fraction or (self._energy_failing and frac < p.energy_clear_fraction)
+        self._energy_failing = failing
+        if not self._energy_hold.update(self._energy_failing, s.t_s):
+            return None
+        onset = self._energy_hold.since_s if self._energy_hold.since_s is not None else s.t_s
+        text = (f"energy-height rate {rate:+.2f} m/s at {thr:.0f} % throttle: the engine delivers {delivered:+.2f} m/s "
+                f"over the dead-engine glide ({sink:.2f} m/s sink), {frac:.0%} of the {expected:.2f} m/s that throttle "
+                f"should give, for {s.t_s - onset:.1f} s")
+        return EngineOutDetection("energy", {"energy_rate_mps": round(rate, 3), "throttle_pct": round(thr, 1),
+                                             "expected_excess_mps": round(expected, 3),
+                                             "delivered_excess_mps": round(delivered, 3),
+                                             "power_fraction": round(frac, 3), "ias_mps": round(s.ias_mps, 2)},
+                                  onset, s.t_s, text)
