@@ -49,8 +49,8 @@ from aclm_planner.mavlink.link import local_port, open_link
 from aclm_planner.mavlink.vehicle import VehicleLink
 from aclm_planner.sim.fdm import TURBULENCE_LEVELS
 from aclm_planner.sim.sim_vehicle import SimEvent, SimVehicle
-from aclm_planner.sim.telemetry_streams import StreamCommands, TelemetryStreams
 from aclm_planner.sim.simulator import InitState, Simulator, SimWind
+from aclm_planner.sim.telemetry_streams import StreamCommands, TelemetryStreams
 
 #: Airframe identified from the JSBSim c182 model (what plans for this aircraft must use).
 AIRFRAME = "c182_jsbsim"
