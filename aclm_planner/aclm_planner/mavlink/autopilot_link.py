@@ -134,14 +134,15 @@ class AutopilotLink:
     # -- exchanges ---------------------------------------------------------------------------
     def run_exchange(self, ex: Exchange, *, should_cancel: Callable[[], bool] | None = None) -> Exchange:
         """Drive ``ex`` to its end in the calling thread on the vehicle's messages; returns it.
-        ``should_cancel()`` true calls ``ex.cancel(...)`` when it has one, and returns."""
+        ``should_cancel()`` true calls ``ex.cancel(...)`` when it has one, and returns; so does
+        :meth:`stop` (``ex`` is then left unfinished)."""
         inbox: queue.SimpleQueue = queue.SimpleQueue()
         with self._queues_lock:
             self._queues.append(inbox)
         try:
             for m in ex.start(self.clock()):
                 self.send(m)
-            while not ex.finished:
+            while not ex.finished and not self._stop.is_set():
                 if should_cancel is not None and should_cancel():
                     cancel = getattr(ex, "cancel", None)
                     if cancel is not None:

@@ -282,6 +282,7 @@ class MavlinkBridgeNode(Node):
             self._cv.notify_all()
         self._worker.join(timeout=3.0)
         self.link.stop()
+        self.vehicle.close()
         super().destroy_node()
 
 

@@ -90,6 +90,11 @@ class VehicleSide:
         self.state.set("active", False, "waiting for the vehicle's first heartbeat", **_flat(self.info))
         node.create_timer(0.2, self._tick)
 
+    def close(self) -> None:
+        """After the link has stopped: wait for the rate request to end (it publishes on this node)."""
+        if self._rates_thread is not None:
+            self._rates_thread.join(timeout=3.0)
+
     # -- from the link's reader thread -------------------------------------------------------
     def on_vehicle_message(self, msg: Message, now_s: float) -> None:
         self.meter.add(msg.get_type(), now_s)
@@ -148,6 +153,8 @@ class VehicleSide:
             return
         rr = RequestRates(*self.target, self.rates_hz)
         link.run_exchange(rr)
+        if not rr.finished or not self.node.context.ok():  # the node went down while the vehicle was asked
+            return
         self.info["rates_requested_hz"] = dict(self.rates_hz)
         self.info["rate_results"] = dict(rr.results)
         self.info["rate_fallback"] = list(rr.fallback)
@@ -176,8 +183,11 @@ class VehicleSide:
             self.state.set("active", True, ev.detail, **_flat(self.info))
         elif ev.kind == "position_rejected":
             self.info["positions_rejected"] = self.monitor.rejected_positions
+            self.info["last_position_rejected"] = ev.detail[:300]
             log.warning(f"GLOBAL_POSITION_INT: {ev.detail}")
-            self.diag.set("warn", f"position rejected: {ev.detail}", positions_rejected=self.monitor.rejected_positions)
+            self.diag.set("warn", f"position rejected: {ev.detail}", positions_rejected=self.monitor.rejected_positions,
+                          last_position_rejected=ev.detail[:300])
+            self.state.set("active", True, f"position rejected: {ev.detail}", **_flat(self.info))
         elif ev.kind == "autopilot":
             self.info["autopilot"] = ev.values.get("name", "other")
             log.info(ev.detail)

@@ -42,7 +42,8 @@ from aclm_planner.sim.flight_log import COLUMNS
 from aclm_planner.sim.fly_case import TOUCHDOWN_HEIGHT_FT
 from aclm_planner.sim.mission_adapter import FlownRoute, MissionNotFlyable, mission_to_route, validate_item
 from aclm_planner.sim.simulator import Simulator
-from aclm_planner.units import FT_TO_M, KT_TO_MS
+from aclm_planner.sim.telemetry_messages import telemetry_message
+from aclm_planner.units import FT_TO_M
 
 __all__ = ["SimEvent", "SimVehicle", "write_track_csv"]
 
@@ -295,51 +296,8 @@ class SimVehicle:
         return [m for m in (self.message("GLOBAL_POSITION_INT"), self.message("VFR_HUD")) if m is not None]
 
     def message(self, name: str) -> Message | None:
-        """One telemetry message of the current state, as an autopilot sends it (None: not played).
-
-        ``GLOBAL_POSITION_INT`` (degE7, mm MSL, cm/s NED, ``time_boot_ms`` = simulation time),
-        ``ATTITUDE`` (rad), ``VFR_HUD`` (airspeed = calibrated, m/s; throttle = the simulated
-        autopilot's *command*, %, held after the failure as an autopilot would, not the engine's
-        output), ``WIND`` (ArduPilot: FROM deg, m/s) or ``WIND_COV`` (PX4: the air mass's NED
-        velocity) carrying the simulator's true wind as the autopilot's estimate, ``RPM``
-        (the engine speed; it falls when the engine fails), ``SYS_STATUS``, ``HOME_POSITION`` (the
-        start) and ``EXTENDED_SYS_STATE`` (in air).
-        """
-        st = self.sim.state()
-        boot_ms = int(max(0.0, st.t_s) * 1000.0) & 0xFFFFFFFF
-        crs, vs = math.radians(st.course_deg), st.vs_fpm * FT_TO_M / 60.0
-        gs = st.ground_speed_kt * KT_TO_MS
-        hdg = st.heading_deg % 360.0
-        if name == "GLOBAL_POSITION_INT":
-            return MAVLINK.MAVLink_global_position_int_message(
-                boot_ms, int(round(st.lat_deg * 1e7)), int(round(st.lon_deg * 1e7)),
-                int(round(st.alt_ft * FT_TO_M * 1000.0)), int(round(st.agl_ft * FT_TO_M * 1000.0)),
-                int(round(gs * math.cos(crs) * 100.0)), int(round(gs * math.sin(crs) * 100.0)),
-                int(round(-vs * 100.0)), int(round(hdg * 100.0)) % 36000)
-        if name == "ATTITUDE":
-            yaw = math.radians(hdg if hdg <= 180.0 else hdg - 360.0)
-            return MAVLINK.MAVLink_attitude_message(boot_ms, math.radians(st.roll_deg), math.radians(st.pitch_deg),
-                                                    yaw, 0.0, 0.0, 0.0)
-        if name == "VFR_HUD":
-            return MAVLINK.MAVLink_vfr_hud_message(st.cas_kt * KT_TO_MS, gs, int(round(hdg)) % 360,
-                                                   int(round(self.sim.throttle_cmd * 100.0)), st.alt_ft * FT_TO_M, vs)
-        wind = self.sim.wind
-        if name == "WIND":
-            return MAVLINK.MAVLink_wind_message(float(wind.from_deg), float(wind.speed_kt) * KT_TO_MS, 0.0)
-        if name == "WIND_COV":
-            e, n = wind_vector_kt(float(wind.speed_kt), float(wind.from_deg))  # blowing towards, kt
-            return MAVLINK.MAVLink_wind_cov_message(boot_ms * 1000, n * KT_TO_MS, e * KT_TO_MS, 0.0, 0.1, 0.1,
-                                                    st.alt_ft * FT_TO_M, 1.0, 1.0)
-        if name == "RPM":
-            return MAVLINK.MAVLink_rpm_message(float(st.engine_rpm), 0.0)
-        if name == "SYS_STATUS":
-            sensors = 0x3FFFFFFF
-            return MAVLINK.MAVLink_sys_status_message(sensors, sensors, sensors, 200, 12600, 500, 80, 0, 0, 0, 0, 0, 0)
-        if name == "HOME_POSITION":
-            i = self.sim.init
-            return MAVLINK.MAVLink_home_position_message(int(round(i.lat_deg * 1e7)), int(round(i.lon_deg * 1e7)),
-                                                         int(round(self.sim.terrain_ft * FT_TO_M * 1000.0)),
-                                                         0.0, 0.0, 0.0, [1.0, 0.0, 0.0, 0.0], 0.0, 0.0, 0.0)
-        if name == "EXTENDED_SYS_STATE":
-            return MAVLINK.MAVLink_extended_sys_state_message(0, MAVLINK.MAV_LANDED_STATE_IN_AIR)
-        return None
+        """One telemetry message of the current state, as an autopilot sends it (None: not played);
+        see :func:`~aclm_planner.sim.telemetry_messages.telemetry_message`."""
+        i = self.sim.init
+        return telemetry_message(name, self.sim.state(), throttle_cmd=self.sim.throttle_cmd, wind=self.sim.wind,
+                                 home=(i.lat_deg, i.lon_deg, self.sim.terrain_ft * FT_TO_M))
