@@ -117,17 +117,20 @@ def test_server_serves_the_page_and_vendored_leaflet_and_answers_on_the_websocke
     server = GcsServer(board.snapshot, on_request, config={"tile_url": ""}, port=0)
     with pytest.raises(ValueError, match="loopback"):
         GcsServer(board.snapshot, on_request, config={}, host="0.0.0.0")
-    url = server.start()
+    url = server.start()  # the page's URL with its token, as the node announces it
+    base = server.base_url
+    assert url == f"{base}?token={server.token}"
     try:
         page = urllib.request.urlopen(url, timeout=10).read().decode()
         assert "/static/vendor/leaflet/leaflet.js" in page and "/static/gcs.js" in page
-        leaflet = urllib.request.urlopen(url + "static/vendor/leaflet/leaflet.js", timeout=10).read()
+        leaflet = urllib.request.urlopen(base + "static/vendor/leaflet/leaflet.js", timeout=10).read()
         assert leaflet == (STATIC_DIR / "vendor" / "leaflet" / "leaflet.js").read_bytes()
         assert "1.9.4" in (STATIC_DIR / "vendor" / "leaflet" / "VERSION").read_text()
         assert (STATIC_DIR / "vendor" / "leaflet" / "LICENSE").is_file()
 
         async def session():
-            async with aiohttp.ClientSession() as http, http.ws_connect(url + "ws") as ws:
+            async with aiohttp.ClientSession() as http, http.ws_connect(
+                    f"{base}ws?token={server.token}", origin=base.rstrip("/")) as ws:
                 first = [json.loads((await ws.receive(timeout=10)).data) for _ in range(5)]
                 server.broadcast({"type": "state", "data": {"lat_deg": 1.0}})
                 live = json.loads((await ws.receive(timeout=10)).data)

@@ -3,7 +3,9 @@ and the pilot's choice among them (no ROS here; ``nodes/gcs_web_node.py`` is the
 
 Modules: ``board`` (what the page shows; the check of every choice it sends), ``traffic_layer``
 (live ADS-B tracks as the map draws them: labels, velocity vectors, predicted position bands),
-``server`` (the aiohttp server: page, static files, WebSocket). ``static/`` holds the page (``index.html``,
-``gcs.js``, ``gcs.css``) and Leaflet vendored from its npm release (``vendor/leaflet``, licence
-and version kept).
+``server`` (the aiohttp server: page, static files, WebSocket), ``access`` (who may use it: the
+page's own Host and Origin, the token made at each start), ``emergency_trigger`` (the page's
+two-step engine-failure trigger, one ``emergency_request`` per confirmation). ``static/`` holds
+the page (``index.html``, ``gcs.js``, ``gcs.css``) and Leaflet vendored from its npm release
+(``vendor/leaflet``, licence and version kept).
 """

@@ -6,8 +6,11 @@ vendored Leaflet), ``/ws`` (WebSocket: the page's configuration and the board's 
 connect, then every event; requests from the page go to ``on_request``), ``/api/snapshot``
 (the same snapshot as JSON, for scripts and tests).
 
-:meth:`GcsServer.broadcast` may be called from any thread. Only loopback addresses are
-served: the page can command the aircraft.
+Every request passes :class:`aclm_planner.gcs.access.AccessGate` first (the page's own Host and
+Origin; this run's token for all but ``/static/``): a refused one is answered with its status and
+a one-line reason, reported to ``on_refusal``, and reaches no handler. :attr:`GcsServer.url` is
+the page's URL with the token. :meth:`GcsServer.broadcast` may be called from any thread. Only
+loopback addresses are served: the page can command the aircraft.
 """
 from __future__ import annotations
 
@@ -20,6 +23,7 @@ from pathlib import Path
 from aiohttp import WSMsgType, web
 
 from aclm_msgs_json import PlanErrorCode
+from aclm_planner.gcs.access import TOKEN_HEADER, AccessGate, Refusal, new_token
 
 #: The page, its script and style, and the vendored Leaflet (see static/vendor/leaflet/VERSION).
 STATIC_DIR = Path(__file__).resolve().parent / "static"
@@ -28,6 +32,10 @@ LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 MAX_WS_MESSAGE_BYTES = 16384
 #: Events queued for one slow page before it is dropped (it reconnects and gets a snapshot).
 MAX_PENDING_PER_CLIENT = 2000
+#: Sent with every answer: the token in the page's URL must not leak to a tile server as a
+#: Referer, and no other site may frame the page (a framed button is a click away from a command).
+SECURITY_HEADERS = {"Referrer-Policy": "no-referrer", "X-Frame-Options": "DENY",
+                    "Content-Security-Policy": "frame-ancestors 'none'", "X-Content-Type-Options": "nosniff"}
 
 
 class GcsServer:
@@ -35,14 +43,21 @@ class GcsServer:
 
     ``snapshot()`` returns the events a new page gets; ``on_request(text)`` answers one page
     message with a list of events for that page alone (e.g. an error), and may broadcast.
+    ``on_refusal(refusal)`` hears of every request the access gate turned away (server thread).
+    ``token`` (default: a fresh one) is what pages must present.
     """
 
     def __init__(self, snapshot: Callable[[], list[dict]], on_request: Callable[[str], list[dict]],
-                 config: dict, host: str = "127.0.0.1", port: int = 0) -> None:
+                 config: dict, host: str = "127.0.0.1", port: int = 0,
+                 on_refusal: Callable[[Refusal], None] | None = None, token: str | None = None) -> None:
         if host not in LOOPBACK_HOSTS:
             raise ValueError(f"host {host!r} is not a loopback address ({', '.join(LOOPBACK_HOSTS)})")
         self.host, self.port = host, int(port)
+        self.token = token or new_token()
         self._snapshot, self._on_request, self._config = snapshot, on_request, config
+        self._on_refusal = on_refusal
+        self._gate: AccessGate | None = None  # made once the port is bound (port 0 = any)
+        self.refused = 0  # requests the gate turned away
         self._clients: dict[web.WebSocketResponse, asyncio.Queue] = {}
         self._loop = asyncio.new_event_loop()
         self._runner: web.AppRunner | None = None
@@ -51,7 +66,13 @@ class GcsServer:
 
     @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.port}/"
+        """The page's URL with the token (what the operator opens)."""
+        return f"{self.base_url}?token={self.token}"
+
+    @property
+    def base_url(self) -> str:
+        """The page's URL without the token (safe to show in diagnostics)."""
+        return f"http://{'[::1]' if self.host == '::1' else self.host}:{self.port}/"
 
     def start(self, timeout_s: float = 10.0) -> str:
         """Start serving; return the page's URL. Raises OSError if the port cannot be bound."""
@@ -64,7 +85,7 @@ class GcsServer:
         return self.url
 
     async def _start(self) -> None:
-        app = web.Application()
+        app = web.Application(middlewares=[self._guard])
         app.router.add_get("/", self._index)
         app.router.add_get("/ws", self._ws)
         app.router.add_get("/api/snapshot", self._api_snapshot)
@@ -74,6 +95,7 @@ class GcsServer:
         site = web.TCPSite(self._runner, self.host, self.port)
         await site.start()
         self.port = int(self._runner.addresses[0][1])
+        self._gate = AccessGate(self.port, self.token)
 
     def stop(self, timeout_s: float = 5.0) -> None:
         if self._runner is not None and self._loop.is_running():
@@ -106,6 +128,28 @@ class GcsServer:
                 asyncio.ensure_future(ws.close(message=b"too slow"))
                 continue
             queue.put_nowait(text)
+
+    # ------------------------------------------------------------------ access
+    @web.middleware
+    async def _guard(self, request: web.Request, handler: Callable) -> web.StreamResponse:
+        """The access gate in front of every route (static files and unknown paths too)."""
+        if self._gate is None:  # not yet bound: nothing to check against
+            return web.Response(status=503, text="starting\n")
+        websocket = request.headers.get("Upgrade", "").lower() == "websocket"
+        refusal = self._gate.check(request.path, request.headers.get("Host"), request.headers.get("Origin"),
+                                   request.query.get("token", request.headers.get(TOKEN_HEADER)), websocket)
+        if refusal is not None:
+            self.refused += 1
+            if self._on_refusal is not None:
+                self._on_refusal(refusal)
+            headers = {**SECURITY_HEADERS, "Cache-Control": "no-store"}
+            if refusal.status == 401:
+                headers["WWW-Authenticate"] = 'Bearer realm="aclm-gcs"'
+            return web.Response(status=refusal.status, text=refusal.reason + "\n", headers=headers)
+        response = await handler(request)
+        if not response.prepared:  # a WebSocket's handshake is already sent
+            response.headers.update(SECURITY_HEADERS)
+        return response
 
     # ------------------------------------------------------------------ handlers
     async def _index(self, request: web.Request) -> web.StreamResponse:

@@ -1,12 +1,17 @@
 // ACLM ground-station page: draws the events of gcs_web_node's WebSocket on a Leaflet map and
 // sends the pilot's choices back. No network beyond the node itself (a base map only if the
 // node's tile_url parameter names one). window.gcs exposes the page's state for tests.
+// The node answers only its own page: the token it made at start comes with the page's URL
+// (?token=...) and goes with every request (the WebSocket's query, the API's X-ACLM-Token header).
 "use strict";
+
+const TOKEN = new URLSearchParams(location.search).get("token") || "";
 
 const FT_PER_M = 3.28084;
 const S = {
   config: {}, plans: {}, finalId: null, emergencyId: "", sites: null, aircraft: null, track: [],
   activePlanId: null, handoff: null, handoffs: {}, errors: [], traffic: null,
+  emergency: null, emergencyRequests: [], armed: null,
   stats: {aircraftUpdates: 0, planUpdates: 0, trafficUpdates: 0, events: 0},
 };
 window.gcs = S;
@@ -53,10 +58,11 @@ const siteLabel = (s) => `${s.airport_ident} ${s.runway}`;
 // ------------------------------------------------------------------ WebSocket
 let ws = null;
 function connect() {
-  ws = new WebSocket(`ws://${location.host}/ws`);
+  ws = new WebSocket(`ws://${location.host}/ws?token=${encodeURIComponent(TOKEN)}`);
   ws.onopen = () => { $("conn").textContent = "live"; $("conn").className = "badge on"; };
   ws.onclose = () => {
     $("conn").textContent = "disconnected"; $("conn").className = "badge off";
+    whyRefused();
     setTimeout(connect, 1000);
   };
   ws.onmessage = (ev) => {
@@ -68,6 +74,15 @@ function connect() {
   };
 }
 S.send = (text) => ws.send(text);  // raw request (tests send malformed ones)
+
+// a browser hides why a WebSocket handshake failed: ask the API, whose refusal says it in one line
+function whyRefused() {
+  fetch("/api/snapshot", {headers: {"X-ACLM-Token": TOKEN}, cache: "no-store"}).then((r) => {
+    if (r.status === 401 || r.status === 403 || r.status === 421) {
+      r.text().then((t) => { $("conn").textContent = `refused (${r.status}): ${t.trim()}`; });
+    }
+  }).catch(() => {});
+}
 function choose(option, extra = {}) {
   S.send(JSON.stringify({type: "choice", option, plan_id: S.finalId || "", ...extra}));
 }
@@ -99,9 +114,12 @@ const HANDLERS = {
     l.nofly.forEach((p) => prism(p, layers.nofly, "#f33", "nofly"));
   },
   emergency(e) {
-    if (e.emergency_id !== S.emergencyId) newEmergency(e.emergency_id);
+    const isNew = e.emergency_id !== S.emergencyId;
+    if (isNew) newEmergency(e.emergency_id);
+    S.emergency = e;
     const s = e.state;
     $("emergency").textContent = `${e.kind} ${e.emergency_id} at ${(s.alt_msl_m * FT_PER_M).toFixed(0)} ft`;
+    if (isNew) log("emergency-log", `emergency ${e.emergency_id}: ${e.kind} at ${(s.alt_msl_m * FT_PER_M).toFixed(0)} ft`);
   },
   sites(r) { S.sites = r; drawSites(); },
   state(p) { onAircraft(p); },
@@ -120,10 +138,53 @@ const HANDLERS = {
     if (!S.handoff) $("handoff").textContent = `bridge: ${st.detail}`;
   },
   choice_error(e) { showError(e.error_name, e.error_msg); },
+  emergency_confirm(c) { armConfirm(c); },
+  emergency_request_sent(r) {
+    S.emergencyRequests.push(r);
+    log("emergency-log", `request sent: ${r.kind} (${r.reason || ""}); waiting for the emergency`);
+  },
+  emergency_request_error(e) {
+    log("emergency-log", `request refused: ${e.error_name}: ${e.error_msg}`, true);
+    showError(e.error_name, e.error_msg);
+  },
   choice_sent(c) {
     log("choice-log", `sent: ${c.option}${c.site ? " " + siteLabel(c.site) : ""} (${c.choice_id}, by ${c.chooser})`);
   },
 };
+
+// ------------------------------------------------------------------ engine-failure trigger
+// Two steps, both checked by the node: the first click arms (the node answers a single-use
+// confirm_id), the confirm button sends it back within the node's window; else nothing is sent.
+let armTimer = null;
+$("btn-engine-failure").onclick = () => {
+  S.send(JSON.stringify({type: "emergency_request", step: "arm", kind: "engine_out"}));
+};
+function armConfirm(c) {
+  S.armed = {confirmId: c.confirm_id, kind: c.kind, until: Date.now() + c.window_s * 1000};
+  $("engine-confirm").hidden = false;
+  clearInterval(armTimer);
+  const tick = () => {
+    const left = (S.armed.until - Date.now()) / 1000;
+    if (left <= 0) { disarm("not confirmed in time: nothing sent"); return; }
+    $("engine-confirm-left").textContent = `${left.toFixed(0)} s`;
+  };
+  tick();
+  armTimer = setInterval(tick, 250);
+}
+function disarm(why) {
+  clearInterval(armTimer);
+  S.armed = null;
+  $("engine-confirm").hidden = true;
+  if (why) log("emergency-log", why);
+}
+$("btn-engine-confirm").onclick = () => {
+  if (!S.armed) return;
+  const req = {type: "emergency_request", step: "confirm", kind: S.armed.kind, confirm_id: S.armed.confirmId,
+    reason: "engine failure declared by the operator on the ground-station page"};
+  disarm("");
+  S.send(JSON.stringify(req));
+};
+$("btn-engine-cancel").onclick = () => disarm("cancelled: nothing sent");
 
 function newEmergency(eid) {
   S.emergencyId = eid; S.plans = {}; S.finalId = null; S.activePlanId = null; S.chosen = null; S.zoomedTo = null;
