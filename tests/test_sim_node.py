@@ -60,6 +60,7 @@ class Graph:
     def __init__(self, context: Context, overrides: dict):
         from rclpy.parameter import Parameter
 
+        overrides = {"ros_state_outputs": True, **overrides}  # the simulator's own ROS outputs are under test
         params = [Parameter(k, value=v) for k, v in overrides.items()]
         self.sim = C182SimNode(context=context, parameter_overrides=params)
         self.listener = rclpy.create_node("sim_listener", context=context)

@@ -34,6 +34,13 @@
     state_rate_hz: 10.0
     # GLOBAL_POSITION_INT / VFR_HUD rate (wall clock), Hz.
     telemetry_rate_hz: 4.0
+    # The autopilot played on MAVLink: ardupilot (RPM, WIND) or px4 (no RPM: the failure is seen in
+    # the energy; WIND_COV).
+    autopilot: "ardupilot"
+    # Publish aircraft/state and the simulator's own emergency on ROS too (unit tests of the
+    # simulator alone). Off: the vehicle speaks MAVLink only, like a real autopilot, and
+    # mavlink_bridge_node makes the states and detects the failure.
+    ros_state_outputs: false
     # CSV of the flown track, written when the flight ends ('' = none).
     track_file: "/tmp/aclm_c182_track.csv"
     # The simulation starts when 'emergency' has a subscriber or after this many wall

@@ -3,15 +3,19 @@
 Thin adapter around :class:`~aclm_planner.sim.sim_vehicle.SimVehicle` (simulator + vehicle side
 of the MAVLink mission protocol):
 
-- cruises from the initial state in a steady wind; the engine fails at ``engine_fail_at_s``
-  (simulation time) -> one ``emergency`` (``engine_out``, with the state at onset, reliable)
-  and a ``sim/event``;
-- ``aircraft/state`` (best effort, ``STATE_QOS``) at ``state_rate_hz`` wall-clock: position,
-  course, heading, true airspeed and ground speed (what ``wind_estimator_node`` needs), and, with
-  ``report_true_wind`` (default), the simulator's true steady wind, until the flight ends;
-- MAVLink autopilot on ``mavlink_url`` (loopback only): heartbeat 1 Hz, ``GLOBAL_POSITION_INT``
-  and ``VFR_HUD`` at ``telemetry_rate_hz``, mission upload/download, set current, mode changes
-  (ArduPlane custom modes; AUTO = 10); AUTO flies the accepted mission (see ``sim_vehicle``);
+- a vehicle, not a topic publisher: ACLM sees it only through MAVLink, as a real autopilot.
+  It cruises from the initial state in a steady wind; the engine fails at ``engine_fail_at_s``
+  (simulation time; the engine speed falls, the autopilot's throttle command stays);
+- MAVLink autopilot on ``mavlink_url`` (loopback only) playing ``autopilot`` (``ardupilot``:
+  ArduPlane modes, AUTO = 10, ``RPM``, ``WIND``; ``px4``: PX4 modes and mission semantics, no
+  RPM, ``WIND_COV``): heartbeat 1 Hz, ``GLOBAL_POSITION_INT``, ``ATTITUDE``, ``VFR_HUD``, wind,
+  ``SYS_STATUS``, ``HOME_POSITION``, ``EXTENDED_SYS_STATE`` at the autopilot's default rates
+  (``telemetry_rate_hz`` for position, attitude and HUD) or as a GCS asks
+  (``SET_MESSAGE_INTERVAL``; ``REQUEST_DATA_STREAM`` for ArduPilot; :mod:`~aclm_planner.sim.telemetry_streams`),
+  mission upload/download, set current, mode changes; AUTO flies the accepted mission (see ``sim_vehicle``);
+- with ``ros_state_outputs`` (off by default; unit tests of the simulator alone) also
+  ``aircraft/state`` (best effort, ``STATE_QOS``) at ``state_rate_hz`` wall-clock, with
+  ``report_true_wind`` the simulator's true wind, and its own ``emergency`` at the failure;
 - ``sim/event`` (reliable): ``cruise``, ``engine_out``, ``mission_received``,
   ``mission_rejected``, ``auto_engaged``, ``waypoint_reached``, ``approach_fix_reached``,
   ``threshold_reached``, ``flight_ended`` (with the flight metrics and the track CSV path),
@@ -167,9 +171,10 @@ class C182SimNode(Node):
                                    "changes it with SET_MESSAGE_INTERVAL)", min_value=0.5, max_value=50.0),
             "autopilot": d(self, "autopilot", "ardupilot",
                            "Autopilot played on MAVLink: ardupilot (ArduPlane: RPM, WIND) or px4 (no RPM, WIND_COV)"),
-            "ros_state_outputs": d(self, "ros_state_outputs", True,
-                                   "Also publish aircraft/state and the simulator's own emergency on ROS (unit tests); "
-                                   "false: the vehicle is MAVLink only, as a real autopilot (the demo)"),
+            "ros_state_outputs": d(self, "ros_state_outputs", False,
+                                   "Also publish aircraft/state and the simulator's own emergency on ROS (unit tests "
+                                   "of the simulator alone); false (default): the vehicle is MAVLink only, as a real "
+                                   "autopilot, and mavlink_bridge_node makes the states and detects the failure"),
             "track_file": d(self, "track_file", "/tmp/aclm_c182_track.csv",
                             "CSV of the flown track, written when the flight ends ('' = none)"),
             "wait_for_subscriber_s": d(self, "wait_for_subscriber_s", 10.0,
