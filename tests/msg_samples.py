@@ -23,7 +23,12 @@ VALIDITY = {"valid": True, "checks": [{"name": "never_climbs", "passed": True, "
 SAMPLES = {
     "aircraft_state": {"schema": "aclm/aircraft_state/v1", "source": "sim", "seq": 7, **STATE},
     "emergency": {"schema": "aclm/emergency/v1", "stamp_s": 1765650000.5, "emergency_id": "eo-1",
-                  "kind": "engine_out", "state": STATE},
+                  "kind": "engine_out", "state": STATE,
+                  "evidence": {"signal": "rpm", "values": {"rpm": 310.0, "throttle_pct": 88.0},
+                               "onset_vehicle_time_s": 60.1, "detected_vehicle_time_s": 60.4, "latency_s": 0.3,
+                               "text": "engine speed 310 rpm"}},
+    "emergency_request": {"schema": "aclm/emergency_request/v1", "stamp_s": 1765650000.5, "source": "gcs",
+                          "kind": "engine_out", "reason": "pilot confirmed on the page"},
     "airspace_cost_query": {"schema": "aclm/airspace_cost_query/v1", "request_id": "q1",
                             "points": [[38.85, -77.04, 300.0], [38.9, -77.0, 1500.0]]},
     "airspace_cost_reply": {"schema": "aclm/airspace_cost_reply/v1", "request_id": "q1", "ok": True,

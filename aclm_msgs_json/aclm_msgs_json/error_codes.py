@@ -101,9 +101,11 @@ class HandoffStep(str, Enum):
     EXPORT = "export"  # QGC WPL file export (beside the upload, never instead of it)
     VERIFYING = "verifying"  # reading the mission back when the final MISSION_ACK was lost
     CONNECTING = "connecting"
+    CHECK_PARAMS = "check_params"  # autopilot parameters the mission depends on (PX4 FW_LND_ANG)
     CLEARING = "clearing"
     UPLOADING = "uploading"
     ACCEPTED = "accepted"
+    FEASIBILITY = "feasibility"  # the autopilot's verdict after the ACK (PX4 MISSION_CURRENT.mission_state)
     SET_CURRENT = "set_current"
     MODE_AUTO = "mode_auto"
     DONE = "done"

@@ -8,5 +8,6 @@ comparison), ``mode`` (set current, AUTO), ``heartbeat``, ``handoff`` (the whole
 ``vehicle`` (vehicle side, for the simulator and test vehicles), ``faults`` (fault injection),
 ``wpl`` (QGC WPL 110), ``link`` (drivers over pymavlink connections), ``autopilot_link`` (the
 one connection to a vehicle, shared by telemetry and hand-off), ``rates`` (telemetry rate requests
-and measured rates), ``params`` (parameter read and set). No rclpy anywhere here.
+and measured rates), ``params`` (parameter read and set), ``dialect`` (ArduPilot / PX4: which
+autopilot, mode numbering), ``feasibility`` (PX4's mission check: FW_LND_ANG, mission_state). No rclpy anywhere here.
 """

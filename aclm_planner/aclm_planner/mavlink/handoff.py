@@ -2,7 +2,7 @@
 
 Steps (:class:`aclm_msgs_json.HandoffStep`)::
 
-    CONNECTING ─▶ UPLOADING ─▶ ACCEPTED ─▶ SET_CURRENT ─▶ MODE_AUTO ─▶ DONE
+    CONNECTING ─▶ [CHECK_PARAMS] ─▶ UPLOADING ─▶ ACCEPTED ─▶ [FEASIBILITY] ─▶ SET_CURRENT ─▶ MODE_AUTO ─▶ DONE
                      │  │ every item sent, but no MISSION_ACK came back    ▲
                      │  └──▶ VERIFYING (read the mission back) ── matches ─┘
                      │                     │ differs
@@ -26,19 +26,38 @@ sent item. The final :class:`HandoffResult` says which step failed (``failed_at`
 ``MAV_MISSION_RESULT`` / ``MAV_RESULT`` name or ``TIMEOUT`` (``result``), the item
 (``failed_seq``) and what the vehicle is left holding (``vehicle_mission``):
 ``"accepted"`` (the whole mission: ACK ACCEPTED after every item, or read back identical),
-``"cleared"``, ``"unchanged"`` (the transfer never started), ``"possibly_partial"`` or
-``"unverified"`` (no ACK and no read-back: left as it is).
+``"cleared"``, ``"unchanged"`` (the transfer never started), ``"possibly_partial"``,
+``"unverified"`` (no ACK and no read-back: left as it is) or ``"refused"`` (stored, but the
+autopilot's feasibility check will not fly it).
+
+Dialects (:class:`~aclm_planner.mavlink.dialect.Autopilot`, ``HandoffConfig.autopilot``): the
+items given are in :func:`~aclm_planner.mavlink.mission.plan_to_mission`'s ArduPilot layout and
+are converted for the autopilot (:func:`~aclm_planner.mavlink.mission.mission_for_autopilot`).
+:meth:`HandoffConfig.for_autopilot` turns on what PX4 needs: CHECK_PARAMS fits ``FW_LND_ANG``
+to the final approach before the upload, FEASIBILITY waits for PX4's verdict in
+``MISSION_CURRENT.mission_state`` after the ACK (1 fails with ``PX4_MISSION_INFEASIBLE``;
+:mod:`aclm_planner.mavlink.feasibility`), item 0 is made current, and MODE_AUTO asks for
+AUTO.MISSION and waits for a heartbeat showing it. See ``docs/vehicle/dialects.md``.
 """
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
+from typing import Any
 
 from aclm_msgs_json.error_codes import HandoffStep
+from aclm_planner.mavlink.dialect import ARDUPLANE_MODE_AUTO, Autopilot, auto_mission_mode, mode_name
 from aclm_planner.mavlink.download import READ_BACK_DEADLINE_S, MissionDownload, mission_differences
+from aclm_planner.mavlink.feasibility import (
+    LANDING_ANGLE_MARGIN_DEG,
+    MISSION_STATE_TIMEOUT_S,
+    LandingAngleFit,
+    WaitMissionState,
+    final_slope_deg,
+)
 from aclm_planner.mavlink.heartbeat import WaitHeartbeat
-from aclm_planner.mavlink.mission import FIRST_FLOWN_SEQ, MissionItem
-from aclm_planner.mavlink.mode import ARDUPLANE_MODE_AUTO, SetMissionCurrent, SetModeAuto
+from aclm_planner.mavlink.mission import FIRST_FLOWN_SEQ, MissionItem, first_flown_seq, mission_for_autopilot
+from aclm_planner.mavlink.mode import MODE_CONFIRM_TIMEOUT_S, SetMissionCurrent, SetModeAuto
 from aclm_planner.mavlink.protocol import (
     COMMAND_RETRIES,
     COMMAND_TIMEOUT_S,
@@ -73,6 +92,33 @@ class HandoffConfig:
     upload_attempts: int = 5
     set_current: bool = True
     set_mode: bool = True
+    #: Dialect of the vehicle: mission layout, mode numbering, DO_SET_MODE parameters.
+    autopilot: Autopilot = Autopilot.ARDUPILOT
+    #: CHECK_PARAMS: read FW_LND_ANG before the upload (PX4) and compare the final approach.
+    check_landing_angle: bool = False
+    #: ... and raise FW_LND_ANG to the final's slope + ``landing_angle_margin_deg`` when steeper.
+    raise_landing_angle: bool = True
+    landing_angle_margin_deg: float = LANDING_ANGLE_MARGIN_DEG
+    #: FEASIBILITY: after the ACK wait (seconds) for MISSION_CURRENT.mission_state (PX4).
+    check_feasibility: bool = False
+    feasibility_timeout_s: float = MISSION_STATE_TIMEOUT_S
+    #: MODE_AUTO counts only once a HEARTBEAT shows the mode (seconds to wait after the ACK).
+    confirm_mode: bool = False
+    mode_confirm_timeout_s: float = MODE_CONFIRM_TIMEOUT_S
+
+    @classmethod
+    def for_autopilot(cls, autopilot: Autopilot, **overrides: Any) -> HandoffConfig:
+        """The hand-off for a vehicle of dialect ``autopilot`` (from its HEARTBEAT).
+
+        ArduPilot (and OTHER): item 1 current, AUTO = 10, confirmed by heartbeat. PX4: item 0
+        current, AUTO.MISSION (0x04040000) confirmed by heartbeat, FW_LND_ANG fitted before the
+        upload and PX4's feasibility verdict awaited after it. ``overrides``: any other field.
+        """
+        base = cls(autopilot=autopilot, current_seq=first_flown_seq(autopilot),
+                   custom_mode=auto_mission_mode(autopilot), confirm_mode=True,
+                   check_landing_angle=autopilot is Autopilot.PX4,
+                   check_feasibility=autopilot is Autopilot.PX4)
+        return replace(base, **overrides)
 
 
 @dataclass(frozen=True)
@@ -100,6 +146,7 @@ class Handoff(Exchange):
                  on_progress: Callable[[HandoffProgress], None] | None = None):
         super().__init__()
         self.config = c = config or HandoffConfig()
+        items = mission_for_autopilot(items, c.autopilot)
         self.upload = MissionUpload(items, c.target_system, c.target_component,
                                     step_timeout_s=c.step_timeout_s, retries=c.retries)
         self.on_progress = on_progress
@@ -112,6 +159,7 @@ class Handoff(Exchange):
         self.upload_attempt = 1
         self._stored_before = False  # an earlier upload attempt had the vehicle storing items
         self._stall_seq = -1  # the item an earlier attempt stalled on
+        self._feasibility_done = False
 
     # -- exchange --------------------------------------------------------------------------
     def start(self, now_s: float) -> list[Message]:
@@ -166,7 +214,30 @@ class Handoff(Exchange):
         if isinstance(ex, WaitHeartbeat):
             if not ex.ok:
                 return self._fail(HandoffStep.CONNECTING, ex.result, ex.detail, -1, out)
+            seen = Autopilot.from_mav_autopilot(ex.autopilot or 0)
+            if seen is not c.autopilot:
+                self.upload.warnings.append(f"vehicle heartbeat says autopilot {seen.value}; "
+                                            f"handing off as {c.autopilot.value}")
+            if c.check_landing_angle:
+                return out + self._enter(HandoffStep.CHECK_PARAMS, LandingAngleFit(
+                    c.target_system, c.target_component, final_slope_deg(self.upload.items),
+                    allow_raise=c.raise_landing_angle, margin_deg=c.landing_angle_margin_deg,
+                    timeout_s=c.step_timeout_s, retries=c.retries), now_s, "reading FW_LND_ANG")
             return out + self._enter(HandoffStep.UPLOADING, self.upload, now_s, ex.detail)
+        if isinstance(ex, LandingAngleFit):
+            if not ex.ok:
+                return self._fail(HandoffStep.CHECK_PARAMS, ex.result, ex.detail, -1, out)
+            self._emit(HandoffStep.CHECK_PARAMS, True, ex.result, ex.detail)
+            if ex.action == "not_raised":
+                self.upload.warnings.append(ex.detail)
+            return out + self._enter(HandoffStep.UPLOADING, self.upload, now_s, ex.detail)
+        if isinstance(ex, WaitMissionState):
+            if not ex.ok:
+                if ex.result == "PX4_MISSION_INFEASIBLE":
+                    self.vehicle_mission = "refused"
+                return self._fail(HandoffStep.FEASIBILITY, ex.result, ex.detail, -1, out)
+            self._emit(HandoffStep.FEASIBILITY, True, ex.result, ex.detail)
+            return out + self._after_accept(now_s)
         if ex is self.upload:
             if ex.ok:
                 self.vehicle_mission = "accepted"
@@ -249,6 +320,11 @@ class Handoff(Exchange):
 
     def _after_accept(self, now_s: float) -> list[Message]:
         c = self.config
+        if c.check_feasibility and not self._feasibility_done:
+            self._feasibility_done = True
+            return self._enter(HandoffStep.FEASIBILITY, WaitMissionState(
+                self.upload.items_total, timeout_s=c.feasibility_timeout_s), now_s,
+                "waiting for MISSION_CURRENT.mission_state (the autopilot's feasibility check)")
         if c.set_current:
             return self._enter(HandoffStep.SET_CURRENT, SetMissionCurrent(
                 c.target_system, c.target_component, c.current_seq, timeout_s=c.command_timeout_s,
@@ -259,9 +335,10 @@ class Handoff(Exchange):
         c = self.config
         if c.set_mode:
             return self._enter(HandoffStep.MODE_AUTO, SetModeAuto(
-                c.target_system, c.target_component, custom_mode=c.custom_mode,
+                c.target_system, c.target_component, custom_mode=c.custom_mode, autopilot=c.autopilot,
+                confirm_heartbeat=c.confirm_mode, confirm_timeout_s=c.mode_confirm_timeout_s,
                 timeout_s=c.command_timeout_s, retries=c.command_retries), now_s,
-                f"switching to AUTO (custom mode {c.custom_mode})")
+                f"switching to {mode_name(c.autopilot, c.custom_mode)} (custom mode {c.custom_mode:#x})")
         return self._done()
 
     def _done(self) -> list[Message]:
@@ -269,8 +346,10 @@ class Handoff(Exchange):
         done = [f"{up.items_total} items accepted"]  # say only what was asked and confirmed
         if c.set_current:
             done.append(f"item {c.current_seq} current")
+        if c.check_feasibility:
+            done.append("feasible")
         if c.set_mode:
-            done.append("AUTO")
+            done.append(mode_name(c.autopilot, c.custom_mode) + (" (heartbeat)" if c.confirm_mode else ""))
         self.outcome = HandoffResult(HandoffStep.DONE, True, "MAV_MISSION_ACCEPTED", ", ".join(done),
                                      up.items_sent, up.items_total, None, -1, "accepted",
                                      list(up.warnings))
@@ -291,7 +370,8 @@ class Handoff(Exchange):
                 "cleared": "partial mission cleared (MISSION_CLEAR_ALL acknowledged)",
                 "unchanged": "vehicle mission unchanged (transfer never started)",
                 "possibly_partial": "the vehicle MAY STILL HOLD A PARTIAL MISSION",
-                "unverified": "the vehicle may hold the complete mission (read-back failed): NOT cleared"
+                "unverified": "the vehicle may hold the complete mission (read-back failed): NOT cleared",
+                "refused": "the vehicle holds the mission but its feasibility check refused it: it will NOT fly it",
                 }[self.vehicle_mission]
         up = self.upload
         self.outcome = HandoffResult(HandoffStep.FAILED, False, result, f"{detail}; {held}",

@@ -31,6 +31,18 @@ Mission layout (``seq`` in brackets)
 
 The item to make current after upload is :data:`FIRST_FLOWN_SEQ` (1).
 
+PX4 layout (:func:`mission_for_autopilot`, ``autopilot=Autopilot.PX4``)
+-----------------------------------------------------------------------
+PX4 keeps home outside the mission (HOME_POSITION) and flies item 0 like any other, so the
+placeholder is dropped: a fixed wing told to fly to where the plan started (already behind it)
+would turn back for it. Items are renumbered from 0 and item 0 is made current
+(:func:`first_flown_seq`). ``DO_LAND_START`` goes in ``MAV_FRAME_MISSION`` (2) without a
+position: PX4 refuses it in a global frame (``MAV_MISSION_UNSUPPORTED_FRAME``, measured on PX4
+SITL); it still marks the landing sequence (PX4's mission-landing RTL uses it). Everything else
+is unchanged: ``MAV_FRAME_GLOBAL_INT`` positions, MSL altitudes, ``NAV_LAND`` last, its
+approach the leg from the previous waypoint (PX4 checks that leg's slope against
+``FW_LND_ANG``: :mod:`aclm_planner.mavlink.feasibility`).
+
 Arcs (``fly_by=True``, the default)
 -----------------------------------
 A plan samples each arc every <= 15 deg (kind ``arc`` waypoints on the arc). Flown as fly-by
@@ -56,7 +68,9 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
+from aclm_planner.mavlink.dialect import Autopilot
 
+MAV_FRAME_MISSION = 2
 MAV_FRAME_GLOBAL_INT = 5
 MAV_CMD_NAV_WAYPOINT = 16
 MAV_CMD_NAV_LAND = 21
@@ -79,6 +93,8 @@ ARC_CHORD_TOL_DEG = 1.0
 
 __all__ = [
     "FIRST_FLOWN_SEQ",
+    "first_flown_seq",
+    "mission_for_autopilot",
     "MissionItem",
     "fly_by_waypoints",
     "PlanNotUploadable",
@@ -286,8 +302,30 @@ def _check_uploadable(plan: dict) -> None:
         raise PlanNotUploadable(plan_id, ["no site threshold"])
 
 
+def first_flown_seq(autopilot: Autopilot) -> int:
+    """The item to make current after upload: 1 after ArduPilot's home item, 0 on PX4."""
+    return 0 if autopilot is Autopilot.PX4 else FIRST_FLOWN_SEQ
+
+
+def mission_for_autopilot(items: list[MissionItem], autopilot: Autopilot) -> list[MissionItem]:
+    """The ArduPilot layout that :func:`plan_to_mission` makes, as ``autopilot`` wants it.
+
+    ``items`` must be in that layout (home placeholder at seq 0). ArduPilot and OTHER: unchanged.
+    PX4: see the module docstring ("PX4 layout").
+    """
+    if autopilot is not Autopilot.PX4:
+        return list(items)
+    out = []
+    for it in items[1:]:
+        if it.command == MAV_CMD_DO_LAND_START:
+            it = replace(it, frame=MAV_FRAME_MISSION, x=0, y=0, z=0.0)
+        out.append(it)
+    return renumber(out)
+
+
 def plan_to_mission(plan: dict, *, include_speed: bool = True,
-                    acceptance_radius_m: float = 0.0, fly_by: bool = True) -> list[MissionItem]:
+                    acceptance_radius_m: float = 0.0, fly_by: bool = True,
+                    autopilot: Autopilot = Autopilot.ARDUPILOT) -> list[MissionItem]:
     """Convert a decoded ``aclm/landing_plan/v1`` payload into mission items.
 
     Parameters
@@ -302,6 +340,8 @@ def plan_to_mission(plan: dict, *, include_speed: bool = True,
     fly_by : bool
         Replace arc samples by fly-by vertices (:func:`fly_by_waypoints`); False emits every
         plan waypoint.
+    autopilot : Autopilot
+        Layout for this dialect (:func:`mission_for_autopilot`); ArduPilot by default.
 
     Returns
     -------
@@ -362,7 +402,7 @@ def plan_to_mission(plan: dict, *, include_speed: bool = True,
         last = w
     add(command=MAV_CMD_NAV_LAND, param4=float(site.get("heading_deg", 0.0)),
         x=_deg_e7(thr["lat_deg"]), y=_deg_e7(thr["lon_deg"]), z=float(thr["alt_msl_m"]))
-    return out
+    return mission_for_autopilot(out, autopilot)
 
 
 def renumber(items: list[MissionItem]) -> list[MissionItem]:

@@ -18,6 +18,27 @@ COMMAND_LONG DO_SET_MISSION_CURRENT (224), DO_SET_MODE (176), DO_LAND_START (189
 With ``atomic=True`` (PX4-like, default) the stored mission changes only when an upload is
 accepted; ``atomic=False`` writes items as they arrive (ArduPilot-like), so a failed upload
 leaves a partial mission that only ``MISSION_CLEAR_ALL`` removes.
+
+Dialect (``autopilot="ardupilot"`` (default) or ``"px4"``), as the real ones behave where the
+hand-off depends on it (PX4 measured on its SITL, ``docs/vehicle/dialects.md``):
+
+=====================  ==============================  ======================================
+                       ardupilot                       px4
+=====================  ==============================  ======================================
+HEARTBEAT autopilot    3, custom_mode = PLANE_MODE     12, main mode << 16 | sub mode << 24
+initial mode           GUIDED (15)                     AUTO.LOITER (0x03040000)
+DO_SET_MODE            param2 = mode                   param2 = main, param3 = sub; an unknown
+                                                       main mode is ACKed and ignored
+DO_SET_MISSION_CURRENT accepted                        MAV_RESULT_UNSUPPORTED (use the message)
+DO_LAND_START item     any frame                       global frame: MAV_MISSION_UNSUPPORTED_FRAME
+parameters             none                            FW_LND_ANG (deg, default 5)
+feasibility            none                            after the ACK: landing required, final
+                                                       slope <= FW_LND_ANG, else mission_state 1
+=====================  ==============================  ======================================
+
+``MISSION_CURRENT`` carries ``total`` (65535 without a mission on PX4) and ``mission_state``:
+1 no mission (or refused), 2 not started, 3 active (in the mission mode); ``mission_mode`` 1
+in the mission mode, else 2.
 """
 from __future__ import annotations
 
@@ -26,15 +47,31 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from aclm_planner.mavlink.dialect import (
+    PX4_MAIN_MODES,
+    Autopilot,
+    auto_mission_mode,
+    is_auto_mission,
+    px4_custom_mode,
+)
+from aclm_planner.mavlink.feasibility import FW_LND_ANG, final_slope_deg
 from aclm_planner.mavlink.heartbeat import HEARTBEAT_PERIOD_S, vehicle_heartbeat
-from aclm_planner.mavlink.mission import MissionItem
+from aclm_planner.mavlink.mission import MAV_CMD_DO_LAND_START, MAV_CMD_NAV_LAND, MissionItem
+from aclm_planner.mavlink.params import param_id_text
 from aclm_planner.mavlink.protocol import MAVLINK, STEP_RETRIES, STEP_TIMEOUT_S, Message
 
 __all__ = ["VehicleLink", "VehicleMissionProtocol"]
 
 #: ArduPlane custom modes used here (ardupilotmega.xml PLANE_MODE).
 PLANE_MODE_MANUAL, PLANE_MODE_AUTO, PLANE_MODE_GUIDED = 0, 10, 15
+#: PX4 SITL's mode at rest: AUTO.LOITER.
+PX4_MODE_AUTO_LOITER = px4_custom_mode(4, 3)
+#: PX4's default FW_LND_ANG (deg).
+PX4_FW_LND_ANG_DEFAULT_DEG = 5.0
 _ACCEPTED = MAVLINK.MAV_MISSION_ACCEPTED
+_GLOBAL_FRAMES = (MAVLINK.MAV_FRAME_GLOBAL, MAVLINK.MAV_FRAME_GLOBAL_INT, MAVLINK.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                  MAVLINK.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, MAVLINK.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+                  MAVLINK.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT)
 
 
 class VehicleMissionProtocol:
@@ -46,8 +83,8 @@ class VehicleMissionProtocol:
         This vehicle's MAVLink address (answers only messages targeted at it, or broadcast).
     capacity : int
         Most items accepted; a larger MISSION_COUNT gets ``MAV_MISSION_NO_SPACE``.
-    custom_mode : int
-        Initial ArduPlane custom mode.
+    custom_mode : int, optional
+        Initial custom mode (heartbeat encoding); default GUIDED (ArduPilot) or AUTO.LOITER (PX4).
     atomic : bool
         Store the mission only once accepted (see the module docstring).
     item_timeout_s, retries : float, int
@@ -57,16 +94,32 @@ class VehicleMissionProtocol:
     on_new_mission, on_mode, on_current : callables, optional
         Called (without the lock) with the accepted item list, the new custom mode, the new
         current seq.
+    autopilot : "ardupilot" or "px4"
+        Dialect (module docstring).
+    fw_lnd_ang_deg : float
+        PX4 only: initial FW_LND_ANG (deg).
     """
 
     def __init__(self, *, system_id: int = 1, component_id: int = 1, capacity: int = 700,
-                 custom_mode: int = PLANE_MODE_GUIDED, atomic: bool = True,
+                 custom_mode: int | None = None, atomic: bool = True,
                  item_timeout_s: float = STEP_TIMEOUT_S, retries: int = STEP_RETRIES,
                  validate_item: Callable[[MissionItem], int] | None = None,
                  on_new_mission: Callable[[list[MissionItem]], None] | None = None,
                  on_mode: Callable[[int], None] | None = None,
                  on_current: Callable[[int], None] | None = None,
-                 refuse_commands: frozenset[int] = frozenset()):
+                 refuse_commands: frozenset[int] = frozenset(), autopilot: str = "ardupilot",
+                 fw_lnd_ang_deg: float = PX4_FW_LND_ANG_DEFAULT_DEG):
+        self.autopilot = Autopilot(autopilot)
+        if self.autopilot is Autopilot.OTHER:
+            raise ValueError("autopilot must be 'ardupilot' or 'px4'")
+        self.px4 = self.autopilot is Autopilot.PX4
+        if custom_mode is None:
+            custom_mode = PX4_MODE_AUTO_LOITER if self.px4 else PLANE_MODE_GUIDED
+        #: Parameters (name -> value) this vehicle answers PARAM_REQUEST_READ / PARAM_SET for.
+        self.params: dict[str, float] = {FW_LND_ANG: float(fw_lnd_ang_deg)} if self.px4 else {}
+        #: PX4: did the feasibility check pass for the stored mission (and why not)?
+        self.feasible = False
+        self.infeasible_reason = "no mission"
         self.system_id, self.component_id = system_id, component_id
         self.capacity, self.atomic = capacity, atomic
         self.item_timeout_s, self.retries = item_timeout_s, retries
@@ -106,8 +159,13 @@ class VehicleMissionProtocol:
         self._run_callbacks()
         return out
 
+    @property
+    def in_auto(self) -> bool:
+        """In the mode that flies the mission (ArduPlane AUTO, PX4 AUTO.MISSION)."""
+        return is_auto_mission(self.autopilot, self.custom_mode)
+
     def heartbeat(self) -> Message:
-        return vehicle_heartbeat(self.custom_mode)
+        return vehicle_heartbeat(self.custom_mode, autopilot=self.autopilot.mav_autopilot)
 
     # -- exchange --------------------------------------------------------------------------
     def on_message(self, msg: Message, now_s: float) -> list[Message]:
@@ -159,10 +217,37 @@ class VehicleMissionProtocol:
         return MAVLINK.MAVLink_mission_request_int_message(self._rx_peer[0], self._rx_peer[1], seq, 0)
 
     def _current_msg(self) -> Message:
-        return MAVLINK.MAVLink_mission_current_message(self.current_seq, len(self._mission))
+        n = len(self._mission)
+        total = 65535 if self.px4 and n == 0 else n  # PX4 says 65535 when it holds no mission
+        flyable = n > 0 and (self.feasible or not self.px4)
+        if not flyable:
+            state = MAVLINK.MISSION_STATE_NO_MISSION
+        else:
+            state = MAVLINK.MISSION_STATE_ACTIVE if self.in_auto else MAVLINK.MISSION_STATE_NOT_STARTED
+        return MAVLINK.MAVLink_mission_current_message(self.current_seq, total, state, 1 if self.in_auto else 2)
+
+    def _check_feasible(self, items: list[MissionItem]) -> None:
+        """PX4's check after the ACK: a landing, and a final no steeper than FW_LND_ANG."""
+        self.feasible, self.infeasible_reason = True, ""
+        if not items:
+            self.feasible, self.infeasible_reason = False, "no mission"
+        elif not self.px4:
+            return
+        elif not any(it.command == MAV_CMD_NAV_LAND for it in items):
+            self.feasible, self.infeasible_reason = False, "Landing waypoint/pattern required"
+        else:
+            slope = final_slope_deg(items)
+            limit = self.params[FW_LND_ANG]
+            if slope is not None and slope > limit:
+                self.feasible = False
+                self.infeasible_reason = (f"the landing glide slope ({slope:.2f} deg) is steeper than the "
+                                          f"vehicle setting of {limit:.1f} degrees")
+        if not self.feasible:
+            self.events.append(f"mission rejected: {self.infeasible_reason}")
 
     def _store(self, items: list[MissionItem]) -> None:
         self._mission = list(items)
+        self._check_feasible(self._mission)
         self.current_seq = 0
         cb = self.on_new_mission
         if cb is not None:
@@ -210,6 +295,8 @@ class VehicleMissionProtocol:
             return [self._ack(peer, MAVLINK.MAV_MISSION_INVALID_SEQUENCE)]
         item = MissionItem.from_message(msg)
         verdict = self.validate_item(item) if self.validate_item is not None else _ACCEPTED
+        if self.px4 and item.command == MAV_CMD_DO_LAND_START and item.frame in _GLOBAL_FRAMES:
+            verdict = MAVLINK.MAV_MISSION_UNSUPPORTED_FRAME  # PX4 takes it only in MAV_FRAME_MISSION
         if verdict == MAVLINK.MAV_MISSION_INVALID_SEQUENCE:  # like ArduPilot: NACK, keep waiting
             self.events.append(f"item {seq} answered with MAV_MISSION_INVALID_SEQUENCE")
             return [self._ack(peer, verdict)]
@@ -270,10 +357,39 @@ class VehicleMissionProtocol:
             self._set_mode(int(msg.custom_mode))
         return [self.heartbeat()]
 
+    def _param_value(self, name: str) -> Message:
+        names = sorted(self.params)
+        return MAVLINK.MAVLink_param_value_message(name.encode(), self.params[name], MAVLINK.MAV_PARAM_TYPE_REAL32,
+                                                   len(names), names.index(name))
+
+    def _on_param_request_read(self, msg: Message, peer: tuple[int, int], now_s: float) -> list[Message]:
+        name = param_id_text(msg.param_id)
+        return [self._param_value(name)] if name in self.params else []
+
+    def _on_param_set(self, msg: Message, peer: tuple[int, int], now_s: float) -> list[Message]:
+        name = param_id_text(msg.param_id)
+        if name not in self.params:
+            return []
+        self.params[name] = float(msg.param_value)  # like PX4: no range check on PARAM_SET
+        self.events.append(f"{name} set to {self.params[name]:g}")
+        return [self._param_value(name)]
+
+    def _mode_from_command(self, msg: Message) -> int | None:
+        """custom_mode asked by DO_SET_MODE, or None when the vehicle ignores it (module docstring)."""
+        if not int(msg.param1) & MAVLINK.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return None
+        if not self.px4:
+            return int(msg.param2)
+        main, sub = int(msg.param2), int(msg.param3)
+        if main not in PX4_MAIN_MODES or not 0 <= sub <= 255:
+            self.events.append(f"DO_SET_MODE: unsupported main mode {msg.param2:g} (ACKed, ignored, as PX4)")
+            return None
+        return px4_custom_mode(main, sub)
+
     def _on_command_long(self, msg: Message, peer: tuple[int, int], now_s: float) -> list[Message]:
         cmd = int(msg.command)
         out: list[Message] = []
-        if cmd in self.refuse_commands:
+        if cmd in self.refuse_commands or (self.px4 and cmd == MAVLINK.MAV_CMD_DO_SET_MISSION_CURRENT):
             result = MAVLINK.MAV_RESULT_UNSUPPORTED
         elif cmd == MAVLINK.MAV_CMD_DO_SET_MISSION_CURRENT:
             seq = int(msg.param1)
@@ -284,14 +400,16 @@ class VehicleMissionProtocol:
         elif cmd == MAVLINK.MAV_CMD_DO_SET_MODE:
             result = MAVLINK.MAV_RESULT_DENIED
             if int(msg.param1) & MAVLINK.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                self._set_mode(int(msg.param2))
+                mode = self._mode_from_command(msg)
+                if mode is not None:
+                    self._set_mode(mode)
                 result = MAVLINK.MAV_RESULT_ACCEPTED
         elif cmd == MAVLINK.MAV_CMD_DO_LAND_START:
             starts = [it.seq for it in self._mission if it.command == MAVLINK.MAV_CMD_DO_LAND_START]
             result = MAVLINK.MAV_RESULT_ACCEPTED if starts else MAVLINK.MAV_RESULT_FAILED
             if starts:
                 self._set_current(starts[0])
-                self._set_mode(PLANE_MODE_AUTO)
+                self._set_mode(auto_mission_mode(self.autopilot))
         else:
             result = MAVLINK.MAV_RESULT_UNSUPPORTED
         return [MAVLINK.MAVLink_command_ack_message(cmd, result, 0, 0, peer[0], peer[1])] + out

@@ -42,6 +42,7 @@ from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, declare, pub
 from aclm_msgs_json.ros.qos import LATCHED_QOS, RELIABLE_QOS
 from aclm_planner.glide.aircraft import load_airframe
 from aclm_planner.mavlink.autopilot_link import AutopilotLink
+from aclm_planner.mavlink.dialect import Autopilot, mode_name
 from aclm_planner.mavlink.handoff import Handoff, HandoffConfig, HandoffProgress
 from aclm_planner.mavlink.link import endpoint_host
 from aclm_planner.mavlink.mission import MissionItem, PlanNotUploadable, plan_to_mission
@@ -60,14 +61,9 @@ class MavlinkBridgeNode(Node):
         self.url = p["connection_url"]
         if p["loopback_only"] and endpoint_host(self.url) not in ("127.0.0.1", "localhost", "::1"):
             raise ValueError(f"connection_url {self.url!r} is not loopback and loopback_only is set")
-        self.config = HandoffConfig(
-            target_system=p["target_system"], target_component=p["target_component"],
-            step_timeout_s=p["step_timeout_s"], retries=p["retries"],
-            command_timeout_s=p["command_timeout_s"], command_retries=p["command_retries"],
-            current_seq=p["current_seq"], custom_mode=p["auto_custom_mode"],
-            wait_heartbeat=p["wait_heartbeat"], set_mode=p["switch_to_auto"],
-            verify_deadline_s=p["verify_deadline_s"])
         self.params = p
+        self.autopilot = Autopilot.ARDUPILOT  # until the vehicle's heartbeat says otherwise
+        self.config = self._config_for(self.autopilot)
         self.gate = ChoiceGate(p["mode"], p["choice_timeout_s"])
         self._chosen_by: dict[str, str] = {}  # plan id -> who chose it, for its hand-off statuses
         self.status_pub = self.create_publisher(String, "handoff/status", RELIABLE_QOS)
@@ -97,6 +93,7 @@ class MavlinkBridgeNode(Node):
                                   loopback_only=p["loopback_only"], on_vehicle_message=self.vehicle.on_vehicle_message,
                                   on_command=self.vehicle.on_command, on_status=self._on_link_status)
         self.vehicle.link = self.link
+        self.vehicle.on_autopilot = self._on_autopilot
         self.link.start()
         self._worker = threading.Thread(target=self._work, name="mavlink-handoff", daemon=True)
         self._worker.start()
@@ -119,8 +116,12 @@ class MavlinkBridgeNode(Node):
         dec("command_retries", 3, "re-sends of a COMMAND_LONG before its fallback", 0, 50)
         dec("verify_deadline_s", 40.0, "seconds the mission read-back after a lost final MISSION_ACK may take, "
             "restarts included", 1.0, 600.0)
-        dec("current_seq", 1, "mission item made current after upload (0 = ArduPilot home)", 0, 10000)
-        dec("auto_custom_mode", 10, "custom mode of AUTO (ArduPlane PLANE_MODE_AUTO = 10)", 0, 255)
+        dec("current_seq", 1, "ArduPilot: mission item made current after upload (0 = home; PX4 uses 0, its first "
+            "item)", 0, 10000)
+        dec("auto_custom_mode", 10, "ArduPilot: custom mode of AUTO (PLANE_MODE_AUTO = 10; PX4 uses AUTO.MISSION)",
+            0, 255)
+        dec("px4_raise_landing_angle", True, "PX4: raise FW_LND_ANG to the plan's final slope (within PX4's "
+            "1-45 deg) when it is steeper; false: such a plan fails as infeasible")
         dec("wait_heartbeat", True, "wait for a vehicle heartbeat before uploading")
         dec("switch_to_auto", True, "switch the vehicle to AUTO after the upload")
         dec("wpl_export_path", "", "QGC WPL 110 file written by handoff/export_wpl ('' = none)")
@@ -245,6 +246,29 @@ class MavlinkBridgeNode(Node):
                 self._publish(plan_id, HandoffProgress(HandoffStep.FAILED, False, "LINK_ERROR",
                                                        repr(exc), 0, len(items)))
                 self.diag.set("error", f"{plan_id}: link error {exc!r}")
+
+    def _config_for(self, autopilot: Autopilot) -> HandoffConfig:
+        """The hand-off for the vehicle's dialect; ``current_seq`` and ``auto_custom_mode`` are
+        ArduPilot's numbering and apply to it (and to an unknown autopilot) only."""
+        p = self.params
+        common: dict = dict(target_system=p["target_system"], target_component=p["target_component"],
+                            step_timeout_s=p["step_timeout_s"], retries=p["retries"],
+                            command_timeout_s=p["command_timeout_s"], command_retries=p["command_retries"],
+                            wait_heartbeat=p["wait_heartbeat"], set_mode=p["switch_to_auto"],
+                            verify_deadline_s=p["verify_deadline_s"],
+                            raise_landing_angle=p["px4_raise_landing_angle"])
+        if autopilot is not Autopilot.PX4:
+            common.update(current_seq=p["current_seq"], custom_mode=p["auto_custom_mode"])
+        return HandoffConfig.for_autopilot(autopilot, **common)
+
+    def _on_autopilot(self, mav_autopilot: int) -> None:
+        """The vehicle's heartbeat named its autopilot: hand off in its dialect from now on."""
+        autopilot = Autopilot.from_mav_autopilot(mav_autopilot)
+        if autopilot is not self.autopilot:
+            self.autopilot = autopilot
+            self.config = self._config_for(autopilot)
+            self.get_logger().info(f"hand-off in the {autopilot.value} dialect (current item "
+                                   f"{self.config.current_seq}, mode {mode_name(autopilot, self.config.custom_mode)})")
 
     def _on_link_status(self, level: str, text: str) -> None:
         if level == "error":

@@ -67,6 +67,8 @@ class C182SimNode(Node):
         p = self._declare_parameters()
         self.airframe = load_airframe(AIRFRAME)
         af = self.airframe
+        if p["autopilot"] not in ("ardupilot", "px4"):
+            raise ValueError(f"parameter autopilot must be ardupilot or px4, got {p['autopilot']!r}")
         if p["turbulence"] not in TURBULENCE_LEVELS:
             raise ValueError(f"parameter turbulence must be one of {TURBULENCE_LEVELS}, got {p['turbulence']!r}")
         fail_at = p["engine_fail_at_s"] if p["engine_fail_at_s"] >= 0.0 else None
@@ -87,7 +89,8 @@ class C182SimNode(Node):
         self.vehicle = SimVehicle(self.sim, self._send_mavlink, system_id=p["system_id"],
                                   component_id=p["component_id"], v_bg_kt=af.v_bg_kt, v_fe_kt=af.v_fe_kt,
                                   max_sim_time_s=p["max_sim_time_s"], track_file=p["track_file"],
-                                  wind_shift=shift, wind_shift_ramp_s=p["wind_shift_ramp_s"])
+                                  wind_shift=shift, wind_shift_ramp_s=p["wind_shift_ramp_s"],
+                                  autopilot=p["autopilot"])
         self.streams = TelemetryStreams(p["autopilot"])
         for name in ("GLOBAL_POSITION_INT", "ATTITUDE", "VFR_HUD"):
             self.streams.defaults[name] = p["telemetry_rate_hz"]

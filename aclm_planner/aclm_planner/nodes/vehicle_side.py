@@ -25,6 +25,7 @@ from __future__ import annotations
 import threading
 import time
 import uuid
+from collections.abc import Callable
 from typing import Any
 
 from rclpy.node import Node
@@ -77,6 +78,8 @@ class VehicleSide:
         self.rates_hz, self.target = dict(rates_hz), target
         self.publish_state, self.detect_engine_out = publish_state, detect_engine_out
         self.link: AutopilotLink | None = None
+        #: called with ``MAV_AUTOPILOT`` when the vehicle's heartbeat names (or changes) its autopilot
+        self.on_autopilot: Callable[[int], None] | None = None
         self.meter = RateMeter()
         self.seq = 0
         self.emergency_ids: list[str] = []
@@ -191,6 +194,8 @@ class VehicleSide:
         elif ev.kind == "autopilot":
             self.info["autopilot"] = ev.values.get("name", "other")
             log.info(ev.detail)
+            if self.on_autopilot is not None:
+                self.on_autopilot(int(ev.values["autopilot"]))
             self.state.set("active", True, ev.detail, **_flat(self.info))
         elif ev.kind == "engine_out" and ev.detection is not None and ev.state is not None:
             if self.detect_engine_out or ev.detection.signal.startswith("manual"):

@@ -15,6 +15,12 @@ Items understood (frames: ``MAV_FRAME_GLOBAL`` (0) or ``MAV_FRAME_GLOBAL_INT`` (
   other speed types or ``param2 = -1`` leave it unchanged;
 - ``DO_LAND_START`` (189): marks the next ``NAV_WAYPOINT`` as the approach fix.
 
+Either dialect's layout flies (``aclm_planner.mavlink.mission``): ArduPilot's home placeholder
+at seq 0 is only the origin of the first leg when the current item is 1; a PX4 mission has no
+such item, so when no positional item precedes the current one the first leg starts at
+``origin`` (the aircraft's position when AUTO engages), if given. ``DO_LAND_START`` may be in
+a global frame (ArduPilot layout) or in ``MAV_FRAME_MISSION`` without a position (PX4).
+
 Other ``DO_*``/condition items are skipped; other ``NAV_*`` commands (loiters, take-off...)
 and relative/terrain frames are refused item by item with a ``MAV_MISSION_RESULT``
 (:func:`validate_item`), and a whole mission that cannot be flown (no ``NAV_LAND`` at the
@@ -65,7 +71,8 @@ class FlownRoute:
     """Simulator waypoints of a mission and where they came from.
 
     ``waypoints[j]`` came from mission item ``seqs[j]``; ``waypoints[0]`` is the origin of the
-    first leg (the positional item before the start item, or the start item itself).
+    first leg (the positional item before the start item, else the ``origin`` given with
+    ``seqs[0]`` = -1, else the start item itself).
     ``approach_fix_index`` is the index in ``waypoints`` of the approach fix (the
     ``NAV_WAYPOINT`` after ``DO_LAND_START``; else the one before the threshold), or None.
     """
@@ -108,13 +115,17 @@ def _speed_kt(item: MissionItem) -> float | None:
     return float(item.param2) * MS_TO_KT
 
 
-def mission_to_route(items: Sequence[MissionItem], start_seq: int = 0) -> FlownRoute:
+def mission_to_route(items: Sequence[MissionItem], start_seq: int = 0, *,
+                     origin: Waypoint | None = None) -> FlownRoute:
     """Waypoints to fly from item ``start_seq`` (the current item) to the threshold.
 
     Parameters
     ----------
     items : mission items, ``seq`` 0..n-1 (as accepted by the vehicle).
-    start_seq : the current item when AUTO engages (``FIRST_FLOWN_SEQ`` after a hand-off).
+    start_seq : the current item when AUTO engages (``first_flown_seq(autopilot)`` after a
+        hand-off: 1 ArduPilot, 0 PX4).
+    origin : where the aircraft is when AUTO engages (ft MSL); the first leg's origin when no
+        positional item precedes ``start_seq`` (a PX4 mission). Its ``seqs`` entry is -1.
 
     Returns
     -------
@@ -139,9 +150,12 @@ def mission_to_route(items: Sequence[MissionItem], start_seq: int = 0) -> FlownR
         raise MissionNotFlyable("the mission does not end with NAV_LAND at the threshold")
     if sum(it.command == MAV_CMD_NAV_LAND for it in positional) != 1:
         raise MissionNotFlyable("more than one NAV_LAND")
-    origin = next((it for it in reversed(positional) if it.seq < start_seq), None)
+    before = next((it for it in reversed(positional) if it.seq < start_seq), None)
     wps: list[Waypoint] = []
     seqs: list[int] = []
+    if origin is not None and not any(it.seq < start_seq for it in positional):
+        wps.append(origin)  # no item before the current one (PX4): the leg starts where the aircraft is
+        seqs.append(-1)
     fix_index: int | None = None
     speed: float | None = None
     land_start_pending = False
@@ -152,7 +166,7 @@ def mission_to_route(items: Sequence[MissionItem], start_seq: int = 0) -> FlownR
         if it.command == MAV_CMD_DO_LAND_START:
             land_start_pending = it.seq >= start_seq
             continue
-        if it.command not in _POSITIONAL or (it.seq < start_seq and it is not origin):
+        if it.command not in _POSITIONAL or (it.seq < start_seq and it is not before):
             continue
         course = None
         if it.command == MAV_CMD_NAV_LAND and math.isfinite(it.param4):

@@ -35,11 +35,13 @@ from pathlib import Path
 from typing import Any
 
 from aclm_planner.inflight.wind_estimator import wind_from_vector, wind_vector_kt
+from aclm_planner.mavlink.dialect import is_auto_mission
 from aclm_planner.mavlink.mission import MissionItem
 from aclm_planner.mavlink.protocol import MAVLINK, Message
-from aclm_planner.mavlink.vehicle import PLANE_MODE_AUTO, VehicleMissionProtocol
+from aclm_planner.mavlink.vehicle import VehicleMissionProtocol
 from aclm_planner.sim.flight_log import COLUMNS
 from aclm_planner.sim.fly_case import TOUCHDOWN_HEIGHT_FT
+from aclm_planner.sim.guidance import Waypoint
 from aclm_planner.sim.mission_adapter import FlownRoute, MissionNotFlyable, mission_to_route, validate_item
 from aclm_planner.sim.simulator import Simulator
 from aclm_planner.sim.telemetry_messages import telemetry_message
@@ -100,9 +102,12 @@ class SimVehicle:
     def __init__(self, sim: Simulator, send: Callable[[Message], None], *, system_id: int = 1,
                  component_id: int = 1, v_bg_kt: float = 80.0, v_fe_kt: float = 100.0,
                  max_sim_time_s: float = 1800.0, track_file: str = "",
-                 wind_shift: tuple[float, float, float] | None = None, wind_shift_ramp_s: float = 0.0) -> None:
+                 wind_shift: tuple[float, float, float] | None = None, wind_shift_ramp_s: float = 0.0,
+                 autopilot: str = "ardupilot") -> None:
         """``wind_shift``: (s after the engine failure, kt, deg FROM): the true wind from then on,
-        reached over ``wind_shift_ramp_s`` (0: a step)."""
+        reached over ``wind_shift_ramp_s`` (0: a step). ``autopilot``: the dialect played,
+        ``"ardupilot"`` (ArduPlane modes, home at item 0) or ``"px4"`` (PX4 modes and mission
+        semantics, its feasibility check; starts in AUTO.LOITER)."""
         self.sim, self.send = sim, send
         self.wind_shift, self._shifted = wind_shift, wind_shift is None
         self.wind_shift_ramp_s = float(wind_shift_ramp_s)
@@ -113,7 +118,7 @@ class SimVehicle:
             system_id=system_id, component_id=component_id, validate_item=self._check_item,
             on_new_mission=lambda items: self._queue("mission", items),
             on_mode=lambda mode: self._queue("mode", mode),
-            on_current=lambda seq: self._queue("current", seq))
+            on_current=lambda seq: self._queue("current", seq), autopilot=autopilot)
         self._lock = threading.Lock()
         self._queued: list[tuple[str, Any]] = []
         self.accepted: list[MissionItem] = []  # last good (flyable) mission
@@ -156,7 +161,7 @@ class SimVehicle:
                                 f"{name}; {self._keeping()}")]
         if kind == "mission":
             try:
-                route = mission_to_route(value, 0)
+                route = mission_to_route(value, 0, origin=self._here())
             except MissionNotFlyable as exc:
                 return [self._event("mission_rejected", f"mission of {len(value)} items not flyable: "
                                     f"{exc.reason}; {self._keeping()}")]
@@ -175,20 +180,26 @@ class SimVehicle:
                 return self._engage(int(value), "current item set")
             return []
         if kind == "mode":
-            if value == PLANE_MODE_AUTO and not self.auto:
+            flies_mission = is_auto_mission(self.protocol.autopilot, value)
+            if flies_mission and not self.auto:
                 return self._engage(self.protocol.current_seq, "AUTO engaged")
-            if value != PLANE_MODE_AUTO and self.auto:
+            if not flies_mission and self.auto:
                 self.auto = False
                 self.route = None
                 self.sim.clear_mission(self.sim.state().course_deg)
         return []
+
+    def _here(self) -> Waypoint:
+        """Where the aircraft is: the first leg's origin of a mission with no home item (PX4)."""
+        st = self.sim.state()
+        return Waypoint(st.lat_deg, st.lon_deg, st.alt_ft)
 
     def _engage(self, seq: int, why: str) -> list[SimEvent]:
         self.auto = True
         if not self.accepted:  # AUTO without a mission: keep gliding; the next mission engages
             return []
         try:
-            route = mission_to_route(self.accepted, seq)
+            route = mission_to_route(self.accepted, seq, origin=self._here())
         except MissionNotFlyable as exc:
             return [self._event("mission_rejected", f"cannot fly from item {seq}: {exc.reason}; {self._keeping()}")]
         self.auto = True
