@@ -201,3 +201,19 @@ def test_a_stopped_stream_is_stale_once_and_a_manual_request_is_then_refused():
     back = vm.on_message(position(4.0, 38.9013, -77.0), 13.1)
     assert [e.kind for e in back] == ["recovered", "state"]
     assert vm.request_emergency("manual_gcs", "button", 13.2).kind == "engine_out"
+
+
+def test_an_autopilot_restart_ends_the_latch_and_a_new_failure_is_detected_again():
+    mon = EngineMonitor(PROFILE, AIRFRAME)
+    for i in range(40):
+        mon.update(EngineSample(100.0 + i * 0.1, 50.0, 55.0, 2000.0, 75.0, 1850.0))
+    first = mon.update(EngineSample(104.0, 50.0, 55.0, 2000.0, 75.0, 0.0)) or \
+        mon.update(EngineSample(104.3, 50.0, 55.0, 2000.0, 75.0, 0.0))
+    assert first is not None
+    assert mon.update(EngineSample(104.6, 50.0, 55.0, 2000.0, 75.0, 0.0)) is None  # latched: one per failure
+    # the autopilot rebooted: its clock starts again near 0, a new flight
+    for i in range(40):
+        assert mon.update(EngineSample(5.0 + i * 0.1, 50.0, 55.0, 2000.0, 75.0, 1850.0)) is None
+    again = mon.update(EngineSample(9.0, 50.0, 55.0, 2000.0, 75.0, 0.0)) or \
+        mon.update(EngineSample(9.3, 50.0, 55.0, 2000.0, 75.0, 0.0))
+    assert again is not None and again.signal == "rpm"

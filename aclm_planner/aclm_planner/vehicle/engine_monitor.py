@@ -20,7 +20,7 @@ Two detectors run side by side; the first to hold its evidence wins (see
 
 Every threshold must hold for its hold time (hysteresis: the energy detector clears only
 above ``energy_clear_fraction``). After a detection the monitor stays latched until
-:meth:`reset`. Times are the vehicle's own clock (``time_boot_ms``), so a simulator that
+:meth:`reset` or until the vehicle clock runs back (the autopilot restarted: a new flight). Times are the vehicle's own clock (``time_boot_ms``), so a simulator that
 runs faster than real time is judged as a real-time flight would be.
 """
 from __future__ import annotations
@@ -128,11 +128,12 @@ class EngineMonitor:
 
     def update(self, s: EngineSample) -> EngineOutDetection | None:
         """Feed one sample; the detection the first time the evidence holds, else None."""
-        if self.detection is not None:
-            return None
         p = self.profile
         if self._hist.samples and s.t_s < self._hist.samples[-1].t_s - 1.0:
-            self.reset()  # the vehicle clock went back: an autopilot restart
+            self.reset()  # the vehicle clock went back: an autopilot restart, a new flight
+        if self.detection is not None:
+            self._hist.add(s, 1.0)  # latched; kept only to see a restart
+            return None
         keep = max(p.rpm_reference_s, p.energy_window_s + 1.0) + 1.0
         self._hist.add(s, keep)
         if s.ias_mps < p.min_airborne_ias_mps:
