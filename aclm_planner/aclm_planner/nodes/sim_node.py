@@ -247,7 +247,9 @@ class C182SimNode(Node):
                                                **self.state_fields())))
             self.state_seq += 1
         if not self.vehicle.ended:
-            for name in self.streams.due(now):
+            # rates are in the vehicle's own (simulated) time, as ArduPilot SITL's are at --speedup N;
+            # one of each message per tick caps the wall rate at step_rate_hz
+            for name in self.streams.due(self.sim.t_s):
                 m = self.vehicle.message(name)
                 if m is not None:
                     self._send_mavlink(m)

@@ -1,12 +1,16 @@
 """The simulated autopilot's telemetry streams and how a GCS changes their rates.
 
-:class:`TelemetryStreams` says which messages are due on the wall clock (what a receiver sees),
-at the default rates of the autopilot played, and :class:`StreamCommands` wraps the vehicle's
-mission protocol to answer the rate requests first, as the autopilots do::
+:class:`TelemetryStreams` says which messages are due on a clock, at the default rates of the
+autopilot played, and :class:`StreamCommands` wraps the vehicle's mission protocol to answer
+the rate requests first, as the autopilots do::
 
     streams = TelemetryStreams(autopilot="ardupilot")
     link = VehicleLink(StreamCommands(sv.protocol, streams), conn)
-    for name in streams.due(time.monotonic()): link.send(sv.message(name))
+    for name in streams.due(sim.t_s): link.send(sv.message(name))
+
+The clock is the caller's: ``c182_sim_node`` uses the simulation time, so that rates are in the
+vehicle's own time, as an ArduPilot SITL's are at ``--speedup N`` (a simulator running 10x sends
+10x the messages per wall second, up to one of each per simulation tick).
 
 - ``MAV_CMD_SET_MESSAGE_INTERVAL`` (511): ACCEPTED and honoured for a streamed message (an
   interval of -1 stops it, 0 restores the default); FAILED for one this autopilot does not send
@@ -38,7 +42,7 @@ _NAME_OF_ID = {int(getattr(MAVLINK, n)): n[len("MAVLINK_MSG_ID_"):] for n in dir
 
 
 class TelemetryStreams:
-    """Per-message rates (Hz, wall clock) and the time each is next due. Thread-safe."""
+    """Per-message rates (Hz of the caller's clock) and the time each is next due. Thread-safe."""
 
     def __init__(self, autopilot: str = "ardupilot", scale: float = 1.0) -> None:
         if autopilot not in DEFAULT_RATES_HZ:

@@ -20,8 +20,9 @@ Two detectors run side by side; the first to hold its evidence wins (see
 
 Every threshold must hold for its hold time (hysteresis: the energy detector clears only
 above ``energy_clear_fraction``). After a detection the monitor stays latched until
-:meth:`reset` or until the vehicle clock runs back (the autopilot restarted: a new flight). Times are the vehicle's own clock (``time_boot_ms``), so a simulator that
-runs faster than real time is judged as a real-time flight would be.
+:meth:`reset` or until the vehicle clock runs back (the autopilot restarted: a new flight).
+Times are the vehicle's own clock (``time_boot_ms``), so a simulator that runs faster than
+real time is judged as a real-time flight would be.
 """
 from __future__ import annotations
 
@@ -156,13 +157,15 @@ class EngineMonitor:
             why = f"below {p.rpm_idle_floor_rpm:.0f} rpm, slower than the engine turns even at idle"
         elif rpm < p.rpm_floor_rpm and s.throttle_pct >= p.rpm_throttle_gate_pct:
             why = f"below {p.rpm_floor_rpm:.0f} rpm with the throttle at {s.throttle_pct:.0f} %"
-        elif len(ref) >= 3:
-            ref_rpm = sorted(float(h.rpm or 0.0) for h in ref)[len(ref) // 2]
-            # a lower throttle explains a lower speed: only a throttle held or raised is judged
-            thr_before = max(h.throttle_pct for h in ref)
-            if rpm < (1.0 - p.rpm_drop_fraction) * ref_rpm and s.throttle_pct >= thr_before - 2.0:
-                why = (f"fell from {ref_rpm:.0f} rpm by {1.0 - rpm / ref_rpm:.0%} while the throttle stayed at "
-                       f"{s.throttle_pct:.0f} % (at most {thr_before:.0f} % before)")
+        else:
+            # a lower throttle explains a lower speed: the reference is what the engine turned in the
+            # last seconds at a throttle no higher than now (an autopilot's throttle swings in cruise)
+            same = [float(h.rpm or 0.0) for h in ref if h.throttle_pct <= s.throttle_pct + 2.0]
+            if len(same) >= 3:
+                ref_rpm = sorted(same)[len(same) // 2]
+                if rpm < (1.0 - p.rpm_drop_fraction) * ref_rpm:
+                    why = (f"fell from {ref_rpm:.0f} rpm by {1.0 - rpm / ref_rpm:.0%}, though the throttle is at "
+                           f"{s.throttle_pct:.0f} %, no lower than when it turned {ref_rpm:.0f}")
         if not self._rpm_hold.update(bool(why), s.t_s):
             return None
         onset = self._rpm_hold.since_s if self._rpm_hold.since_s is not None else s.t_s

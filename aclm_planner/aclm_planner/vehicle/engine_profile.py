@@ -6,8 +6,8 @@ or a path); the keys are the fields of :class:`EngineProfile` (unknown keys are 
 - RPM: a failure is an engine speed below ``rpm_floor_rpm`` with the commanded throttle at or
   above ``rpm_throttle_gate_pct``, below ``rpm_idle_floor_rpm`` at any throttle (0 = no such
   rule: an engine that stops at idle, like the SITL plane's), or a fall by more than
-  ``rpm_drop_fraction`` below the median of the last ``rpm_reference_s`` while the throttle
-  was not reduced; held for ``rpm_hold_s``.
+  ``rpm_drop_fraction`` below the median speed of the last ``rpm_reference_s`` at throttles no
+  higher than now (a throttle chop lowers the speed and is not judged); held for ``rpm_hold_s``.
 - Energy: the specific excess power a running engine gives at a commanded throttle,
   ``excess_table`` [(throttle %, m/s)], over the dead-engine glide of the airframe's polar at
   the same airspeed. A failure is a measured energy-height rate that delivers less than
