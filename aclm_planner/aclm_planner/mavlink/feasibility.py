@@ -21,7 +21,14 @@ import math
 
 from aclm_planner.mavlink.mission import MAV_CMD_NAV_LAND, MissionItem
 from aclm_planner.mavlink.params import ParamRead, ParamSet
-from aclm_planner.mavlink.protocol import MAVLINK, STEP_RETRIES, STEP_TIMEOUT_S, Exchange, Message
+from aclm_planner.mavlink.protocol import (
+    MAVLINK,
+    STEP_RETRIES,
+    STEP_TIMEOUT_S,
+    Exchange,
+    Message,
+    SequenceExchange,
+)
 
 __all__ = ["FW_LND_ANG", "FW_LND_ANG_MAX_DEG", "FW_LND_ANG_MIN_DEG", "LandingAngleFit", "WaitMissionState",
            "final_slope_deg", "landing_angle_needed_deg"]
@@ -73,7 +80,7 @@ def landing_angle_needed_deg(slope_deg: float, margin_deg: float = LANDING_ANGLE
     return max(FW_LND_ANG_MIN_DEG, math.ceil((slope_deg + margin_deg) * 10.0 - 1e-9) / 10.0)
 
 
-class LandingAngleFit(Exchange):
+class LandingAngleFit(SequenceExchange):
     """Read FW_LND_ANG; raise it (if ``allow_raise``) so that a final of ``slope_deg`` is admitted.
 
     Fails with ``LANDING_SLOPE_TOO_STEEP`` when the needed value exceeds 45 deg (nothing is set),
@@ -93,19 +100,6 @@ class LandingAngleFit(Exchange):
         self.before_deg: float | None = None
         self.after_deg: float | None = None
         self.action = ""
-
-    def start(self, now_s: float) -> list[Message]:
-        return self.active.start(now_s)
-
-    def on_message(self, msg: Message, now_s: float) -> list[Message]:
-        if self.finished:
-            return []
-        return self._advance(self.active.on_message(msg, now_s), now_s)
-
-    def on_tick(self, now_s: float) -> list[Message]:
-        if self.finished:
-            return []
-        return self._advance(self.active.on_tick(now_s), now_s)
 
     def _advance(self, out: list[Message], now_s: float) -> list[Message]:
         ex = self.active

@@ -27,6 +27,7 @@ from aclm_planner.mavlink.protocol import (
     Exchange,
     Message,
     RetryingExchange,
+    SequenceExchange,
     command_result_name,
     enum_name,
 )
@@ -106,16 +107,13 @@ class _SendUntil(RetryingExchange):
         return []
 
 
-class _WithFallback(Exchange):
+class _WithFallback(SequenceExchange):
     """Run ``primary``; if it fails, run ``fallback``. ``result`` names both outcomes."""
 
     def __init__(self, primary: Exchange, fallback: Exchange):
         super().__init__()
         self.primary, self.fallback = primary, fallback
         self.active = primary
-
-    def start(self, now_s: float) -> list[Message]:
-        return self.active.start(now_s)
 
     def _advance(self, out: list[Message], now_s: float) -> list[Message]:
         if self.active is self.primary and self.primary.finished:
@@ -129,16 +127,6 @@ class _WithFallback(Exchange):
             result = self.fallback.result if self.fallback.ok else self.primary.result
             self._finish(self.fallback.ok, result, detail)
         return out
-
-    def on_message(self, msg: Message, now_s: float) -> list[Message]:
-        if self.finished:
-            return []
-        return self._advance(self.active.on_message(msg, now_s), now_s)
-
-    def on_tick(self, now_s: float) -> list[Message]:
-        if self.finished:
-            return []
-        return self._advance(self.active.on_tick(now_s), now_s)
 
 
 def _shows_mode(msg: Message, autopilot: Autopilot, custom_mode: int) -> bool:

@@ -69,6 +69,29 @@ class Exchange:
         self.finished, self.ok, self.result, self.detail = True, ok, result, detail
 
 
+class SequenceExchange(Exchange):
+    """An exchange that runs others one after another: ``active`` gets every message and tick, and
+    the subclass's ``_advance(out, now_s)`` decides what comes next once it has finished."""
+
+    active: Exchange
+
+    def start(self, now_s: float) -> list[Message]:
+        return self.active.start(now_s)
+
+    def on_message(self, msg: Message, now_s: float) -> list[Message]:
+        if self.finished:
+            return []
+        return self._advance(self.active.on_message(msg, now_s), now_s)
+
+    def on_tick(self, now_s: float) -> list[Message]:
+        if self.finished:
+            return []
+        return self._advance(self.active.on_tick(now_s), now_s)
+
+    def _advance(self, out: list[Message], now_s: float) -> list[Message]:
+        raise NotImplementedError
+
+
 class RetryingExchange(Exchange):
     """The one timeout/retry loop of every exchange here (MAVROS keeps a single timeout handler too).
 

@@ -26,6 +26,7 @@ import datetime as _dt
 import math
 import sys
 from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -245,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
             header.append(f"#   {s['cas_kt']:6.1f} {s['bank_deg']:5.1f}  "
                           f"{s['sink_fpm']:7.1f} / {s['sink_pred_fpm']:7.1f}")
     text = "\n".join(header) + "\n" + yaml.safe_dump(
-        _rounded(airframe_dict(res, date)), sort_keys=False, width=100)
+        rounded_floats(airframe_dict(res, date)), sort_keys=False, width=100)
     if args.out:
         with open(args.out, "w", encoding="utf-8") as fh:
             fh.write(text)
@@ -254,13 +255,14 @@ def main(argv: list[str] | None = None) -> int:
     return 0
 
 
-def _rounded(obj):
+def rounded_floats(obj: Any) -> Any:
+    """``obj`` (floats, dicts, lists) with every float to 6 significant digits, for an airframe file."""
     if isinstance(obj, float):
         return float(f"{obj:.6g}")
     if isinstance(obj, dict):
-        return {k: _rounded(v) for k, v in obj.items()}
+        return {k: rounded_floats(v) for k, v in obj.items()}
     if isinstance(obj, list):
-        return [_rounded(v) for v in obj]
+        return [rounded_floats(v) for v in obj]
     return obj
 
 
