@@ -121,6 +121,7 @@ def test_bridge_node__newer_plan_supersedes_upload(graph):
 
 def test_bridge_node__sigterm_shuts_down_cleanly():
     import os
+    import select
     import signal
     import subprocess
     import sys
@@ -129,8 +130,12 @@ def test_bridge_node__sigterm_shuts_down_cleanly():
                              "-r", f"__ns:=/t{uuid.uuid4().hex[:8]}", "-p", "connection_url:=udpout:127.0.0.1:9"],
                             env=dict(os.environ), stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
-        time.sleep(2.5)
-        assert proc.poll() is None, proc.stdout.read().decode()
+        deadline = time.monotonic() + 30.0  # up and running: its link is open (a loaded machine takes seconds)
+        seen = b""
+        while b"link udpout:127.0.0.1:9 open" not in seen and time.monotonic() < deadline and proc.poll() is None:
+            if select.select([proc.stdout], [], [], 0.5)[0]:
+                seen += proc.stdout.readline()
+        assert proc.poll() is None and b"open" in seen, seen.decode(errors="replace")
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=10) == 0
     finally:

@@ -274,6 +274,8 @@ class MavlinkBridgeNode(Node):
         if level == "error":
             self.get_logger().error(text)
             self.diag.set("error", text)
+        else:
+            self.get_logger().info(text)
 
     def _handoff(self, plan_id: str, items: list[MissionItem]) -> None:
         if not self.link.connected.is_set():
