@@ -217,3 +217,28 @@ def test_an_autopilot_restart_ends_the_latch_and_a_new_failure_is_detected_again
     again = mon.update(EngineSample(9.0, 50.0, 55.0, 2000.0, 75.0, 0.0)) or \
         mon.update(EngineSample(9.3, 50.0, 55.0, 2000.0, 75.0, 0.0))
     assert again is not None and again.signal == "rpm"
+
+
+def test_a_cruise_faster_than_the_measured_glides_is_judged_with_the_nearest_glide_angle():
+    af = load_airframe("arduplane_sitl")
+    mon = EngineMonitor(load_engine_profile("c182_jsbsim"), af)
+    fastest_kt = af.glide_points[-1][0]
+    ias = fastest_kt * 0.514444 * 1.6  # well above the fastest measured glide: no exception
+    for i in range(40):
+        mon.update(EngineSample(i * 0.1, ias, ias * 1.03, 500.0, 50.0, None))
+    assert mon.last_power_fraction is not None
+
+
+def test_esc_telemetry_takes_the_slot_the_motor_is_on():
+    tm = Telemetry()
+    tm.on_message(wire(MAVLINK.MAVLink_esc_telemetry_1_to_4_message([0] * 4, [0] * 4, [0] * 4, [0] * 4,
+                                                                   [0, 0, 3376, 0], [0] * 4)), 1.0)
+    assert tm.engine_speed()[:2] == ("ESC_TELEMETRY_1_TO_4", 3376.0)
+
+
+def test_a_detector_fault_costs_the_detection_not_the_state():
+    vm = VehicleMonitor(PROFILE, AIRFRAME)
+    vm.engine.update = lambda sample: 1 / 0  # a detector bug
+    vm.on_message(wire(MAVLINK.MAVLink_vfr_hud_message(45.0, 50.0, 90, 60, 1500.0, 0.0)), 1.0)
+    kinds = [e.kind for e in vm.on_message(position(1.0, 38.9, -77.0), 1.0)]
+    assert kinds == ["state", "monitor_error"] and vm.monitor_errors == 1

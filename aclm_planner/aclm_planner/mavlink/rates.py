@@ -17,6 +17,7 @@ ArduPilot streams (``MAV_DATA_STREAM``): POSITION carries ``GLOBAL_POSITION_INT`
 """
 from __future__ import annotations
 
+import threading
 from collections import deque
 
 from aclm_planner.mavlink.mode import CommandLong
@@ -114,26 +115,29 @@ class RequestRates(Exchange):
 
 
 class RateMeter:
-    """Rates at which messages arrive, over the last ``window_s`` of the local clock (Hz)."""
+    """Rates at which messages arrive, over the last ``window_s`` of the local clock (Hz).
+    Thread-safe: the link's reader adds while a timer reads."""
 
     def __init__(self, window_s: float = 5.0) -> None:
         self.window_s = window_s
         self._times: dict[str, deque] = {}
+        self._lock = threading.Lock()
 
     def add(self, name: str, now_s: float) -> None:
-        q = self._times.setdefault(name, deque())
-        q.append(now_s)
-        while q and now_s - q[0] > self.window_s:
-            q.popleft()
+        with self._lock:
+            q = self._times.setdefault(name, deque())
+            q.append(now_s)
+            while q and now_s - q[0] > self.window_s:
+                q.popleft()
 
     def rate_hz(self, name: str, now_s: float) -> float:
-        q = self._times.get(name)
-        if not q:
-            return 0.0
-        recent = [t for t in q if now_s - t <= self.window_s]
+        with self._lock:
+            recent = [t for t in self._times.get(name, ()) if now_s - t <= self.window_s]
         if len(recent) < 2:
             return 0.0
         return (len(recent) - 1) / max(1e-6, recent[-1] - recent[0])
 
     def rates_hz(self, now_s: float) -> dict[str, float]:
-        return {name: round(self.rate_hz(name, now_s), 2) for name in sorted(self._times)}
+        with self._lock:
+            names = sorted(self._times)
+        return {name: round(self.rate_hz(name, now_s), 2) for name in names}

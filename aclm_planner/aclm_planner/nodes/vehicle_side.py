@@ -200,6 +200,11 @@ class VehicleSide:
         elif ev.kind == "engine_out" and ev.detection is not None and ev.state is not None:
             if self.detect_engine_out or ev.detection.signal.startswith("manual"):
                 self._publish_emergency(ev)
+        elif ev.kind == "monitor_error":
+            if self.monitor.monitor_errors in (1, 10, 100, 1000):  # a fault repeats at the telemetry rate
+                log.error(f"{ev.detail} ({self.monitor.monitor_errors} times): engine-out detection is not working")
+            self.diag.set("error", f"engine-out detection is not working: {ev.detail}",
+                          monitor_errors=self.monitor.monitor_errors)
         elif ev.kind == "refused":
             log.error(f"emergency request refused: {ev.detail}")
             self.diag.set("warn", f"emergency request refused: {ev.detail}")

@@ -124,7 +124,15 @@ class EngineMonitor:
         self.last_energy_rate_mps: float | None = None
 
     def _dead_sink_mps(self, s: EngineSample) -> float:
-        gamma = math.radians(self.airframe.gamma_air_deg(max(1.0, s.ias_mps * _MS_TO_KT), include_margin=False))
+        """The dead-engine sink at the sample's airspeed (m/s). An airframe with measured glides
+        knows the angle only between its slowest and fastest glide: outside them (a take-off roll,
+        a fast cruise) the nearest measured angle is used, an approximation that the profile's
+        ``excess_table`` was measured with."""
+        kt = max(1.0, s.ias_mps * _MS_TO_KT)
+        points = self.airframe.glide_points
+        if points:
+            kt = min(max(kt, points[0][0]), points[-1][0])
+        gamma = math.radians(self.airframe.gamma_air_deg(kt, include_margin=False))
         return s.tas_mps * math.sin(gamma)
 
     def update(self, s: EngineSample) -> EngineOutDetection | None:

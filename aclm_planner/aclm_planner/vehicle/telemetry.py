@@ -20,7 +20,7 @@ roll, pitch, heading ``ATTITUDE`` rad (yaw true; ``GLOBAL_POSITION_INT.hdg`` whe
 airspeed, throttle   ``VFR_HUD`` airspeed m/s (indicated), throttle %
 wind                 ``WIND`` (ArduPilot: direction FROM deg, speed m/s) or ``WIND_COV``
                      (PX4: wind_x/wind_y m/s NED, the air mass's velocity)
-engine speed         ``RPM.rpm1``, ``EFI_STATUS.rpm``, ``ESC_TELEMETRY_1_TO_4.rpm[0]``
+engine speed         ``RPM.rpm1``, ``EFI_STATUS.rpm``, ``ESC_TELEMETRY_1_TO_4.rpm`` (its fastest slot)
 home                 ``HOME_POSITION`` degE7, mm MSL
 landed, health       ``EXTENDED_SYS_STATE.landed_state``, ``SYS_STATUS``
 ===================  =====================================================================
@@ -155,7 +155,9 @@ class Telemetry:
 
     @staticmethod
     def _decode_esc_telemetry_1_to_4(m: Any) -> dict[str, Any]:
-        return {"rpm": float(list(m.rpm)[0])}
+        # the motor is on whichever output the vehicle maps it to (ArduPlane SITL: the third, the
+        # throttle channel), the other slots read 0: the fastest one is the engine
+        return {"rpm": float(max(list(m.rpm)))}
 
     # -- reading -------------------------------------------------------------------------
     def get(self, message: str) -> Sample | None:

@@ -44,7 +44,8 @@ AUTOPILOT_NAMES = {3: "ardupilot", 12: "px4"}
 
 @dataclass(frozen=True)
 class VehicleEvent:
-    """``kind``: state | stale | recovered | position_rejected | engine_out | autopilot."""
+    """``kind``: state | stale | recovered | position_rejected | engine_out | autopilot | refused |
+    monitor_error (the engine monitor raised: the state still comes, the detection does not)."""
 
     kind: str
     state: dict[str, Any] | None = None
@@ -68,6 +69,7 @@ class VehicleMonitor:
         self.stale = False
         self.autopilot: int | None = None
         self.rejected_positions = 0
+        self.monitor_errors = 0
 
     # -- input -----------------------------------------------------------------------------
     def on_message(self, msg: Any, now_s: float) -> list[VehicleEvent]:
@@ -97,7 +99,11 @@ class VehicleMonitor:
             self._last_accepted_s = now_s
             self.last_state = state
             out.append(VehicleEvent("state", state))
-            det = self._feed_engine(state, now_s)
+            try:
+                det = self._feed_engine(state, now_s)
+            except Exception as exc:  # noqa: BLE001 - a detector fault must not take the state stream with it
+                self.monitor_errors += 1
+                return out + [VehicleEvent("monitor_error", detail=f"engine monitor failed: {exc!r}")]
             if det is not None:
                 out.append(VehicleEvent("engine_out", state, det.text, det))
             return out
