@@ -1,7 +1,8 @@
-"""The whole chain as the demo runs it: sim engine-out → plan → MAVLink upload → AUTO → threshold.
+"""The whole chain as the demo runs it: sim engine-out → detection → plan → MAVLink upload → AUTO → threshold.
 
 Runs ``launch_scripts/aclm_demo`` (suite + JSBSim C182 as separate processes, faster than real
-time) and checks its final JSON line against stated tolerances of the plan:
+time; the simulator is a MAVLink vehicle only, ArduPilot or PX4) and checks its final JSON line
+against stated tolerances of the plan: the failure detected from the telemetry in time,
 threshold reached, cross-track at most 200 m anywhere after the failure (the replans' joins), altitude
 at the approach fix within 300 ft of the plan, airspeed inside [v_bg - 3, v_FE + 3] kt, and the
 scripted wind shift's replan, mission replacement in AUTO and landing, in that order.
@@ -23,12 +24,12 @@ REPO = Path(__file__).resolve().parents[1]
 RECORDING, MISSING = recording_or_reason("quickstart.json.gz")
 
 
-@pytest.mark.parametrize("scenario", ["dc", pytest.param("paris", marks=pytest.mark.skipif(
-    RECORDING is None, reason=f"scenario 'paris': {MISSING}"))])
-def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path, scenario):
+@pytest.mark.parametrize("scenario, autopilot", [("dc", "ardupilot"), ("dc", "px4"), pytest.param(
+    "paris", "ardupilot", marks=pytest.mark.skipif(RECORDING is None, reason=f"scenario 'paris': {MISSING}"))])
+def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path, scenario, autopilot):
     out = subprocess.run([sys.executable, str(REPO / "launch_scripts" / "aclm_demo"), "--out", str(tmp_path),
-                          "--time-scale", "20", "--timeout-s", "200", "--scenario", scenario],
-                         capture_output=True, text=True, timeout=300)
+                          "--time-scale", "20", "--timeout-s", "200", "--scenario", scenario,
+                          "--autopilot", autopilot], capture_output=True, text=True, timeout=300)
     lines = out.stdout.strip().splitlines()
     assert lines, out.stderr[-3000:]
     result = json.loads(lines[-1])
@@ -38,6 +39,12 @@ def test_demo_flies_the_planned_glide_to_the_threshold(tmp_path, scenario):
     assert result["handoff_done"] and not result["failures"], timeline
     assert result["site"] and result["runway"] and result["planning_ms"] > 0
     assert result["scenario"] == scenario
+    # the failure is seen in the telemetry, not announced: RPM where the autopilot sends it (ArduPilot),
+    # the energy where it does not (PX4 SIH); latency from the simulator's own failure time
+    detection = result["detection"]
+    assert detection["signal"] == ("rpm" if autopilot == "ardupilot" else "energy"), timeline
+    assert 0.0 < detection["latency_s"] <= (1.5 if autopilot == "ardupilot" else 5.0), timeline
+    assert f"ENGINE FAILURE DETECTED from {'RPM' if autopilot == 'ardupilot' else 'energy'}" in timeline
     if scenario == "paris":  # the engine fails over the city: Le Bourget or Orly
         assert result["site"] in ("LFPB", "LFPO"), timeline
     # 150 m held for the single plan; the scripted wind shift adds 2-3 replans, and the joins onto

@@ -119,8 +119,10 @@ def _fly(fail_at_s, use_rpm, until_s, **init):
     while sim.t_s < until_s:
         sim.step(0.1)
         st = sim.state()
-        det = mon.update(EngineSample(st.t_s, st.cas_kt * 0.514444, st.tas_kt * 0.514444, st.alt_ft * 0.3048,
-                                      sim.throttle_cmd * 100.0, st.engine_rpm if use_rpm else None))
+        tas = st.tas_kt * 0.514444  # no turbulence: the sensor and the ground-minus-wind airspeed agree
+        det = mon.update(EngineSample(st.t_s, st.cas_kt * 0.514444, tas, st.alt_ft * 0.3048,
+                                      sim.throttle_cmd * 100.0, st.engine_rpm if use_rpm else None,
+                                      sensor_tas_mps=tas))
         if det is not None:
             return det
     return None
@@ -144,14 +146,30 @@ def test_an_autopilot_idle_glide_is_not_judged_by_energy():
     # a descent at idle that loses 5 m/s of energy height: a dead engine would look the same
     for i in range(300):
         t = i * 0.1
-        assert mon.update(EngineSample(t, 41.0, 45.0, 2000.0 - 5.0 * t, 0.0, None)) is None
+        assert mon.update(EngineSample(t, 41.0, 45.0, 2000.0 - 5.0 * t, 0.0, None, sensor_tas_mps=45.0)) is None
     assert mon.last_power_fraction is None  # not judged at all
     # the same sink at 80 % throttle is a failure
     det = None
     for i in range(300, 400):
         t = i * 0.1
-        det = det or mon.update(EngineSample(t, 41.0, 45.0, 2000.0 - 5.0 * t, 80.0, None))
+        det = det or mon.update(EngineSample(t, 41.0, 45.0, 2000.0 - 5.0 * t, 80.0, None, sensor_tas_mps=45.0))
     assert det is not None and det.signal == "energy" and det.values["power_fraction"] < 0.35
+
+
+def test_in_rough_air_a_part_throttle_loss_of_energy_waits_for_the_autopilot_to_ask_for_power():
+    mon = EngineMonitor(PROFILE, AIRFRAME)
+    gust = [1.5, -1.2, 2.0, -2.2, 0.7, -0.4]  # the sensor jumps with the gusts, the aircraft does not
+    for i in range(600):  # 60 s at 45 % throttle sinking 5 m/s in rough air: a downdraft, not judged
+        t = i * 0.1
+        assert mon.update(EngineSample(t, 41.0, 45.0, 2000.0 - 5.0 * t, 45.0, None,
+                                       sensor_tas_mps=45.0 + gust[i % 6])) is None
+    assert mon.last_spread_mps is not None and mon.last_spread_mps > PROFILE.energy_calm_spread_mps
+    det = None
+    for i in range(600, 900):  # the autopilot pushes the throttle to 100 % and gets nothing
+        t = i * 0.1
+        det = det or mon.update(EngineSample(t, 41.0, 45.0, 2000.0 - 5.0 * t, 100.0, None,
+                                             sensor_tas_mps=45.0 + gust[i % 6]))
+    assert det is not None and det.values["window_s"] == PROFILE.energy_rough_window_s
 
 
 def test_a_throttle_chop_drops_the_rpm_without_a_detection():
@@ -224,8 +242,8 @@ def test_a_cruise_faster_than_the_measured_glides_is_judged_with_the_nearest_gli
     mon = EngineMonitor(load_engine_profile("c182_jsbsim"), af)
     fastest_kt = af.glide_points[-1][0]
     ias = fastest_kt * 0.514444 * 1.6  # well above the fastest measured glide: no exception
-    for i in range(40):
-        mon.update(EngineSample(i * 0.1, ias, ias * 1.03, 500.0, 50.0, None))
+    for i in range(300):
+        mon.update(EngineSample(i * 0.1, ias, ias * 1.03, 500.0, 50.0, None, sensor_tas_mps=ias * 1.03))
     assert mon.last_power_fraction is not None
 
 

@@ -43,7 +43,8 @@ _MS_TO_KT = 1.0 / 0.514444
 @dataclass(frozen=True)
 class EngineSample:
     """One moment of telemetry: vehicle clock s, indicated and true airspeed m/s, altitude
-    m MSL, commanded throttle %, engine speed rev/min (None: not reported)."""
+    m MSL, commanded throttle %, engine speed rev/min (None: not reported). ``tas_mps`` is the
+    airspeed the kinetic energy is counted with: best the ground velocity minus the wind estimate."""
 
     t_s: float
     ias_mps: float
@@ -52,6 +53,9 @@ class EngineSample:
     throttle_pct: float
     rpm: float | None = None
     rpm_source: str = "RPM"
+    #: the airspeed sensor's true airspeed, m/s, when ``tas_mps`` comes from elsewhere (the ground
+    #: velocity minus the wind): their difference is what gusts do to the sensor
+    sensor_tas_mps: float | None = None
 
 
 @dataclass(frozen=True)
@@ -120,8 +124,10 @@ class EngineMonitor:
         self._rpm_hold = _Hold(p.rpm_hold_s)
         self._energy_hold = _Hold(p.energy_hold_s)
         self._energy_failing = False
+        self._short_rates: deque = deque()  # (t_s, energy rate over energy_window_s): the air's roughness
         self.last_power_fraction: float | None = None
         self.last_energy_rate_mps: float | None = None
+        self.last_spread_mps: float | None = None
 
     def _dead_sink_mps(self, s: EngineSample) -> float:
         """The dead-engine sink at the sample's airspeed (m/s). An airframe with measured glides
@@ -143,14 +149,15 @@ class EngineMonitor:
         if self.detection is not None:
             self._hist.add(s, 1.0)  # latched; kept only to see a restart
             return None
-        keep = max(p.rpm_reference_s, p.energy_window_s + 1.0) + 1.0
+        keep = max(p.rpm_reference_s, p.energy_window_s + 1.0, p.energy_rough_window_s + 1.0) + 1.0
         self._hist.add(s, keep)
         if s.ias_mps < p.min_airborne_ias_mps:
             self._rpm_hold.update(False, s.t_s)
             self._energy_hold.update(False, s.t_s)
             return None
-        det = self._rpm(s) if s.rpm is not None else None
-        det = det or self._energy(s)
+        # an engine speed on the link is the better witness: the energy check (which a downdraft can
+        # fool) speaks only for a vehicle that reports none
+        det = self._rpm(s) if s.rpm is not None else self._energy(s)
         if det is not None:
             self.detection = det
         return det
@@ -158,39 +165,85 @@ class EngineMonitor:
     # -- RPM -------------------------------------------------------------------------------
     def _rpm(self, s: EngineSample) -> EngineOutDetection | None:
         p, rpm = self.profile, float(s.rpm or 0.0)
-        ref = [h for h in self._hist.samples if h.rpm is not None and s.t_s - h.t_s >= 0.5
-               and s.t_s - h.t_s <= p.rpm_reference_s + 0.5]
+        # the lowest throttle of the last seconds: a chop lowers what is expected at once, a push only
+        # once the engine has had the time to spool up
+        thr = min(h.throttle_pct for h in self._hist.samples if s.t_s - h.t_s <= p.rpm_reference_s)
+        slowest = p.slowest_running_rpm(thr)
         why = ""
         if p.rpm_idle_floor_rpm > 0 and rpm < p.rpm_idle_floor_rpm:
             why = f"below {p.rpm_idle_floor_rpm:.0f} rpm, slower than the engine turns even at idle"
         elif rpm < p.rpm_floor_rpm and s.throttle_pct >= p.rpm_throttle_gate_pct:
             why = f"below {p.rpm_floor_rpm:.0f} rpm with the throttle at {s.throttle_pct:.0f} %"
+        elif slowest > 0 and rpm < (1.0 - p.rpm_drop_fraction) * slowest:
+            why = (f"{1.0 - rpm / slowest:.0%} below the {slowest:.0f} rpm a running engine turns at least at "
+                   f"{thr:.0f} % throttle (the lowest commanded in {p.rpm_reference_s:.0f} s)")
         else:
-            # a lower throttle explains a lower speed: the reference is what the engine turned in the
-            # last seconds at a throttle no higher than now (an autopilot's throttle swings in cruise)
-            same = [float(h.rpm or 0.0) for h in ref if h.throttle_pct <= s.throttle_pct + 2.0]
-            if len(same) >= 3:
-                ref_rpm = sorted(same)[len(same) // 2]
-                if rpm < (1.0 - p.rpm_drop_fraction) * ref_rpm:
-                    why = (f"fell from {ref_rpm:.0f} rpm by {1.0 - rpm / ref_rpm:.0%}, though the throttle is at "
-                           f"{s.throttle_pct:.0f} %, no lower than when it turned {ref_rpm:.0f}")
+            why = self._rpm_fall_at_steady_throttle(s, rpm)
         if not self._rpm_hold.update(bool(why), s.t_s):
             return None
         onset = self._rpm_hold.since_s if self._rpm_hold.since_s is not None else s.t_s
         src = s.rpm_source
         return EngineOutDetection("rpm" if src == "RPM" else "efi" if src == "EFI_STATUS" else "esc",
                                   {"rpm": round(rpm, 1), "throttle_pct": round(s.throttle_pct, 1),
+                                   "slowest_running_rpm": round(slowest, 1),
                                    "ias_mps": round(s.ias_mps, 2), "message": src},
                                   onset, s.t_s, f"engine speed {rpm:.0f} rpm ({src}): {why}")
 
+    def _rpm_fall_at_steady_throttle(self, s: EngineSample, rpm: float) -> str:
+        """With the throttle held (within 3 %) over the reference window, a fall by more than
+        ``rpm_steady_drop_fraction`` below the median speed of that window: faster than the table
+        where the table's margin is wide (a part-throttle descent); never after a throttle change,
+        which moves the speed by itself."""
+        p = self.profile
+        recent = [h for h in self._hist.samples if s.t_s - h.t_s <= p.rpm_reference_s + 0.5]
+        throttles = [h.throttle_pct for h in recent]
+        ref = sorted(float(h.rpm) for h in recent if h.rpm is not None and s.t_s - h.t_s >= 0.5)
+        if len(ref) < 3 or max(throttles) - min(throttles) > 3.0 or recent[0].t_s > s.t_s - p.rpm_reference_s:
+            return ""
+        median = ref[len(ref) // 2]
+        if rpm >= (1.0 - p.rpm_steady_drop_fraction) * median:
+            return ""
+        return (f"fell from {median:.0f} rpm by {1.0 - rpm / median:.0%} with the throttle held at "
+                f"{s.throttle_pct:.0f} %")
+
     # -- energy ----------------------------------------------------------------------------
+    def _roughness_mps(self, s: EngineSample) -> float | None:
+        """How rough the air is: the spread (standard deviation, m/s) of the airspeed sensor against
+        the ground velocity minus the wind, from 40 s to 5 s ago (so nothing that happens now
+        counts). In calm air the two differ by a steady wind-estimate error; gusts move the sensor
+        at once and the aircraft only slowly. None: no sensor airspeed, or under 20 s measured."""
+        q = self._short_rates
+        if s.sensor_tas_mps is None:
+            return None
+        q.append((s.t_s, s.sensor_tas_mps - s.tas_mps))
+        while q and s.t_s - q[0][0] > 40.0:
+            q.popleft()
+        past = [d for t, d in q if s.t_s - t >= 5.0]
+        if len(past) < 20 or q[0][0] > s.t_s - 25.0:
+            return None
+        mean = sum(past) / len(past)
+        return math.sqrt(sum((d - mean) ** 2 for d in past) / len(past))
+
     def _energy(self, s: EngineSample) -> EngineOutDetection | None:
         p = self.profile
-        window = [h for h in self._hist.samples if s.t_s - h.t_s <= p.energy_window_s]
-        if len(window) < 4 or window[-1].t_s - window[0].t_s < 0.6 * p.energy_window_s:
+        short = [h for h in self._hist.samples if s.t_s - h.t_s <= p.energy_window_s]
+        if len(short) < 4 or short[-1].t_s - short[0].t_s < 0.6 * p.energy_window_s:
             return None
-        thr = min(h.throttle_pct for h in self._hist.samples if s.t_s - h.t_s <= p.energy_window_s + 1.0)
+        spread = self._roughness_mps(s)
+        self.last_spread_mps = spread
+        # calm air: the short window; rough air (or not measured yet): the long one, which averages
+        # vertical gusts out (a downdraft loses energy against the ground as a dead engine does)
+        calm = spread is not None and spread <= p.energy_calm_spread_mps
+        window_s = p.energy_window_s if calm else p.energy_rough_window_s
+        window = short if calm else [h for h in self._hist.samples if s.t_s - h.t_s <= window_s]
+        if window[-1].t_s - window[0].t_s < 0.6 * window_s:
+            return None
+        thr = min(h.throttle_pct for h in self._hist.samples if s.t_s - h.t_s <= window_s + 1.0)
         expected = p.expected_excess_mps(thr)
+        if not calm and thr < p.energy_rough_min_throttle_pct:
+            # in rough air a part-throttle descent loses energy to the gusts as a dead engine would:
+            # judged only once the autopilot asks for most of the power (as it does when it is lost)
+            expected = 0.0
         rate = _energy_rate_mps(window)
         sink = sum(self._dead_sink_mps(h) for h in window) / len(window)
         delivered = rate + sink  # what the engine adds to the dead-engine glide, m/s
@@ -208,11 +261,15 @@ class EngineMonitor:
         if not self._energy_hold.update(self._energy_failing, s.t_s):
             return None
         onset = self._energy_hold.since_s if self._energy_hold.since_s is not None else s.t_s
-        text = (f"energy-height rate {rate:+.2f} m/s at {thr:.0f} % throttle: the engine delivers {delivered:+.2f} m/s "
+        air = "calm air" if calm else "rough or unmeasured air"
+        text = (f"energy-height rate {rate:+.2f} m/s over {window_s:.0f} s ({air}) at {thr:.0f} % throttle: "
+                f"the engine delivers {delivered:+.2f} m/s "
                 f"over the dead-engine glide ({sink:.2f} m/s sink), {frac:.0%} of the {expected:.2f} m/s that throttle "
                 f"should give, for {s.t_s - onset:.1f} s")
         return EngineOutDetection("energy", {"energy_rate_mps": round(rate, 3), "throttle_pct": round(thr, 1),
                                              "expected_excess_mps": round(expected, 3),
                                              "delivered_excess_mps": round(delivered, 3),
-                                             "power_fraction": round(frac, 3), "ias_mps": round(s.ias_mps, 2)},
+                                             "power_fraction": round(frac, 3), "ias_mps": round(s.ias_mps, 2),
+                                             "window_s": window_s,
+                                             "roughness_mps": -1.0 if spread is None else round(spread, 3)},
                                   onset, s.t_s, text)

@@ -5,9 +5,12 @@ or a path); the keys are the fields of :class:`EngineProfile` (unknown keys are 
 
 - RPM: a failure is an engine speed below ``rpm_floor_rpm`` with the commanded throttle at or
   above ``rpm_throttle_gate_pct``, below ``rpm_idle_floor_rpm`` at any throttle (0 = no such
-  rule: an engine that stops at idle, like the SITL plane's), or a fall by more than
-  ``rpm_drop_fraction`` below the median speed of the last ``rpm_reference_s`` at throttles no
-  higher than now (a throttle chop lowers the speed and is not judged); held for ``rpm_hold_s``.
+  rule: an engine that stops at idle, like the SITL plane's), or more than ``rpm_drop_fraction``
+  below ``rpm_table`` [(throttle %, rev/min)], the slowest a running engine turns at a throttle
+  anywhere in the envelope, at the *lowest* throttle of the last ``rpm_reference_s`` (a chop
+  lowers the expectation at once, a push only once the engine had time to spool up); or, with
+  the throttle held within 3 % for ``rpm_reference_s``, a fall by more than
+  ``rpm_steady_drop_fraction`` below that window's median; held for ``rpm_hold_s``.
 - Energy: the specific excess power a running engine gives at a commanded throttle,
   ``excess_table`` [(throttle %, m/s)], over the dead-engine glide of the airframe's polar at
   the same airspeed. A failure is a measured energy-height rate that delivers less than
@@ -46,17 +49,28 @@ class EngineProfile:
     rpm_drop_fraction: float
     rpm_reference_s: float
     rpm_hold_s: float
+    rpm_table: tuple[tuple[float, float], ...]
+    #: with the throttle held, a fall by more than this fraction below the last seconds' median
+    rpm_steady_drop_fraction: float
     excess_table: tuple[tuple[float, float], ...]
     energy_window_s: float
     energy_hold_s: float
     energy_fail_fraction: float
     energy_clear_fraction: float
     energy_min_expected_mps: float
+    #: the spread of the airspeed sensor against the ground velocity minus the wind (m/s) up to
+    #: which the air counts as calm
+    energy_calm_spread_mps: float
+    #: the window (s) used in rough air, or before the air has been measured
+    energy_rough_window_s: float
+    #: in rough air, the lowest commanded throttle (%) at which the energy is judged at all
+    energy_rough_min_throttle_pct: float
 
     def __post_init__(self) -> None:
-        t = self.excess_table
-        if len(t) < 2 or any(b[0] <= a[0] for a, b in zip(t, t[1:])) or not 0.0 <= t[0][0] < t[-1][0] <= 100.0:
-            raise EngineProfileError(f"{self.name}: excess_table needs >= 2 rows of increasing throttle % in [0, 100]")
+        for key in ("excess_table", "rpm_table"):
+            t = getattr(self, key)
+            if len(t) < 2 or any(b[0] <= a[0] for a, b in zip(t, t[1:])) or not 0.0 <= t[0][0] < t[-1][0] <= 100.0:
+                raise EngineProfileError(f"{self.name}: {key} needs >= 2 rows of increasing throttle % in [0, 100]")
         if not 0.0 < self.energy_fail_fraction < self.energy_clear_fraction <= 1.5:
             raise EngineProfileError(f"{self.name}: need 0 < energy_fail_fraction < energy_clear_fraction")
         if not 0.0 < self.rpm_drop_fraction < 1.0:
@@ -64,12 +78,20 @@ class EngineProfile:
 
     def expected_excess_mps(self, throttle_pct: float) -> float:
         """Specific excess power (m/s of energy height) a running engine gives at ``throttle_pct``."""
-        t = self.excess_table
-        x = min(max(throttle_pct, t[0][0]), t[-1][0])
-        for (x0, y0), (x1, y1) in zip(t, t[1:]):
-            if x <= x1:
-                return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
-        return t[-1][1]
+        return _interp_table(self.excess_table, throttle_pct)
+
+    def slowest_running_rpm(self, throttle_pct: float) -> float:
+        """The slowest a running engine turns at ``throttle_pct`` anywhere in the envelope, rev/min."""
+        return _interp_table(self.rpm_table, throttle_pct)
+
+
+def _interp_table(t: tuple[tuple[float, float], ...], x_in: float) -> float:
+    """Piecewise-linear in the table's first column, held at its ends."""
+    x = min(max(x_in, t[0][0]), t[-1][0])
+    for (x0, y0), (x1, y1) in zip(t, t[1:]):
+        if x <= x1:
+            return y0 + (y1 - y0) * (x - x0) / (x1 - x0)
+    return t[-1][1]
 
 
 def load_engine_profile(name_or_path: str | Path) -> EngineProfile:
@@ -88,7 +110,8 @@ def load_engine_profile(name_or_path: str | Path) -> EngineProfile:
         got = set(data) if isinstance(data, dict) else set()
         raise EngineProfileError(f"engine profile {path}: missing {sorted(names - got)}, unknown {sorted(got - names)}")
     try:
-        data["excess_table"] = tuple((float(a), float(b)) for a, b in data["excess_table"])
+        for key in ("excess_table", "rpm_table"):
+            data[key] = tuple((float(a), float(b)) for a, b in data[key])
         for f in fields(EngineProfile):
             if f.type == "float":
                 data[f.name] = float(data[f.name])

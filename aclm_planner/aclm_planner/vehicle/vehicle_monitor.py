@@ -26,6 +26,7 @@ Rules:
 """
 from __future__ import annotations
 
+import math
 import threading
 from dataclasses import dataclass, field
 from typing import Any
@@ -134,8 +135,23 @@ class VehicleMonitor:
         rpm = engine[1] if engine is not None and now_s - engine[2] <= self.sample_max_age_s else None
         ias = hud.values["ias_mps"]
         return self.engine.update(EngineSample(
-            state["vehicle_time_s"], ias, ias_to_tas_mps(ias, state["alt_msl_m"]), state["alt_msl_m"],
-            hud.values["throttle_pct"], rpm, engine[0] if engine is not None else "RPM"))
+            state["vehicle_time_s"], ias, self._air_speed_mps(ias, state, now_s), state["alt_msl_m"],
+            hud.values["throttle_pct"], rpm, engine[0] if engine is not None else "RPM",
+            sensor_tas_mps=ias_to_tas_mps(ias, state["alt_msl_m"])))
+
+    def _air_speed_mps(self, ias_mps: float, state: dict[str, Any], now_s: float) -> float:
+        """True airspeed for the energy check: the ground velocity minus the autopilot's wind estimate
+        when it has a fresh one, else the indicated airspeed made true. A gust moves the airspeed
+        sensor at once but the aircraft's inertia only slowly: the sensor's kinetic energy would
+        read a gust as energy lost (light turbulence gave false detections that way)."""
+        wind = self.telemetry.get("WIND") or self.telemetry.get("WIND_COV")
+        pos = self.telemetry.get("GLOBAL_POSITION_INT")
+        if wind is None or pos is None or now_s - wind.rx_s > 5.0:
+            return ias_to_tas_mps(ias_mps, state["alt_msl_m"])
+        to = math.radians(wind.values["from_deg"] + 180.0)
+        wn, we = wind.values["speed_mps"] * math.cos(to), wind.values["speed_mps"] * math.sin(to)
+        p = pos.values
+        return math.sqrt((p["vn_mps"] - wn) ** 2 + (p["ve_mps"] - we) ** 2 + p["climb_mps"] ** 2)
 
     def tick(self, now_s: float) -> list[VehicleEvent]:
         """Staleness, on the local clock: one ``stale`` event when the position stream stops."""

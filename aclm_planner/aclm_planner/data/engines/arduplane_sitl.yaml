@@ -18,17 +18,23 @@ provenance: 'scripts/measure_arduplane_engine.py, ArduPlane 4.6.2 SITL (git 1ebd
   22.5) and no steady glide above ~27 m/s, so the clamped numbers are the ones a running engine meets under either
   fix. excess_table = the measured values rounded down by ~10 %. After a failure at 50 % (SIM_ENGINE_FAIL 2,
   SIM_ENGINE_MUL 0) the speed falls 3036 -> 359 -> 42 rpm in 0.3 s steps (halving every ~0.1 s); the commanded
-  throttle stays at or rises above its value. min_airborne_ias_mps: under AIRSPEED_MIN 10 of plane.parm.'
+  throttle stays at or rises above its value. min_airborne_ias_mps: under AIRSPEED_MIN 10 of plane.parm.
+  rpm_table: the constant speed measured at each pinned throttle (the SITL motor has no other dependence).'
 min_airborne_ias_mps: 9.0
 rpm_floor_rpm: 700.0
 rpm_throttle_gate_pct: 20.0
 rpm_idle_floor_rpm: 0.0
-rpm_drop_fraction: 0.2
+rpm_drop_fraction: 0.12
 rpm_reference_s: 3.0
 rpm_hold_s: 0.2
+rpm_steady_drop_fraction: 0.2
+rpm_table: [[0.0, 0.0], [25.0, 1750.0], [50.0, 3500.0], [75.0, 5250.0], [100.0, 7000.0]]
 excess_table: [[0.0, 0.0], [25.0, 4.4], [50.0, 6.0], [75.0, 7.4], [100.0, 8.4]]
 energy_window_s: 2.0
 energy_hold_s: 1.5
 energy_fail_fraction: 0.35
 energy_clear_fraction: 0.6
-energy_min_expected_mps: 1.5
+energy_min_expected_mps: 1.0
+energy_calm_spread_mps: 0.5
+energy_rough_window_s: 15.0
+energy_rough_min_throttle_pct: 70.0
