@@ -13,7 +13,8 @@ printed digits: 1 kt = 0.514444 m/s (not 1852/3600), 1 ft = 0.3048 m, 1 NM = 185
 """
 from __future__ import annotations
 
-__all__ = ["FT_TO_M", "M_TO_FT", "NM_TO_M", "NM_TO_FT", "KT_TO_MS", "MS_TO_KT", "KT_TO_FT_S", "SI_KT_TO_FT_S"]
+__all__ = ["FT_TO_M", "M_TO_FT", "NM_TO_M", "NM_TO_FT", "KT_TO_MS", "MS_TO_KT", "KT_TO_FT_S", "SI_KT_TO_FT_S",
+           "EARTH_MEAN_RADIUS_M"]
 
 FT_TO_M = 0.3048  #: feet -> metres
 M_TO_FT = 1.0 / FT_TO_M  #: metres -> feet
@@ -26,3 +27,6 @@ KT_TO_FT_S = KT_TO_MS / FT_TO_M  #: knots -> ft/s
 #: the time along a planned path (search, risk, validator). Switching it to ``KT_TO_FT_S`` moves
 #: every sigma by ~1e-6 relative, so it stays until a change that may move plans adopts it.
 SI_KT_TO_FT_S = NM_TO_M / 3600.0 / FT_TO_M
+#: mean radius of the WGS84 ellipsoid (IUGG R1), metres: for spherical distances that are bounds or
+#: short-range approximations, never for navigation
+EARTH_MEAN_RADIUS_M = 6371008.8

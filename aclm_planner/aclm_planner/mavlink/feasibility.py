@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 
-from aclm_planner.mavlink.mission import MAV_CMD_NAV_LAND, MissionItem
+from aclm_planner.mavlink.mission import MAV_CMD_NAV_LAND, MissionItem, flat_distance_m
 from aclm_planner.mavlink.params import ParamRead, ParamSet
 from aclm_planner.mavlink.protocol import (
     MAVLINK,
@@ -52,10 +52,7 @@ _ABSOLUTE_FRAMES = (MAVLINK.MAV_FRAME_GLOBAL, MAVLINK.MAV_FRAME_GLOBAL_INT)
 
 
 def _ground_m(a: MissionItem, b: MissionItem) -> float:
-    lat = math.radians(0.5 * (a.lat_deg + b.lat_deg))
-    dn = math.radians(b.lat_deg - a.lat_deg) * 6371008.8
-    de = math.radians(b.lon_deg - a.lon_deg) * 6371008.8 * math.cos(lat)
-    return math.hypot(dn, de)
+    return flat_distance_m(a.lat_deg, a.lon_deg, b.lat_deg, b.lon_deg)
 
 
 def final_slope_deg(items: list[MissionItem]) -> float | None:

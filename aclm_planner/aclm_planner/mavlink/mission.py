@@ -68,6 +68,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 from aclm_msgs_json.error_codes import AclmError, PlanErrorCode
+from aclm_msgs_json.units import EARTH_MEAN_RADIUS_M
 from aclm_planner.mavlink.dialect import Autopilot
 
 MAV_FRAME_MISSION = 2
@@ -171,11 +172,17 @@ def _deg_e7(value_deg: float) -> int:
     return int(round(value_deg * 1e7))
 
 
-def _dist_m(a: dict, b: dict) -> float:
-    lat = math.radians(0.5 * (a["lat_deg"] + b["lat_deg"]))
-    dn = math.radians(b["lat_deg"] - a["lat_deg"]) * 6371008.8
-    de = math.radians(b["lon_deg"] - a["lon_deg"]) * 6371008.8 * math.cos(lat)
+def flat_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float) -> float:
+    """Ground distance between two near points on the mean-radius sphere, metres (equirectangular:
+    within 0.1 % below 20 km, the length of one mission leg)."""
+    lat = math.radians(0.5 * (lat1_deg + lat2_deg))
+    dn = math.radians(lat2_deg - lat1_deg) * EARTH_MEAN_RADIUS_M
+    de = math.radians(lon2_deg - lon1_deg) * EARTH_MEAN_RADIUS_M * math.cos(lat)
     return math.hypot(dn, de)
+
+
+def _dist_m(a: dict, b: dict) -> float:
+    return flat_distance_m(a["lat_deg"], a["lon_deg"], b["lat_deg"], b["lon_deg"])
 
 
 def _wrap180(a_deg: float) -> float:

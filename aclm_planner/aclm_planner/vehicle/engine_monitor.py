@@ -31,13 +31,13 @@ from collections import deque
 from dataclasses import dataclass, field
 from typing import Any
 
+from aclm_msgs_json.units import MS_TO_KT
 from aclm_planner.glide.aircraft import Airframe
 from aclm_planner.units import G0_MS2
 from aclm_planner.vehicle.engine_profile import EngineProfile
 
 __all__ = ["EngineMonitor", "EngineOutDetection", "EngineSample"]
 
-_MS_TO_KT = 1.0 / 0.514444
 
 
 @dataclass(frozen=True)
@@ -134,7 +134,7 @@ class EngineMonitor:
         knows the angle only between its slowest and fastest glide: outside them (a take-off roll,
         a fast cruise) the nearest measured angle is used, an approximation that the profile's
         ``excess_table`` was measured with."""
-        kt = max(1.0, s.ias_mps * _MS_TO_KT)
+        kt = max(1.0, s.ias_mps * MS_TO_KT)
         points = self.airframe.glide_points
         if points:
             kt = min(max(kt, points[0][0]), points[-1][0])

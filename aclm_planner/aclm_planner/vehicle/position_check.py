@@ -26,9 +26,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from aclm_msgs_json.units import EARTH_MEAN_RADIUS_M
+
 __all__ = ["PositionCheck", "PositionVerdict", "horizontal_distance_m"]
 
-_EARTH_MEAN_RADIUS_M = 6371008.8
 
 
 def horizontal_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon2_deg: float) -> float:
@@ -36,7 +37,7 @@ def horizontal_distance_m(lat1_deg: float, lon1_deg: float, lat2_deg: float, lon
     p1, p2 = math.radians(lat1_deg), math.radians(lat2_deg)
     dp, dl = p2 - p1, math.radians(lon2_deg - lon1_deg)
     a = math.sin(dp / 2) ** 2 + math.cos(p1) * math.cos(p2) * math.sin(dl / 2) ** 2
-    return 2.0 * _EARTH_MEAN_RADIUS_M * math.asin(min(1.0, math.sqrt(a)))
+    return 2.0 * EARTH_MEAN_RADIUS_M * math.asin(min(1.0, math.sqrt(a)))
 
 
 @dataclass(frozen=True)
