@@ -15,14 +15,15 @@ provenance: 'Measured with jsbsim 1.3.3 (scripts/measure_engine_profile.py, 2026
   110 KCAS, full-rich at 2000 and 6000 ft and leaned for best power at 6000 and 9000 ft (as a pilot would;
   aclm_planner.bench.flight_phases.best_power_mixture); 40 s steady per point. Full-rich at 9000 ft the
   model loses three quarters of its power (1387 rpm at full throttle) and stops at idle: that is a real
-  power loss and is reported as one.'
+  power loss and is reported as one. rpm_hold_s 0.1 (two samples at 10 Hz) against 0.2: RPM p95 0.82 s against
+  0.92 s, 0 false detections either way (docs/benchmarks/vehicle).'
 min_airborne_ias_mps: 20.0
 rpm_floor_rpm: 700.0
 rpm_throttle_gate_pct: 25.0
 rpm_idle_floor_rpm: 600.0
 rpm_drop_fraction: 0.12
 rpm_reference_s: 3.0
-rpm_hold_s: 0.2
+rpm_hold_s: 0.1
 rpm_steady_drop_fraction: 0.2
 rpm_table: [[0.0, 900.0], [10.0, 953.0], [30.0, 1115.0], [60.0, 1471.0], [100.0, 1923.0]]
 excess_table: [[0.0, 0.0], [10.0, 0.25], [30.0, 0.97], [60.0, 2.93], [100.0, 5.86]]
