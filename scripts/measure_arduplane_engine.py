@@ -15,8 +15,8 @@ The numbers behind ``aclm_planner/data/engines/arduplane_sitl.yaml``. Runs itsel
 3. Excess power = energy rate + the dead-engine sink at the sample's airspeed, from
    ``load_airframe("arduplane_sitl")``. That airframe's measured glides span only
    8.5..14.5 m/s EAS and ``Airframe.gamma_air_deg`` raises outside them, so the sink is given
-   two ways: ``clamped`` (airspeed clamped into the measured glides, as the proposed fix in
-   ``aclm_planner.bench.engine_out.ClampedGlideAirframe``) and ``polar`` (the fitted parabolic
+   two ways: ``clamped`` (airspeed clamped into the measured glides, as the engine monitor's
+   ``_dead_sink_mps`` does) and ``polar`` (the fitted parabolic
    polar CD0 + k CL^2 extrapolated; None where it has no steady glide: drag exceeds weight above
    ~27 m/s). The clamped sink is the smaller one above 14.5 m/s, so an excess table from it is
    met by a running engine under either fix.

@@ -53,7 +53,7 @@ def long_plan(n_vertices: int = 47, plan_id: str = "lossy") -> dict:
                 "time_s": 15.0 * (n_vertices + 3), "kind": "threshold"})
     pos = {"lat_deg": lat_t, "lon_deg": lon_t, "alt_msl_m": alt_t}
     checks = [{"name": "no_climb", "passed": True, "detail": "ok"}]
-    return make("landing_plan", plan_id=plan_id, stamp_s=1.7e9, provisional=False, outcome="best_site",
+    return make("landing_plan", plan_id=plan_id, stamp_s=time.time(), provisional=False, outcome="best_site",
                 method="search", site={"airport_ident": "KDCA", "runway": "33", "threshold": pos,
                                        "heading_deg": HEADING_DEG,
                                        "approach_fix": {"lat_deg": fix[0], "lon_deg": fix[1], "alt_msl_m": 101.0}},

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -53,7 +54,7 @@ def make_plan(plan_id: str = "p1", *, valid: bool = True, provisional: bool = Fa
     pos = {"lat_deg": lat_t, "lon_deg": lon_t, "alt_msl_m": alt_t}
     checks = [{"name": "no_climb", "passed": True, "detail": "ok"},
               {"name": "nofly", "passed": valid, "detail": "clear" if valid else "enters P-56A"}]
-    return make("landing_plan", plan_id=plan_id, stamp_s=1.7e9, provisional=provisional,
+    return make("landing_plan", plan_id=plan_id, stamp_s=time.time(), provisional=provisional,
                 outcome="best_site", method="search",
                 site={"airport_ident": "KDCA", "runway": "33", "threshold": pos, "heading_deg": HEADING_DEG,
                       "approach_fix": {"lat_deg": fix[0], "lon_deg": fix[1], "alt_msl_m": 101.0}},

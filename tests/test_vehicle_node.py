@@ -46,6 +46,7 @@ class ScriptedVehicle:
         self.positions_on = True
         self.answer_intervals = True
         self.send_foreign = False
+        self.silent = False  # sends nothing at all (a dead autopilot, a cut cable)
         self.jump_next = False
         self.rpm = 2300.0
         self.received: list = []
@@ -76,7 +77,7 @@ class ScriptedVehicle:
                 heard = True
                 self._answer(msg)
                 msg = self.conn.recv_match(blocking=False)
-            if not heard:  # udpin: nobody to send to before the bridge has spoken
+            if not heard or self.silent:  # udpin: nobody to send to before the bridge has spoken
                 continue
             t = self.t_s()
             if t >= next_hb:
@@ -274,3 +275,35 @@ def test_an_rpm_drop_is_detected_on_board_and_published_once(setup):
     n = len(g.states)
     assert g.spin_until(lambda: len(g.states) >= n + 20)
     assert len(g.emergencies) == 1
+
+
+def test_a_latched_plan_from_before_the_node_started_is_not_handed_off_again(setup):
+    """A bridge restarted mid-flight gets the planner's latched plan again: the vehicle flies it
+    already (or it is another flight's); uploading it would send the aircraft back to item 1."""
+    from test_mavlink_mission import make_plan
+
+    from aclm_msgs_json.ros.qos import LATCHED_QOS
+
+    v, g = setup()
+    old = make_plan("earlier-run")
+    old["stamp_s"] = time.time() - 60.0
+    pub = g.probe.create_publisher(String, "plan", LATCHED_QOS)
+    pub.publish(encode(old))
+    assert g.spin_until(lambda: "before this node started" in g.node.diag.message, timeout_s=10.0)
+    assert not [m for m in v.kinds("MISSION_COUNT")]
+
+
+def test_a_vehicle_that_falls_silent_gets_its_link_opened_again(setup):
+    """pymavlink reads EOF for ever from a TCP autopilot that restarted, without an error: a vehicle heard
+    before and silent for 5 s has its link opened again, and the states come back when it does."""
+    from aclm_planner.mavlink.autopilot_link import SILENT_REOPEN_S
+
+    v, g = setup()
+    assert g.spin_until(lambda: len(g.states) >= 5)
+    opened = g.node.link.counters.reopen_count
+    v.silent = True
+    assert g.spin_until(lambda: g.node.link.counters.reopen_count > opened, timeout_s=SILENT_REOPEN_S + 10.0)
+    assert "no vehicle heartbeat" in g.node.link.counters.last_error
+    v.silent = False
+    n = len(g.states)
+    assert g.spin_until(lambda: len(g.states) >= n + 10)

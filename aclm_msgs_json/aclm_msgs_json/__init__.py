@@ -22,10 +22,12 @@ from aclm_msgs_json.codec import (
     encode_dict,
     make,
     schema_id,
+    state_core,
 )
 from aclm_msgs_json.error_codes import AclmError, HandoffStep, PlanErrorCode, PlanPhase
 
 __all__ = [
+    "state_core",
     "SCHEMA_NAMES",
     "AclmError",
     "HandoffStep",

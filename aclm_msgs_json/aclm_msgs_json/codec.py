@@ -230,6 +230,15 @@ def validate(payload: dict, expect: str | None = None) -> dict:
     return payload
 
 
+def state_core(aircraft_state: dict) -> dict:
+    """The fields of an ``aircraft_state`` payload that the common ``state`` (the one an
+    ``emergency`` or a ``ranked_sites`` carries) holds: position, velocity, airspeed, wind and the
+    clocks. A vehicle's state has more (attitude, throttle, engine speed, provenance), which the
+    common state, with no additional properties, refuses."""
+    keys = _SCHEMAS["common.v1"]["$defs"]["state"]["properties"]
+    return {k: v for k, v in aircraft_state.items() if k in keys}
+
+
 def make(name: str, **fields: Any) -> dict:
     """Build a validated payload of message ``name`` from keyword fields."""
     payload = {"schema": schema_id(name), **fields}

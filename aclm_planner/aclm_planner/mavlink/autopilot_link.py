@@ -20,8 +20,9 @@ vehicle) and ACLM's own echoes (source = this link's own ids) are dropped and co
 0 or ``source_component``) goes to ``on_command`` from any sender, which returns the
 ``MAV_RESULT`` that is sent back in a ``COMMAND_ACK``.
 
-The reader sends a GCS heartbeat every second, opens the connection again after an error
-(a TCP autopilot that restarted), and never lets a callback's exception end the thread.
+The reader sends a GCS heartbeat every second, opens the connection again after an error or
+when a vehicle it has heard falls silent for :data:`SILENT_REOPEN_S` (a TCP autopilot that
+restarted), and never lets a callback's exception end the thread.
 """
 from __future__ import annotations
 
@@ -41,6 +42,9 @@ __all__ = ["AutopilotLink", "LinkCounters"]
 POLL_S = 0.02
 #: Seconds between attempts to open a connection that failed.
 REOPEN_S = 1.0
+#: A vehicle heard before and silent this long: the link is opened again (a TCP autopilot that
+#: restarted leaves pymavlink reading EOF for ever, without an error to catch).
+SILENT_REOPEN_S = 5.0
 
 
 class LinkCounters:
@@ -197,6 +201,13 @@ class AutopilotLink:
                 self._status("error", self.counters.last_error)
                 self._close()
                 self._stop.wait(REOPEN_S)
+                continue
+            silent = self.vehicle_heartbeat_age_s()
+            if msg is None and silent is not None and silent > SILENT_REOPEN_S:
+                self.counters.last_error = f"no vehicle heartbeat for {silent:.1f} s: reopening {self.url}"
+                self._status("error", self.counters.last_error)
+                self._last_vehicle_hb = None  # heard again only once it answers on the new link
+                self._close()
                 continue
             if msg is not None:
                 self._dispatch(msg, self.clock())

@@ -53,6 +53,9 @@ from aclm_planner.vehicle.engine_profile import load_engine_profile
 from aclm_planner.vehicle.position_check import PositionCheck
 from aclm_planner.vehicle.vehicle_monitor import VehicleMonitor
 
+#: a plan stamped this much before the node started is a latched leftover, not a new plan, s
+STALE_PLAN_MARGIN_S = 2.0
+
 
 class MavlinkBridgeNode(Node):
     def __init__(self, **kwargs):
@@ -62,6 +65,7 @@ class MavlinkBridgeNode(Node):
         if p["loopback_only"] and endpoint_host(self.url) not in ("127.0.0.1", "localhost", "::1"):
             raise ValueError(f"connection_url {self.url!r} is not loopback and loopback_only is set")
         self.params = p
+        self._started_s = time.time()
         self.autopilot = Autopilot.ARDUPILOT  # until the vehicle's heartbeat says otherwise
         self.config = self._config_for(self.autopilot)
         self.gate = ChoiceGate(p["mode"], p["choice_timeout_s"])
@@ -149,6 +153,14 @@ class MavlinkBridgeNode(Node):
             return
         if plan["provisional"]:
             self.get_logger().debug(f"provisional plan {plan['plan_id']} ignored")
+            return
+        if float(plan["stamp_s"]) < self._started_s - STALE_PLAN_MARGIN_S:
+            # the latched plan of an earlier run (this node restarted): the vehicle flies it already, or it
+            # belongs to another flight; handing it off again would send the aircraft back to its first item
+            why = (f"final plan {plan['plan_id']} is from before this node started "
+                   f"({self._started_s - float(plan['stamp_s']):.0f} s earlier): not handed off again")
+            self.get_logger().warning(why)
+            self.diag.set("warn", why)
             return
         self._act(self.gate.on_plan(plan, time.monotonic()), plan["plan_id"])
 

@@ -4,7 +4,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from aclm_msgs_json import make
+from aclm_msgs_json import make, state_core
 from aclm_msgs_json.convert import ft_to_m, kt_to_mps
 
 
@@ -50,4 +50,4 @@ def ranked_sites_payload(ranking: Any, state: dict, stamp_s: float, emergency_id
     sites = [ranked_site_payload(s, i) for i, s in enumerate(ranking.ranked)]
     offset = len(sites)
     sites += [ranked_site_payload(s, offset + i) for i, s in enumerate(ranking.unreachable[:max_unreachable])]
-    return make("ranked_sites", stamp_s=stamp_s, emergency_id=emergency_id, state=state, sites=sites)
+    return make("ranked_sites", stamp_s=stamp_s, emergency_id=emergency_id, state=state_core(state), sites=sites)

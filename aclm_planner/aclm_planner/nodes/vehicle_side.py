@@ -31,7 +31,7 @@ from typing import Any
 from rclpy.node import Node
 from std_msgs.msg import String
 
-from aclm_msgs_json import MessageError, decode, encode, make
+from aclm_msgs_json import MessageError, decode, encode, make, state_core
 from aclm_msgs_json.ros.node_support import Diagnostics, NodeState, publish_if_alive
 from aclm_msgs_json.ros.qos import EMERGENCY_PUB_QOS, RELIABLE_QOS, STATE_QOS
 from aclm_planner.mavlink.autopilot_link import AutopilotLink
@@ -64,10 +64,6 @@ DEFAULT_RATES_HZ = {"GLOBAL_POSITION_INT": 10.0, "ATTITUDE": 10.0, "VFR_HUD": 10
                     "RPM": 10.0, "SYS_STATUS": 1.0, "HOME_POSITION": 0.5}
 #: wait this long after the rate request before judging the rates measured, s
 RATE_CHECK_DELAY_S = 5.0
-#: the core fields of a state that an ``emergency`` carries (common ``state`` schema)
-_EMERGENCY_STATE_KEYS = ("stamp_s", "vehicle_time_s", "lat_deg", "lon_deg", "alt_msl_m", "course_deg",
-                         "heading_deg", "airspeed_mps", "ground_speed_mps", "vertical_speed_mps", "wind")
-
 
 class VehicleSide:
     """See the module docstring; ``node`` owns the publishers, timers and ``diag``."""
@@ -221,8 +217,7 @@ class VehicleSide:
         det, st = ev.detection, ev.state
         assert det is not None and st is not None
         eid = f"eo-{uuid.uuid4().hex[:8]}"
-        state = {k: st[k] for k in _EMERGENCY_STATE_KEYS if k in st and k != "stamp_s"}
-        state["stamp_s"] = time.time()
+        state = dict(state_core(st), stamp_s=time.time())
         evidence = {"signal": det.signal, "values": det.values, "onset_vehicle_time_s": det.onset_s,
                     "detected_vehicle_time_s": det.detected_s, "latency_s": det.latency_s, "text": det.text[:400]}
         payload = make("emergency", stamp_s=time.time(), emergency_id=eid, kind="engine_out", state=state,
