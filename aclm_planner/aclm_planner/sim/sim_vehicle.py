@@ -27,6 +27,7 @@ Times: ``sim_time_s`` is simulation time; MAVLink ``time_boot_ms`` is simulation
 from __future__ import annotations
 
 import csv
+import dataclasses
 import math
 import threading
 from collections.abc import Callable
@@ -215,7 +216,10 @@ class SimVehicle:
         sim = self.sim
         if sim.failure_time_s is not None and not self._failed_reported:
             self._failed_reported = True
-            out.append(self._event("engine_out", f"engine failed at t = {sim.failure_time_s:.1f} s sim"))
+            # stamped with the failure itself, not the milestone check up to CHECK_STEP_S later: it is the truth
+            # that detection latencies are measured against
+            ev = self._event("engine_out", f"engine failed at t = {sim.failure_time_s:.2f} s sim")
+            out.append(dataclasses.replace(ev, sim_time_s=float(sim.failure_time_s)))
         if not self._shifted and sim.failure_time_s is not None and self.wind_shift is not None:
             out += self._shift_wind(sim.t_s - sim.failure_time_s)
         g, route = sim.guidance, self.route
