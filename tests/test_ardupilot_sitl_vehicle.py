@@ -118,8 +118,11 @@ def test_engine_failure_without_engine_speed_is_detected_from_energy_with_one_em
     assert len(f["emergencies"]) == 1, f
     e = f["emergencies"][0]
     assert e["signal"] == "energy", e
-    # vehicle clock; the loiter's turns count as rough air: 8 s window (energy_rough_window_s) + 1.5 s hold
-    assert 0.0 < e["latency_s"] <= 9.5, e
+    # vehicle clock. SITL's simulated pitot noise averages out in the roughness measure's 1-s means, so the
+    # loiter is calm air (measured 2.47 s: the 2-s window + 1.5 s hold); were it judged rough, the 15-s
+    # window (and ArduPlane's throttle, which rises to 100 %) bounds it
+    window = float(e["values"].get("window_s", 15.0))
+    assert 0.0 < e["latency_s"] <= window + 4.0, e
 
 
 def test_shipped_airframe_publishes_states_in_cruise_and_detects_from_energy(energy):

@@ -158,17 +158,19 @@ def test_an_autopilot_idle_glide_is_not_judged_by_energy():
 
 def test_in_rough_air_a_part_throttle_loss_of_energy_waits_for_the_autopilot_to_ask_for_power():
     mon = EngineMonitor(PROFILE, AIRFRAME)
-    gust = [1.5, -1.2, 2.0, -2.2, 0.7, -0.4]  # the sensor jumps with the gusts, the aircraft does not
+    def gust(i: int) -> float:  # the sensor moves with gusts lasting seconds, the aircraft does not
+        return 2.0 * math.sin(2.0 * math.pi * i * 0.1 / 4.0)
+
     for i in range(600):  # 60 s at 45 % throttle sinking 5 m/s in rough air: a downdraft, not judged
         t = i * 0.1
         assert mon.update(EngineSample(t, 41.0, 45.0, 2000.0 - 5.0 * t, 45.0, None,
-                                       sensor_tas_mps=45.0 + gust[i % 6])) is None
+                                       sensor_tas_mps=45.0 + gust(i))) is None
     assert mon.last_spread_mps is not None and mon.last_spread_mps > PROFILE.energy_calm_spread_mps
     det = None
     for i in range(600, 900):  # the autopilot pushes the throttle to 100 % and gets nothing
         t = i * 0.1
         det = det or mon.update(EngineSample(t, 41.0, 45.0, 2000.0 - 5.0 * t, 100.0, None,
-                                             sensor_tas_mps=45.0 + gust[i % 6]))
+                                             sensor_tas_mps=45.0 + gust(i)))
     assert det is not None and det.values["window_s"] == PROFILE.energy_rough_window_s
 
 

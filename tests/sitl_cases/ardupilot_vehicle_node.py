@@ -135,6 +135,7 @@ def emergencies_after(g: VehicleGraph, failure: dict[str, float], settle_s: floa
     for e in g.emergencies:
         ev = e.get("evidence", {})
         out.append({"emergency_id": e["emergency_id"], "signal": ev.get("signal"), "text": ev.get("text"),
+                    "values": ev.get("values", {}),
                     "onset_vehicle_time_s": ev.get("onset_vehicle_time_s"),
                     "detected_vehicle_time_s": ev.get("detected_vehicle_time_s"),
                     "latency_s": (None if ev.get("detected_vehicle_time_s") is None else

@@ -208,9 +208,9 @@ class EngineMonitor:
 
     # -- energy ----------------------------------------------------------------------------
     def _roughness_mps(self, s: EngineSample) -> float | None:
-        """How rough the air is: the spread (standard deviation, m/s) of the airspeed sensor against
-        the ground velocity minus the wind, from 40 s to 5 s ago (so nothing that happens now
-        counts). In calm air the two differ by a steady wind-estimate error; gusts move the sensor
+        """How rough the air is: the spread (standard deviation, m/s) of 1-s means of the airspeed
+        sensor against the ground velocity minus the wind, from 40 s to 5 s ago (so nothing that
+        happens now counts). In calm air the two differ by a steady wind-estimate error; gusts move the sensor
         at once and the aircraft only slowly. None: no sensor airspeed, or under 20 s measured."""
         q = self._short_rates
         if s.sensor_tas_mps is None:
@@ -218,11 +218,17 @@ class EngineMonitor:
         q.append((s.t_s, s.sensor_tas_mps - s.tas_mps))
         while q and s.t_s - q[0][0] > 40.0:
             q.popleft()
-        past = [d for t, d in q if s.t_s - t >= 5.0]
-        if len(past) < 20 or q[0][0] > s.t_s - 25.0:
+        # 1-s means first: a pitot's white noise (ArduPilot SITL simulates one) averages out, gusts,
+        # which last seconds, do not
+        bins: dict[int, list[float]] = {}
+        for t, d in q:
+            if s.t_s - t >= 5.0:
+                bins.setdefault(int(t), []).append(d)
+        means = [sum(v) / len(v) for v in bins.values()]
+        if len(means) < 20 or q[0][0] > s.t_s - 25.0:  # less than 20 s of air measured
             return None
-        mean = sum(past) / len(past)
-        return math.sqrt(sum((d - mean) ** 2 for d in past) / len(past))
+        mean = sum(means) / len(means)
+        return math.sqrt(sum((d - mean) ** 2 for d in means) / len(means))
 
     def _energy(self, s: EngineSample) -> EngineOutDetection | None:
         p = self.profile
