@@ -69,7 +69,7 @@ def _alive(h, tag: str, timeout_s: float = 15.0) -> list[str]:
     h.pubs["airspace/cost_query"].publish(encode(make("airspace_cost_query", request_id=rid,
                                                       points=[[38.85, -77.04, 300.0]])))
     plan = sample("landing_plan")
-    plan.update(plan_id=pid, emergency_id=pid, provisional=False)
+    plan.update(plan_id=pid, emergency_id=pid, provisional=False, stamp_s=time.time())  # a new plan, not a latched one
     plan["validity"]["valid"] = False
     h.pubs["plan"].publish(encode(plan))
     answered: dict[str, bool] = {}

@@ -277,19 +277,19 @@ def test_an_rpm_drop_is_detected_on_board_and_published_once(setup):
     assert len(g.emergencies) == 1
 
 
-def test_a_latched_plan_from_before_the_node_started_is_not_handed_off_again(setup):
-    """A bridge restarted mid-flight gets the planner's latched plan again: the vehicle flies it
-    already (or it is another flight's); uploading it would send the aircraft back to item 1."""
+def test_a_latched_plan_of_another_flight_is_not_handed_off(setup):
+    """A bridge started beside a planner that outlived an earlier vehicle gets that flight's latched plan:
+    on a restarted SITL it uploaded it to a vehicle on the ground. Older than max_plan_age_s: refused."""
     from test_mavlink_mission import make_plan
 
     from aclm_msgs_json.ros.qos import LATCHED_QOS
 
     v, g = setup()
     old = make_plan("earlier-run")
-    old["stamp_s"] = time.time() - 60.0
+    old["stamp_s"] = time.time() - 120.0
     pub = g.probe.create_publisher(String, "plan", LATCHED_QOS)
     pub.publish(encode(old))
-    assert g.spin_until(lambda: "before this node started" in g.node.diag.message, timeout_s=10.0)
+    assert g.spin_until(lambda: "120 s old" in g.node.diag.message, timeout_s=10.0)
     assert not [m for m in v.kinds("MISSION_COUNT")]
 
 

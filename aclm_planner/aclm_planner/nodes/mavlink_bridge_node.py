@@ -53,9 +53,6 @@ from aclm_planner.vehicle.engine_profile import load_engine_profile
 from aclm_planner.vehicle.position_check import PositionCheck
 from aclm_planner.vehicle.vehicle_monitor import VehicleMonitor
 
-#: a plan stamped this much before the node started is a latched leftover, not a new plan, s
-STALE_PLAN_MARGIN_S = 2.0
-
 
 class MavlinkBridgeNode(Node):
     def __init__(self, **kwargs):
@@ -65,7 +62,6 @@ class MavlinkBridgeNode(Node):
         if p["loopback_only"] and endpoint_host(self.url) not in ("127.0.0.1", "localhost", "::1"):
             raise ValueError(f"connection_url {self.url!r} is not loopback and loopback_only is set")
         self.params = p
-        self._started_s = time.time()
         self.autopilot = Autopilot.ARDUPILOT  # until the vehicle's heartbeat says otherwise
         self.config = self._config_for(self.autopilot)
         self.gate = ChoiceGate(p["mode"], p["choice_timeout_s"])
@@ -124,6 +120,8 @@ class MavlinkBridgeNode(Node):
             "item)", 0, 10000)
         dec("auto_custom_mode", 10, "ArduPilot: custom mode of AUTO (PLANE_MODE_AUTO = 10; PX4 uses AUTO.MISSION)",
             0, 255)
+        dec("max_plan_age_s", 60.0, "a final plan older than this when it arrives (a latched plan of another "
+            "flight) is not handed off", 1.0, 86400.0)
         dec("px4_raise_landing_angle", True, "PX4: raise FW_LND_ANG to the plan's final slope (within PX4's "
             "1-45 deg) when it is steeper; false: such a plan fails as infeasible")
         dec("wait_heartbeat", True, "wait for a vehicle heartbeat before uploading")
@@ -154,11 +152,13 @@ class MavlinkBridgeNode(Node):
         if plan["provisional"]:
             self.get_logger().debug(f"provisional plan {plan['plan_id']} ignored")
             return
-        if float(plan["stamp_s"]) < self._started_s - STALE_PLAN_MARGIN_S:
-            # the latched plan of an earlier run (this node restarted): the vehicle flies it already, or it
-            # belongs to another flight; handing it off again would send the aircraft back to its first item
-            why = (f"final plan {plan['plan_id']} is from before this node started "
-                   f"({self._started_s - float(plan['stamp_s']):.0f} s earlier): not handed off again")
+        age_s = time.time() - float(plan["stamp_s"])
+        if age_s > self.params["max_plan_age_s"]:
+            # a latched plan of another flight (the planner outlived an earlier vehicle): a plan is remade at
+            # every replan, so one this old is no flight's current plan. A recent one is handed off again
+            # after a restart of this node: its hand-off may have died with it
+            why = (f"final plan {plan['plan_id']} is {age_s:.0f} s old (max_plan_age_s "
+                   f"{self.params['max_plan_age_s']:.0f} s): not handed off")
             self.get_logger().warning(why)
             self.diag.set("warn", why)
             return

@@ -29,7 +29,7 @@ Time: the simulation runs ``time_scale`` times faster than the wall clock (defau
 except between the engine failure and AUTO, where it runs at ``glide_time_scale`` (default
 1x) so that planning and hand-off take as much simulated time as they take real time; likewise
 while this flight is replanned (``plan/status`` ``planning`` of an emergency id derived from the
-simulator's own, ``<id>.replan.<n>`` or ``<id>.traffic<n>``) until the next mission arrives, at
+simulator's own, ``<id>.replan.<n>`` or ``<id>.traffic<n>``) until the next mission is flown (AUTO on it), at
 most ``replan_time_scale_hold_s`` wall seconds.
 Stamps (``stamp_s``) are UNIX wall-clock time; ``sim_time_s`` is simulation time, and so is the
 states' ``vehicle_time_s`` (the autopilot's own clock, as MAVLink's ``time_boot_ms``), which the
@@ -109,7 +109,7 @@ class C182SimNode(Node):
         if not self.ros_outputs:  # ACLM detects the failure itself: follow its emergency id for the replan slowdown
             self.create_subscription(String, "emergency", self._on_emergency, EMERGENCY_SUB_QOS)
         self.event_pub = self.create_publisher(String, "sim/event", RELIABLE_QOS)
-        # a replan of this flight: the simulation slows to glide_time_scale until its mission arrives
+        # a replan of this flight: the simulation slows to glide_time_scale until its mission is flown
         self._replanning: tuple[str, float] | None = None  # (emergency id being replanned, wall deadline)
         self.create_subscription(String, "plan/status", self._on_plan_status, RELIABLE_QOS)
         self.diag = Diagnostics(self)
@@ -209,7 +209,7 @@ class C182SimNode(Node):
             "replan_time_scale_hold_s": d(self, "replan_time_scale_hold_s", 30.0,
                                           "While ACLM replans this flight (plan/status 'planning' of an "
                                           "emergency id derived from this one's: replan, traffic), the "
-                                          "simulation runs at glide_time_scale until the next mission arrives, "
+                                          "simulation runs at glide_time_scale until the next mission is flown, "
                                           "at most this many wall seconds (0 = never)", min_value=0.0,
                                           max_value=600.0),
         }
@@ -238,7 +238,7 @@ class C182SimNode(Node):
         slow = gliding_unguided or self._replanning is not None
         scale = self.params["glide_time_scale"] if slow else self.params["time_scale"]
         for ev in self.vehicle.advance(dt_wall * scale):
-            if ev.event == "mission_received":
+            if ev.event == "auto_engaged":  # the new mission is flown: planning and hand-off are over
                 self._replanning = None
             self._publish_event(ev)
         if self.state_pub is not None and now >= self._next_state and not self.vehicle.ended:
@@ -268,7 +268,7 @@ class C182SimNode(Node):
 
     def _on_plan_status(self, msg: String) -> None:
         """A replan of this flight starts (``planning`` for ``<emergency id>.<...>``): plan and hand-off
-        race the glide at glide_time_scale, as the first plan does, until the next mission arrives."""
+        race the glide at glide_time_scale, as the first plan does, until the next mission is flown."""
         hold_s = self.params["replan_time_scale_hold_s"]
         if hold_s <= 0.0 or self.sim.failure_time_s is None or self.vehicle.route is None or self.vehicle.ended:
             return
@@ -281,7 +281,7 @@ class C182SimNode(Node):
             self._replanning = (eid, time.monotonic() + hold_s)
             st = self.sim.state()
             self._publish_event(SimEvent("replan_slowdown", f"{eid} is being planned: time x"
-                                         f"{self.params['glide_time_scale']:g} until its mission arrives (at most "
+                                         f"{self.params['glide_time_scale']:g} until its mission is flown (at most "
                                          f"{hold_s:g} s)", self.sim.t_s, st.lat_deg, st.lon_deg, ft_to_m(st.alt_ft)))
         elif self._replanning is not None and eid == self._replanning[0] and p["phase"] in (
                 "failed", "superseded", "canceled"):

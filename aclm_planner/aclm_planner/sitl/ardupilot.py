@@ -34,6 +34,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+from aclm_msgs_json.error_codes import AclmError
 from aclm_planner.mavlink.link import open_link, run_exchange
 from aclm_planner.mavlink.mission import MissionItem
 from aclm_planner.mavlink.mode import CommandLong, SetModeAuto
@@ -56,7 +57,7 @@ _EKF_NAV_FLAGS = (MAVLINK.EKF_ATTITUDE | MAVLINK.EKF_VELOCITY_HORIZ | MAVLINK.EK
 _FRAME_REL_ALT = MAVLINK.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
-class SitlError(RuntimeError):
+class SitlError(AclmError, RuntimeError):
     """The SITL did not start, or did not do what a helper waited for before its deadline."""
 
 

@@ -18,6 +18,8 @@ import subprocess
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from aclm_msgs_json.error_codes import AclmError
+
 __all__ = ["PRIVATE_NET_MARKER", "PrivateNetUnavailable", "in_private_net", "private_net_available",
            "private_net_script", "run_in_private_net", "shared_dir"]
 
@@ -27,7 +29,7 @@ PRIVATE_NET_MARKER = "ACLM_PRIVATE_NET"
 _REPO = Path(__file__).resolve().parents[3]
 
 
-class PrivateNetUnavailable(RuntimeError):
+class PrivateNetUnavailable(AclmError, RuntimeError):
     """The private-net wrapper is missing, or we are not root, so no private namespace can be made."""
 
 

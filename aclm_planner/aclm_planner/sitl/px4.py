@@ -25,6 +25,7 @@ import tempfile
 from pathlib import Path
 from types import TracebackType
 
+from aclm_msgs_json.error_codes import AclmError
 from aclm_planner.sitl.private_net import in_private_net, shared_dir
 
 __all__ = ["Px4Sitl", "Px4SitlError", "px4_dir"]
@@ -37,7 +38,7 @@ API_PORT_BASE = 14540
 STOP_TIMEOUT_S = 5.0
 
 
-class Px4SitlError(RuntimeError):
+class Px4SitlError(AclmError, RuntimeError):
     """PX4 SITL cannot be started here (outside private-net, binary missing, already running)."""
 
 
