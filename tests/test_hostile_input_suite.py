@@ -39,24 +39,27 @@ def suite():
     proc, log = start_bringup(ns, "--set", f"mavlink_bridge_node.connection_url=udpout:127.0.0.1:{_free_udp_port()}",
                               "--set", "site_selection_node.throttle_period_s=0.2")
     h = RosHarness()
-    h.ns, h.proc, h.log = ns, proc, log
-    h.status = h.record(f"{ns}/plan/status", RELIABLE_QOS, expect="plan_status")
-    h.sites = h.record(f"{ns}/sites/ranked", LATCHED_QOS, expect="ranked_sites")
-    h.replies = h.record(f"{ns}/airspace/cost_reply", RELIABLE_QOS, expect="airspace_cost_reply")
-    h.handoff = h.record(f"{ns}/handoff/status", RELIABLE_QOS, expect="handoff_status")
-    h.pubs = {t: h.publisher(f"{ns}/{t}", QOS[t]) for t in TOPICS}
-    h.node_states = {t: h.record(f"{ns}/{t}", NODE_STATE_QOS, expect="node_state")
-                     for t in ("planner/state", "site_selection/state", "airspace/state", "handoff/state")}
-    counts = {"aircraft/state": 2, "emergency": 2, "airspace/cost_query": 1, "plan": 1}
-    up = h.spin_until(lambda: all(h.pubs[t].get_subscription_count() >= n for t, n in counts.items()), 90)
-    assert up, "suite did not come up:\n" + "".join(log[-50:])
-    # every node's latched */state says when it is ready, whenever this probe joins
-    assert h.spin_until(lambda: all(h.node_states[t] and h.node_states[t][-1]["ready"] for t in h.node_states), 120), \
-        "suite never became ready:\n" + "".join(log[-50:])
-    assert not _alive(h, "warmup", 30), "suite never answered:\n" + "".join(log[-50:])
-    yield h
-    h.close()
-    stop_bringup(proc)
+    try:  # a suite that failed to come up is stopped too: it would load every test after it
+        h.ns, h.proc, h.log = ns, proc, log
+        h.status = h.record(f"{ns}/plan/status", RELIABLE_QOS, expect="plan_status")
+        h.sites = h.record(f"{ns}/sites/ranked", LATCHED_QOS, expect="ranked_sites")
+        h.replies = h.record(f"{ns}/airspace/cost_reply", RELIABLE_QOS, expect="airspace_cost_reply")
+        h.handoff = h.record(f"{ns}/handoff/status", RELIABLE_QOS, expect="handoff_status")
+        h.pubs = {t: h.publisher(f"{ns}/{t}", QOS[t]) for t in TOPICS}
+        h.node_states = {t: h.record(f"{ns}/{t}", NODE_STATE_QOS, expect="node_state")
+                         for t in ("planner/state", "site_selection/state", "airspace/state", "handoff/state")}
+        counts = {"aircraft/state": 2, "emergency": 2, "airspace/cost_query": 1, "plan": 1}
+        up = h.spin_until(lambda: all(h.pubs[t].get_subscription_count() >= n for t, n in counts.items()), 90)
+        assert up, "suite did not come up:\n" + "".join(log[-50:])
+        # every node's latched */state says when it is ready, whenever this probe joins
+        ready = h.spin_until(lambda: all(h.node_states[t] and h.node_states[t][-1]["ready"] for t in h.node_states),
+                             120)
+        assert ready, "suite never became ready:\n" + "".join(log[-50:])
+        assert not _alive(h, "warmup", 30), "suite never answered:\n" + "".join(log[-50:])
+        yield h
+    finally:
+        h.close()
+        stop_bringup(proc)
 
 
 def _alive(h, tag: str, timeout_s: float = 15.0) -> list[str]:
