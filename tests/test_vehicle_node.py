@@ -234,8 +234,9 @@ def test_a_vehicle_that_never_answers_set_message_interval_gets_request_data_str
     assert g.spin_until(lambda: "rate_fallback" in g.info(), timeout_s=15.0)
     assert "TIMEOUT" in g.info()["rate_results"]
     assert "does not answer SET_MESSAGE_INTERVAL" in g.info()["detail"] if "detail" in g.info() else True
-    streams = {int(m.req_stream_id) for m in v.kinds("REQUEST_DATA_STREAM")}
-    assert {MAVLINK.MAV_DATA_STREAM_POSITION, MAVLINK.MAV_DATA_STREAM_EXTRA2} <= streams
+    wanted = {MAVLINK.MAV_DATA_STREAM_POSITION, MAVLINK.MAV_DATA_STREAM_EXTRA2}
+    # the node says so once it has sent them; the vehicle's reader may see them a moment later
+    assert g.spin_until(lambda: wanted <= {int(m.req_stream_id) for m in v.kinds("REQUEST_DATA_STREAM")}, 5.0)
     assert len(g.states) > 0  # the telemetry it sends anyway is used
 
 
