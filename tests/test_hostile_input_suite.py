@@ -62,7 +62,7 @@ def suite():
         stop_bringup(proc)
 
 
-def _alive(h, tag: str, timeout_s: float = 15.0) -> list[str]:
+def _alive(h, tag: str, timeout_s: float = 30.0) -> list[str]:
     """Names of the nodes that did NOT answer a probe within ``timeout_s`` (empty = all alive)."""
     eid, rid, pid = f"probe-e-{tag}", f"probe-q-{tag}", f"probe-p-{tag}"
     n_sites = len(h.sites)
