@@ -7,7 +7,7 @@ start of the same instance fail). PX4 sends and listens on UDP ports, so :class:
 refuses to start outside a loopback-only namespace (:func:`in_private_net`)::
 
     with Px4Sitl(instance=3, home=(38.85, -77.04, 5.0)) as px4:
-        conn = open_link(px4.gcs_url)      # udpin:0.0.0.0:14550 (GCS link)
+        conn = open_link(px4.gcs_url)      # udpin:127.0.0.1:14550 (GCS link)
         ...
     px4.log_text()                         # PX4's console output (stdout and stderr)
 
